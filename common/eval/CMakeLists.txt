@@ -1,0 +1,1 @@
+# Component built here; see the README's layout section.

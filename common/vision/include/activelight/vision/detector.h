@@ -1,0 +1,61 @@
+// The one interface every obstacle detector implements, and the factory that
+// creates them by name ("lattice", "camshift", "flow", "boundary", "template").
+#pragma once
+
+#include "activelight/base/status.h"
+#include "activelight/vision/detection.h"
+#include "activelight/vision/params.h"
+
+#include <opencv2/core/mat.hpp>
+
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace activelight::vision {
+
+// Optional knowledge of the rig (the simulator writes it): lets the lattice
+// detector measure heights in metres and distances from the rover front.
+struct RigCalibration;
+
+class Detector {
+public:
+    virtual ~Detector() = default;
+    Detector(const Detector&) = delete;
+    Detector& operator=(const Detector&) = delete;
+
+    // Registered name, e.g. "camshift".
+    virtual std::string name() const = 0;
+
+    // Learns the flat-ground reference from obstacle-free frames (BGR, 8UC3,
+    // all the same size). Replaces any earlier calibration.
+    virtual Status calibrate(std::span<const cv::Mat> referenceFrames) = 0;
+    virtual bool calibrated() const = 0;
+
+    // Runs on one BGR frame of the calibration size. Before calibration it
+    // returns a Detection with ready = false. Fills detectMs and stages.
+    virtual Detection detect(const cv::Mat& frameBgr) = 0;
+
+    // The background-subtracted image of the last detect() (8UC1 or 8UC3,
+    // frame size): what the console shows beside the live view.
+    virtual cv::Mat lastSegmented() const = 0;
+
+    // Every tunable parameter, and the current values.
+    virtual std::vector<ParamDescriptor> describeParams() const = 0;
+    virtual ParamValues params() const = 0;
+    // Validates all values first; applies none unless all are valid. Names
+    // not given keep their value. Changes take effect on the next frame.
+    virtual std::vector<ParamError> setParams(const ParamValues& values) = 0;
+
+protected:
+    Detector() = default;
+};
+
+// Names of all registered detectors, default ("lattice") first.
+std::vector<std::string> detectorNames();
+
+// Creates the named detector with default parameters; error for an unknown name.
+Expected<std::unique_ptr<Detector>> createDetector(const std::string& name);
+
+}  // namespace activelight::vision
