@@ -48,6 +48,10 @@ public:
     // not given keep their value. Changes take effect on the next frame.
     virtual std::vector<ParamError> setParams(const ParamValues& values) = 0;
 
+    // Gives the detector the rig geometry (metric heights and distances).
+    // Detectors that cannot use it return an error and keep working without.
+    virtual Status setRigCalibration(const RigCalibration& rig);
+
 protected:
     Detector() = default;
 };
