@@ -8,6 +8,8 @@ option(ACTIVELIGHT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(ACTIVELIGHT_BUILD_CONSOLE "Build the Qt Widgets operator console" ON)
 
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Every executable in build/<preset>/bin so scripts and integration tests find them.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(ActiveLightTarget)
 
