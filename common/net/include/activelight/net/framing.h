@@ -5,16 +5,14 @@
 
 #include "activelight/base/status.h"
 
+#include "activelight.pb.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <optional>
 #include <string>
 #include <string_view>
-
-namespace activelight::proto {
-class Envelope;
-}
 
 namespace activelight::net {
 
@@ -62,7 +60,12 @@ private:
 // Serializes an Envelope and appends it as one frame.
 Status appendEnvelope(std::string& out, const proto::Envelope& envelope, std::size_t maxPayload);
 
-// Parses one payload; an error names the problem (unparsable, empty oneof).
+// Nesting depth accepted by parseEnvelope (the schema nests a few levels).
+inline constexpr int kEnvelopeRecursionLimit = 32;
+
+// Parses one payload; an error names the problem (empty, unparsable, trailing
+// bytes, empty oneof). The parse is bounded by the payload size and
+// kEnvelopeRecursionLimit.
 Expected<proto::Envelope> parseEnvelope(std::string_view payload);
 
 }  // namespace activelight::net
