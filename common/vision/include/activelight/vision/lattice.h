@@ -1,0 +1,77 @@
+// Building blocks of the lattice detector as stateless free functions: laser
+// spot scoring and sub-pixel centroids, reference-lattice indexing, robust
+// rig-motion estimation. The detector (createDetector("lattice")) composes them.
+#pragma once
+
+#include "activelight/base/status.h"
+
+#include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace activelight::vision {
+
+// Linear colour score of a pixel: weights . (B, G, R) + offset. Learned from
+// calibration frames (Fisher discriminant of spot against background pixels),
+// so it follows the camera's colour level, the surface and the renderer; the
+// weights are constrained so a saturated white core still scores high.
+struct SpotScorer {
+    cv::Vec3f weights{0.0F, 0.0F, 1.0F};  // B, G, R
+    float offset = 0.0F;
+
+    float score(const std::uint8_t* bgr) const
+    {
+        return weights[0] * bgr[0] + weights[1] * bgr[1] + weights[2] * bgr[2] + offset;
+    }
+};
+
+// Red channel with a mild penalty on the other two: the scorer used before
+// anything is learned.
+SpotScorer defaultSpotScorer();
+
+// Fisher discriminant of the pixels at `spots` (3x3 around each) against the
+// pixels between them, normalised so the mean background scores 0 and the
+// mean spot centre scores 1. Falls back to defaultSpotScorer() (scaled) when
+// there are too few samples.
+SpotScorer learnSpotScorer(const cv::Mat& frameBgr, std::span<const cv::Point2f> spots);
+
+// Sub-pixel centre of the spot near `guess`: score-weighted centroid in a
+// (2*halfSize+1)^2 window after subtracting the window border's mean level,
+// re-centred until it settles. Returns nothing when the window holds no
+// spot (peak not above `minContrast` in score units) or leaves the image.
+struct Centroid {
+    cv::Point2f center;
+    float peak = 0.0F;  // background-subtracted peak score
+};
+std::optional<Centroid> refineCentroid(const cv::Mat& frameBgr, const SpotScorer& scorer,
+                                       cv::Point2f guess, int halfSize, float minContrast);
+
+// Candidate laser spots over the whole frame (calibration only, not per
+// frame): local maxima of the top-hat of the score, above a threshold set
+// from the frame's own robust noise level, refined to sub-pixel centres.
+std::vector<Centroid> findSpots(const cv::Mat& frameBgr, const SpotScorer& scorer);
+
+// Dot identities: row 0 nearest the rover (bottom of the image), column 0
+// leftmost. Built by walking the nearest-neighbour lattice from a central
+// seed along its two principal directions, so it tolerates rotation up to
+// about 40 degrees, any shift, missing dots and stray detections.
+struct LatticeIndex {
+    int rows = 0;
+    int cols = 0;
+    std::vector<cv::Point2f> position;  // rows*cols, row-major
+    std::vector<std::uint8_t> found;    // 1 where a spot was assigned
+};
+Expected<LatticeIndex> indexLattice(std::span<const cv::Point2f> spots, int maxRows, int maxCols);
+
+// Robust 2D translation (Huber IRLS seeded by the component-wise median) of
+// `measured` against `reference`; entries with weight 0 are ignored.
+// Obstacle dots are outliers and do not drag the estimate.
+std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> reference,
+                                             std::span<const cv::Point2f> measured,
+                                             std::span<const float> weights, float huberPx);
+
+}  // namespace activelight::vision

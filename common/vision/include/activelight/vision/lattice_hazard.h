@@ -1,0 +1,62 @@
+// Pathfinder (MFEX) style hazard rules on the lattice detector's per-dot height
+// grid, made robust: isolated missing dots are interpolated, a robust ground
+// plane absorbs slopes and rig pitch/roll, and every rule needs more than one
+// dot of support.
+#pragma once
+
+#include "activelight/vision/detection.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace activelight::vision {
+
+struct HazardParams {
+    // Height units are metres for a metric grid, else row spacings.
+    float heightThreshold = 0.065F;  // |height above the fitted plane| of a hazard dot
+    float stepThreshold = 0.065F;    // height step between 8-connected neighbours
+    float rangeThreshold = 0.10F;    // trimmed max-min of plane residuals
+    float noiseFactor = 4.0F;        // per-dot threshold floor: noiseFactor * calibration noise
+    int nearRows = 2;                // rows nearest the rover checked for missing dots
+    int minMissingNear = 2;          // adjacent missing dots in a near row that alarm
+    int minMissingCluster = 3;       // 8-connected missing dots anywhere that alarm
+    int minHazardDots = 2;           // support a height/step/range finding needs
+    bool fitPlane = true;            // false: compare against the median height only
+};
+
+// One frame's grid. `valid` marks dots that were reliably seen during
+// calibration; others are never evidence. `u`, `v` locate each dot on the
+// ground for the plane fit (rover-frame metres, or column/row indices).
+struct HazardGrid {
+    int rows = 0;
+    int cols = 0;
+    std::vector<float> height;
+    std::vector<DotState> state;
+    std::vector<std::uint8_t> valid;
+    std::vector<float> u;
+    std::vector<float> v;
+    std::vector<float> noise;  // per-dot height noise (same unit), may be empty
+};
+
+struct HazardResult {
+    bool obstacle = false;
+    ObstacleKind kind = ObstacleKind::None;
+    bool strong = false;                // evidence well beyond the thresholds
+    float score = 0.0F;                 // largest exceedance over its threshold (1 = at threshold)
+    std::string rule;                   // which rule fired first: "missing_near", "missing_cluster", "height", "step", "range"
+    std::vector<std::uint8_t> hazard;   // per dot, 1 = part of the obstacle
+    std::vector<float> residual;        // height above the fitted plane (0 where missing)
+    float planeA = 0.0F;                // plane: height = a + b*u + c*v
+    float planeB = 0.0F;
+    float planeC = 0.0F;
+};
+
+// Estimates isolated missing dots (opposite neighbours found, heights
+// consistent within `consistency`) as the neighbours' mean, marking them
+// Interpolated; other missing dots stay Missing and count as evidence.
+void interpolateMissing(HazardGrid& grid, float consistency);
+
+HazardResult evaluateHazards(const HazardGrid& grid, const HazardParams& params);
+
+}  // namespace activelight::vision

@@ -1,0 +1,335 @@
+// Hazard rules on the lattice height grid: interpolation of isolated gaps,
+// robust ground plane, missing-dot, height, step and max-min rules.
+#include "activelight/vision/lattice_hazard.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+
+namespace activelight::vision {
+
+namespace {
+
+constexpr std::array<std::pair<int, int>, 8> kNeighbours{
+    {{-1, -1}, {-1, 0}, {-1, 1}, {0, -1}, {0, 1}, {1, -1}, {1, 0}, {1, 1}}};
+
+bool hasHeight(DotState s)
+{
+    return s == DotState::Found || s == DotState::Interpolated;
+}
+
+float median(std::vector<float> values)
+{
+    if (values.empty()) {
+        return 0.0F;
+    }
+    const size_t mid = values.size() / 2;
+    std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
+    return values[mid];
+}
+
+// Weighted least squares of height = a + b*u + c*v on the inliers, seeded by
+// the median height of the near half (obstacles enter from the far end).
+void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
+{
+    const size_t n = g.height.size();
+    std::vector<float> near;
+    for (size_t i = 0; i < n; ++i) {
+        if (g.valid[i] && g.state[i] == DotState::Found && static_cast<int>(i) / g.cols < (g.rows + 1) / 2) {
+            near.push_back(g.height[i]);
+        }
+    }
+    if (near.size() < 3) {
+        for (size_t i = 0; i < n; ++i) {
+            if (g.valid[i] && g.state[i] == DotState::Found) {
+                near.push_back(g.height[i]);
+            }
+        }
+    }
+    double a = median(near);
+    double b = 0.0;
+    double c = 0.0;
+    if (p.fitPlane) {
+        for (int iteration = 0; iteration < 4; ++iteration) {
+            std::vector<float> absRes;
+            for (size_t i = 0; i < n; ++i) {
+                if (g.valid[i] && g.state[i] == DotState::Found) {
+                    absRes.push_back(static_cast<float>(std::abs(g.height[i] - (a + b * g.u[i] + c * g.v[i]))));
+                }
+            }
+            const float scale = 1.4826F * median(absRes);
+            const float gate = std::max(3.0F * scale, 0.5F * p.heightThreshold);
+            cv::Matx33d ata = cv::Matx33d::zeros();
+            cv::Vec3d atb(0, 0, 0);
+            int used = 0;
+            for (size_t i = 0; i < n; ++i) {
+                if (!g.valid[i] || g.state[i] != DotState::Found) {
+                    continue;
+                }
+                const double r = g.height[i] - (a + b * g.u[i] + c * g.v[i]);
+                if (std::abs(r) > gate) {
+                    continue;
+                }
+                const cv::Vec3d row(1.0, g.u[i], g.v[i]);
+                ata += row * row.t();
+                atb += row * static_cast<double>(g.height[i]);
+                ++used;
+            }
+            if (used < 6 || std::abs(cv::determinant(ata)) < 1e-12) {
+                break;
+            }
+            const cv::Vec3d x = ata.inv() * atb;
+            a = x[0];
+            b = x[1];
+            c = x[2];
+        }
+    }
+    out.planeA = static_cast<float>(a);
+    out.planeB = static_cast<float>(b);
+    out.planeC = static_cast<float>(c);
+    out.residual.assign(n, 0.0F);
+    for (size_t i = 0; i < n; ++i) {
+        if (hasHeight(g.state[i])) {
+            out.residual[i] = static_cast<float>(g.height[i] - (a + b * g.u[i] + c * g.v[i]));
+        }
+    }
+}
+
+float dotThreshold(const HazardGrid& g, const HazardParams& p, float base, size_t i)
+{
+    const float noise = g.noise.empty() ? 0.0F : g.noise[i];
+    return std::max(base, p.noiseFactor * noise);
+}
+
+// Connected components (8-connected) of cells where `member` holds.
+std::vector<std::vector<int>> components(int rows, int cols, const std::function<bool(int)>& member)
+{
+    std::vector<int> label(static_cast<size_t>(rows * cols), -1);
+    std::vector<std::vector<int>> out;
+    for (int start = 0; start < rows * cols; ++start) {
+        if (label[static_cast<size_t>(start)] >= 0 || !member(start)) {
+            continue;
+        }
+        std::vector<int> comp{start};
+        label[static_cast<size_t>(start)] = static_cast<int>(out.size());
+        for (size_t k = 0; k < comp.size(); ++k) {
+            const int r = comp[k] / cols;
+            const int c = comp[k] % cols;
+            for (const auto& [dr, dc] : kNeighbours) {
+                const int rr = r + dr;
+                const int cc = c + dc;
+                const int j = rr * cols + cc;
+                if (rr >= 0 && rr < rows && cc >= 0 && cc < cols && label[static_cast<size_t>(j)] < 0 && member(j)) {
+                    label[static_cast<size_t>(j)] = static_cast<int>(out.size());
+                    comp.push_back(j);
+                }
+            }
+        }
+        out.push_back(std::move(comp));
+    }
+    return out;
+}
+
+struct Evidence {
+    float positive = 0.0F;
+    float negative = 0.0F;
+};
+
+void fire(HazardResult& out, const char* rule, float score)
+{
+    if (!out.obstacle) {
+        out.rule = rule;
+    }
+    out.obstacle = true;
+    out.score = std::max(out.score, score);
+}
+
+void missingRules(const HazardGrid& g, const HazardParams& p, HazardResult& out, Evidence& ev)
+{
+    auto missing = [&](int i) {
+        return g.valid[static_cast<size_t>(i)] && g.state[static_cast<size_t>(i)] == DotState::Missing;
+    };
+    for (int r = 0; r < std::min(p.nearRows, g.rows); ++r) {
+        int run = 0;
+        for (int c = 0; c < g.cols; ++c) {
+            run = missing(r * g.cols + c) ? run + 1 : 0;
+            if (run >= p.minMissingNear) {
+                for (int k = c - run + 1; k <= c; ++k) {
+                    out.hazard[static_cast<size_t>(r * g.cols + k)] = 1;
+                }
+                fire(out, "missing_near", static_cast<float>(run) / static_cast<float>(p.minMissingNear));
+                ev.negative += static_cast<float>(run);
+            }
+        }
+    }
+    for (const auto& comp : components(g.rows, g.cols, missing)) {
+        if (static_cast<int>(comp.size()) >= p.minMissingCluster) {
+            for (int i : comp) {
+                out.hazard[static_cast<size_t>(i)] = 1;
+            }
+            fire(out, "missing_cluster", static_cast<float>(comp.size()) / static_cast<float>(p.minMissingCluster));
+            ev.negative += static_cast<float>(comp.size());
+        }
+    }
+}
+
+void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult& out, Evidence& ev)
+{
+    const size_t n = g.height.size();
+    std::vector<float> ratio(n, 0.0F);
+    for (size_t i = 0; i < n; ++i) {
+        if (g.valid[i] && hasHeight(g.state[i])) {
+            ratio[i] = std::abs(out.residual[i]) / dotThreshold(g, p, p.heightThreshold, i);
+        }
+    }
+    // Step: a neighbour pair differing by more than the step threshold marks
+    // the dot farther from the plane.
+    std::vector<float> stepRatio(n, 0.0F);
+    for (int r = 0; r < g.rows; ++r) {
+        for (int c = 0; c < g.cols; ++c) {
+            const auto i = static_cast<size_t>(r * g.cols + c);
+            if (!g.valid[i] || g.state[i] != DotState::Found) {
+                continue;
+            }
+            for (const auto& [dr, dc] : kNeighbours) {
+                const int rr = r + dr;
+                const int cc = c + dc;
+                if (rr < 0 || rr >= g.rows || cc < 0 || cc >= g.cols) {
+                    continue;
+                }
+                const auto j = static_cast<size_t>(rr * g.cols + cc);
+                if (!g.valid[j] || g.state[j] != DotState::Found) {
+                    continue;
+                }
+                const float thr = std::max(dotThreshold(g, p, p.stepThreshold, i), dotThreshold(g, p, p.stepThreshold, j));
+                const float s = std::abs(out.residual[i] - out.residual[j]) / thr;
+                const size_t k = std::abs(out.residual[i]) >= std::abs(out.residual[j]) ? i : j;
+                stepRatio[k] = std::max(stepRatio[k], s);
+            }
+        }
+    }
+    auto apply = [&](const std::vector<float>& rs, const char* rule) {
+        for (const auto& comp : components(g.rows, g.cols, [&](int i) { return rs[static_cast<size_t>(i)] > 1.0F; })) {
+            if (static_cast<int>(comp.size()) < p.minHazardDots) {
+                continue;
+            }
+            float best = 0.0F;
+            for (int i : comp) {
+                const auto k = static_cast<size_t>(i);
+                out.hazard[k] = 1;
+                best = std::max(best, rs[k]);
+                (out.residual[k] >= 0.0F ? ev.positive : ev.negative) += rs[k];
+            }
+            fire(out, rule, best);
+            if (best >= 1.5F || static_cast<int>(comp.size()) >= p.minHazardDots + 1) {
+                out.strong = true;
+            }
+        }
+    };
+    apply(ratio, "height");
+    apply(stepRatio, "step");
+}
+
+void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Evidence& ev)
+{
+    std::vector<float> res;
+    for (size_t i = 0; i < g.height.size(); ++i) {
+        if (g.valid[i] && g.state[i] == DotState::Found) {
+            res.push_back(out.residual[i]);
+        }
+    }
+    const auto trim = static_cast<size_t>(std::max(0, p.minHazardDots - 1));
+    if (res.size() < 2 * trim + 2) {
+        return;
+    }
+    std::sort(res.begin(), res.end());
+    const float hi = res[res.size() - 1 - trim];
+    const float lo = res[trim];
+    const float spread = hi - lo;
+    if (spread <= p.rangeThreshold) {
+        return;
+    }
+    const float mid = 0.5F * (hi + lo);
+    for (size_t i = 0; i < g.height.size(); ++i) {
+        if (g.valid[i] && g.state[i] == DotState::Found &&
+            std::abs(out.residual[i] - mid) >= 0.5F * p.rangeThreshold) {
+            out.hazard[i] = 1;
+        }
+    }
+    (std::abs(hi) >= std::abs(lo) ? ev.positive : ev.negative) += spread / p.rangeThreshold;
+    fire(out, "range", spread / p.rangeThreshold);
+}
+
+}  // namespace
+
+void interpolateMissing(HazardGrid& g, float consistency)
+{
+    const std::vector<DotState> before = g.state;
+    auto known = [&](int r, int c) {
+        if (r < 0 || r >= g.rows || c < 0 || c >= g.cols) {
+            return false;
+        }
+        return before[static_cast<size_t>(r * g.cols + c)] == DotState::Found;
+    };
+    auto gap = [&](int r, int c) {
+        return r >= 0 && r < g.rows && c >= 0 && c < g.cols &&
+               g.valid[static_cast<size_t>(r * g.cols + c)] &&
+               before[static_cast<size_t>(r * g.cols + c)] == DotState::Missing;
+    };
+    for (int r = 0; r < g.rows; ++r) {
+        for (int c = 0; c < g.cols; ++c) {
+            const auto i = static_cast<size_t>(r * g.cols + c);
+            if (before[i] != DotState::Missing || !g.valid[i]) {
+                continue;
+            }
+            const bool opposite = (known(r, c - 1) && known(r, c + 1)) || (known(r - 1, c) && known(r + 1, c));
+            const int gaps = gap(r - 1, c) + gap(r + 1, c) + gap(r, c - 1) + gap(r, c + 1);
+            if (!opposite || gaps > 1) {
+                continue;
+            }
+            float lo = 1e9F;
+            float hi = -1e9F;
+            float sum = 0.0F;
+            int count = 0;
+            for (const auto& [dr, dc] : kNeighbours) {
+                if (known(r + dr, c + dc)) {
+                    const float h = g.height[static_cast<size_t>((r + dr) * g.cols + c + dc)];
+                    lo = std::min(lo, h);
+                    hi = std::max(hi, h);
+                    sum += h;
+                    ++count;
+                }
+            }
+            if (count >= 3 && hi - lo <= consistency) {
+                g.height[i] = sum / static_cast<float>(count);
+                g.state[i] = DotState::Interpolated;
+            }
+        }
+    }
+}
+
+HazardResult evaluateHazards(const HazardGrid& g, const HazardParams& p)
+{
+    HazardResult out;
+    const auto n = static_cast<size_t>(g.rows * g.cols);
+    if (g.rows <= 0 || g.cols <= 0 || g.height.size() != n || g.state.size() != n ||
+        g.valid.size() != n || g.u.size() != n || g.v.size() != n || (!g.noise.empty() && g.noise.size() != n)) {
+        return out;
+    }
+    out.hazard.assign(n, 0);
+    fitPlane(g, p, out);
+    Evidence ev;
+    missingRules(g, p, out, ev);
+    heightAndStepRules(g, p, out, ev);
+    rangeRule(g, p, out, ev);
+    if (out.obstacle) {
+        out.kind = ev.positive >= ev.negative ? ObstacleKind::Positive : ObstacleKind::Negative;
+        if (out.rule.rfind("missing", 0) == 0 || out.score >= 1.5F) {
+            out.strong = true;
+        }
+    }
+    return out;
+}
+
+}  // namespace activelight::vision

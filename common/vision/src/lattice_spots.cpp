@@ -1,0 +1,303 @@
+// Laser spot scoring, sub-pixel centroids and whole-frame spot finding for the
+// lattice detector.
+#include "activelight/vision/lattice.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace activelight::vision {
+
+namespace {
+
+// Mean of the lower half of a window's border: the local background level,
+// robust to the tails of neighbouring dots that reach into the border.
+float borderLevel(const cv::Mat& frame, const SpotScorer& scorer, int x0, int y0, int size)
+{
+    std::array<float, 64> values{};
+    int n = 0;
+    auto add = [&](int x, int y) {
+        if (n < static_cast<int>(values.size())) {
+            values[static_cast<size_t>(n++)] = scorer.score(frame.ptr<std::uint8_t>(y) + 3 * x);
+        }
+    };
+    for (int i = 0; i < size; ++i) {
+        add(x0 + i, y0);
+        add(x0 + i, y0 + size - 1);
+    }
+    for (int i = 1; i + 1 < size; ++i) {
+        add(x0, y0 + i);
+        add(x0 + size - 1, y0 + i);
+    }
+    const int half = std::max(1, n / 2);
+    std::nth_element(values.begin(), values.begin() + half, values.begin() + n);
+    float sum = 0.0F;
+    for (int i = 0; i < half; ++i) {
+        sum += values[static_cast<size_t>(i)];
+    }
+    return sum / static_cast<float>(half);
+}
+
+struct WindowMoments {
+    double sw = 0.0;
+    double sx = 0.0;
+    double sy = 0.0;
+    float peak = 0.0F;
+};
+
+WindowMoments windowMoments(const cv::Mat& frame, const SpotScorer& scorer, int x0, int y0,
+                            int size)
+{
+    constexpr int kMaxSize = 15;
+    std::array<float, kMaxSize * kMaxSize> v{};
+    const float level = borderLevel(frame, scorer, x0, y0, size);
+    WindowMoments m;
+    for (int j = 0; j < size; ++j) {
+        const std::uint8_t* row = frame.ptr<std::uint8_t>(y0 + j) + 3 * x0;
+        for (int i = 0; i < size; ++i) {
+            const float s = scorer.score(row + 3 * i) - level;
+            v[static_cast<size_t>(j * size + i)] = s;
+            m.peak = std::max(m.peak, s);
+        }
+    }
+    // A floor at a tenth of the peak keeps background noise from pulling the centre.
+    const float floor = 0.1F * m.peak;
+    for (int j = 0; j < size; ++j) {
+        for (int i = 0; i < size; ++i) {
+            const float w = v[static_cast<size_t>(j * size + i)] - floor;
+            if (w > 0.0F) {
+                m.sw += w;
+                m.sx += w * i;
+                m.sy += w * j;
+            }
+        }
+    }
+    return m;
+}
+
+}  // namespace
+
+SpotScorer defaultSpotScorer()
+{
+    return SpotScorer{cv::Vec3f(-0.25F, -0.25F, 1.0F), 0.0F};
+}
+
+SpotScorer learnSpotScorer(const cv::Mat& frameBgr, std::span<const cv::Point2f> spots)
+{
+    const SpotScorer fallback = defaultSpotScorer();
+    if (frameBgr.empty() || frameBgr.type() != CV_8UC3 || spots.size() < 8) {
+        return fallback;
+    }
+    cv::Mat mask(frameBgr.size(), CV_8U, cv::Scalar(0));
+    std::vector<cv::Vec3d> spotSamples;
+    for (const auto& p : spots) {
+        const cv::Point c(cvRound(p.x), cvRound(p.y));
+        cv::circle(mask, c, 3, cv::Scalar(255), cv::FILLED);
+        const std::array<cv::Point, 5> taps{c, c + cv::Point(1, 0), c - cv::Point(1, 0),
+                                            c + cv::Point(0, 1), c - cv::Point(0, 1)};
+        for (const auto& t : taps) {
+            if (t.inside(cv::Rect(0, 0, frameBgr.cols, frameBgr.rows))) {
+                const auto px = frameBgr.at<cv::Vec3b>(t);
+                spotSamples.emplace_back(px[0], px[1], px[2]);
+            }
+        }
+    }
+    std::vector<cv::Vec3d> background;
+    for (int y = 0; y < frameBgr.rows; y += 3) {
+        for (int x = 0; x < frameBgr.cols; x += 3) {
+            if (mask.at<std::uint8_t>(y, x) == 0) {
+                const auto px = frameBgr.at<cv::Vec3b>(y, x);
+                background.emplace_back(px[0], px[1], px[2]);
+            }
+        }
+    }
+    if (spotSamples.size() < 20 || background.size() < 20) {
+        return fallback;
+    }
+    auto meanCov = [](const std::vector<cv::Vec3d>& s, cv::Vec3d& mean, cv::Matx33d& cov) {
+        mean = cv::Vec3d(0, 0, 0);
+        for (const auto& v : s) {
+            mean += v;
+        }
+        mean *= 1.0 / static_cast<double>(s.size());
+        cov = cv::Matx33d::zeros();
+        for (const auto& v : s) {
+            const cv::Vec3d d = v - mean;
+            cov += d * d.t();
+        }
+        cov *= 1.0 / static_cast<double>(s.size());
+    };
+    cv::Vec3d muS;
+    cv::Vec3d muB;
+    cv::Matx33d covS;
+    cv::Matx33d covB;
+    meanCov(spotSamples, muS, covS);
+    meanCov(background, muB, covB);
+    const cv::Vec3d diff = muS - muB;
+    // Regularised so a near-constant background (dark room) does not blow up one channel.
+    const cv::Matx33d pooled = covS + covB + cv::Matx33d::eye() * 4.0;
+    cv::Vec3d w = pooled.inv() * diff;
+    if (w[2] <= 0.0) {
+        return fallback;
+    }
+    // A white (saturated) core must still score at least half of a pure red one.
+    const double others = w[0] + w[1];
+    if (others < -0.5 * w[2]) {
+        const double scale = (-0.5 * w[2]) / others;
+        w[0] *= scale;
+        w[1] *= scale;
+    }
+    const double contrast = w.dot(diff);
+    if (!(contrast > 1e-9)) {
+        return fallback;
+    }
+    w *= 1.0 / contrast;
+    SpotScorer scorer;
+    scorer.weights = cv::Vec3f(static_cast<float>(w[0]), static_cast<float>(w[1]),
+                               static_cast<float>(w[2]));
+    scorer.offset = static_cast<float>(-w.dot(muB));
+    return scorer;
+}
+
+std::optional<Centroid> refineCentroid(const cv::Mat& frameBgr, const SpotScorer& scorer,
+                                       cv::Point2f guess, int halfSize, float minContrast)
+{
+    if (halfSize < 1 || halfSize > 7 || frameBgr.type() != CV_8UC3) {
+        return std::nullopt;
+    }
+    const int size = 2 * halfSize + 1;
+    cv::Point2f center = guess;
+    for (int iteration = 0; iteration < 4; ++iteration) {
+        const int cx = cvRound(center.x);
+        const int cy = cvRound(center.y);
+        const int x0 = cx - halfSize;
+        const int y0 = cy - halfSize;
+        if (x0 < 0 || y0 < 0 || x0 + size > frameBgr.cols || y0 + size > frameBgr.rows) {
+            return std::nullopt;
+        }
+        const WindowMoments m = windowMoments(frameBgr, scorer, x0, y0, size);
+        if (m.peak < minContrast || m.sw <= 0.0) {
+            return std::nullopt;
+        }
+        const cv::Point2f next(static_cast<float>(x0 + m.sx / m.sw),
+                               static_cast<float>(y0 + m.sy / m.sw));
+        const bool settled = std::abs(next.x - static_cast<float>(cx)) <= 0.5F &&
+                             std::abs(next.y - static_cast<float>(cy)) <= 0.5F;
+        center = next;
+        if (settled) {
+            return Centroid{center, m.peak};
+        }
+    }
+    return std::nullopt;
+}
+
+std::vector<Centroid> findSpots(const cv::Mat& frameBgr, const SpotScorer& scorer)
+{
+    std::vector<Centroid> spots;
+    if (frameBgr.empty() || frameBgr.type() != CV_8UC3) {
+        return spots;
+    }
+    cv::Mat score;
+    cv::transform(frameBgr, score, cv::Matx13f(scorer.weights[0], scorer.weights[1],
+                                               scorer.weights[2]));
+    score.convertTo(score, CV_32F, 1.0, scorer.offset);
+    const int k = std::max(7, (std::min(frameBgr.cols, frameBgr.rows) / 24) | 1);
+    cv::Mat background;
+    cv::blur(score, background, cv::Size(k, k));
+    cv::Mat tophat = score - background;
+    cv::GaussianBlur(tophat, tophat, cv::Size(3, 3), 0.7);
+
+    std::vector<float> values(tophat.begin<float>(), tophat.end<float>());
+    const size_t mid = values.size() / 2;
+    std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
+    const float median = values[mid];
+    for (auto& v : values) {
+        v = std::abs(v - median);
+    }
+    std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
+    const float sigma = 1.4826F * values[mid];
+    double maxVal = 0.0;
+    cv::minMaxLoc(tophat, nullptr, &maxVal);
+    const float threshold =
+        std::max({median + 6.0F * sigma, 0.08F * static_cast<float>(maxVal), 1e-3F});
+
+    cv::Mat dilated;
+    cv::dilate(tophat, dilated, cv::Mat());
+    std::vector<cv::Point> peaks;
+    for (int y = 2; y + 2 < tophat.rows; ++y) {
+        const float* t = tophat.ptr<float>(y);
+        const float* d = dilated.ptr<float>(y);
+        for (int x = 2; x + 2 < tophat.cols; ++x) {
+            if (t[x] >= threshold && t[x] >= d[x]) {
+                peaks.emplace_back(x, y);
+            }
+        }
+    }
+    for (const auto& p : peaks) {
+        const auto c = refineCentroid(frameBgr, scorer, cv::Point2f(p), 2, 0.5F * threshold);
+        if (!c) {
+            continue;
+        }
+        // Plateaus (saturated cores) give several maxima for one spot: keep one.
+        const bool duplicate = std::any_of(spots.begin(), spots.end(), [&](const Centroid& s) {
+            return std::hypot(s.center.x - c->center.x, s.center.y - c->center.y) < 1.2F;
+        });
+        if (!duplicate) {
+            spots.push_back(*c);
+        }
+    }
+    return spots;
+}
+
+std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> reference,
+                                             std::span<const cv::Point2f> measured,
+                                             std::span<const float> weights, float huberPx)
+{
+    std::vector<float> dx;
+    std::vector<float> dy;
+    const size_t n = std::min({reference.size(), measured.size(), weights.size()});
+    for (size_t i = 0; i < n; ++i) {
+        if (weights[i] > 0.0F) {
+            dx.push_back(measured[i].x - reference[i].x);
+            dy.push_back(measured[i].y - reference[i].y);
+        }
+    }
+    if (dx.size() < 3) {
+        return std::nullopt;
+    }
+    auto median = [](std::vector<float> v) {
+        const size_t mid = v.size() / 2;
+        std::nth_element(v.begin(), v.begin() + static_cast<long>(mid), v.end());
+        return v[mid];
+    };
+    cv::Point2f t(median(dx), median(dy));
+    const float h = std::max(huberPx, 1e-3F);
+    for (int iteration = 0; iteration < 5; ++iteration) {
+        double sw = 0.0;
+        double sx = 0.0;
+        double sy = 0.0;
+        size_t k = 0;
+        for (size_t i = 0; i < n; ++i) {
+            if (weights[i] <= 0.0F) {
+                continue;
+            }
+            const float rx = dx[k] - t.x;
+            const float ry = dy[k] - t.y;
+            const float r = std::hypot(rx, ry);
+            const double w = weights[i] * (r <= h ? 1.0 : h / r);
+            sw += w;
+            sx += w * dx[k];
+            sy += w * dy[k];
+            ++k;
+        }
+        if (sw <= 0.0) {
+            break;
+        }
+        t = cv::Point2f(static_cast<float>(sx / sw), static_cast<float>(sy / sw));
+    }
+    return t;
+}
+
+}  // namespace activelight::vision
