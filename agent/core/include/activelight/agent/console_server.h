@@ -1,0 +1,98 @@
+// The console server: TCP (Qt Network) with the length-prefixed Envelope
+// framing of common/net. Hello with protocol version and nonce, HMAC operator
+// authentication, one controlling console at a time, watchers, per-console
+// frame skipping under backpressure, Reject for bad messages. Lives in the Qt
+// thread; what the messages mean is decided by the ServerHandler.
+#pragma once
+
+#include "activelight/agent/config.h"
+#include "activelight.pb.h"
+
+#include <QObject>
+#include <QTcpServer>
+#include <QTimer>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+
+class QTcpSocket;
+
+namespace activelight::agent {
+
+// What the agent does with accepted console requests (implemented by Agent).
+class ServerHandler {
+public:
+    virtual ~ServerHandler() = default;
+    virtual void onControllerChanged(bool present, const std::string& operatorName) = 0;
+    virtual void onDrive(const proto::Drive& drive) = 0;
+    virtual void onStop(bool estop) = 0;
+    virtual void onResetEstop() = 0;
+    virtual proto::ConfigState configState() = 0;
+    virtual proto::ConfigResult applyConfig(const proto::ConfigSet& request) = 0;
+    virtual proto::RecordState startRecording(const std::string& name) = 0;
+    virtual proto::RecordState stopRecording() = 0;
+};
+
+struct ServerStats {
+    std::uint64_t connectionsAccepted = 0;
+    std::uint64_t messagesRejected = 0;
+    std::uint64_t bundlesSent = 0;
+    std::uint64_t bundlesSkipped = 0;
+};
+
+class ConsoleServer : public QObject {
+    Q_OBJECT
+public:
+    ConsoleServer(ServerConfig config, std::string roverName, ServerHandler& handler,
+                  QObject* parent = nullptr);
+    ~ConsoleServer() override;
+
+    Status listen();
+    std::uint16_t port() const;
+
+    // Sends to every authenticated console; frames are skipped for a console
+    // whose socket holds more than send_buffer_cap_bytes unsent.
+    void broadcastBundle(proto::FrameBundle bundle);
+    void broadcastStatus(const proto::Status& status);
+    void broadcastTelemetry(const proto::RoverTelemetry& telemetry);
+    void broadcastConfigState(const proto::ConfigState& state);
+    void broadcastRecordState(const proto::RecordState& state);
+
+    bool hasController() const { return controller_ != nullptr; }
+    std::size_t connections() const { return connections_.size(); }
+    const ServerStats& stats() const { return stats_; }
+    // Capture stamp -> bundle written to a socket, for the status median (ms).
+    double takeSendLatencyMedianMs();
+
+private:
+    struct Connection;
+
+    void onNewConnection();
+    void onReadyRead(Connection& c);
+    void onDisconnected(QTcpSocket* socket);
+    void dispatch(Connection& c, const proto::Envelope& envelope);
+    void handleHello(Connection& c, const proto::Hello& hello);
+    void handleAuth(Connection& c, const proto::Auth& auth);
+    void handleControl(Connection& c, const proto::ControlRequest& request);
+    void handleDrive(Connection& c, const proto::Drive& drive);
+    void reject(Connection& c, const std::string& reason);
+    void send(Connection& c, proto::Envelope& envelope);
+    void sendControlStates();
+    void setController(Connection* c);
+    void closeConnection(Connection& c, const std::string& why);
+    void checkStalledReads();
+
+    ServerConfig config_;
+    std::string roverName_;
+    ServerHandler& handler_;
+    QTcpServer server_;
+    QTimer housekeeping_;
+    std::map<QTcpSocket*, std::unique_ptr<Connection>> connections_;
+    Connection* controller_ = nullptr;
+    ServerStats stats_;
+    std::vector<double> sendLatencyMs_;
+};
+
+}  // namespace activelight::agent

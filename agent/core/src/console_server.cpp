@@ -1,0 +1,527 @@
+// Console server: sessions, authentication, control arbitration, backpressure.
+#include "activelight/agent/console_server.h"
+
+#include "activelight/net/auth.h"
+#include "activelight/net/framing.h"
+
+#include <QHostAddress>
+#include <QTcpSocket>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+
+namespace activelight::agent {
+
+namespace {
+
+constexpr qint64 kSocketReadBufferBytes = 256 * 1024;
+constexpr std::int64_t kPartialMessageTimeoutUs = 5'000'000;
+constexpr std::int64_t kHelloTimeoutUs = 10'000'000;
+
+std::int64_t systemUs()
+{
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
+        .count();
+}
+
+std::int64_t steadyUs()
+{
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+}
+
+}  // namespace
+
+struct ConsoleServer::Connection {
+    explicit Connection(QTcpSocket* s)
+        : socket(s), decoder(net::kConsoleToAgentMaxPayload), connectedUs(steadyUs())
+    {
+    }
+    QTcpSocket* socket;
+    net::FrameDecoder decoder;
+    std::string nonce;
+    std::string peer;
+    std::string operatorName;
+    bool helloDone = false;
+    bool authenticated = false;
+    bool closing = false;
+    std::uint64_t rxSequence = 0;
+    std::uint64_t txSequence = 0;
+    std::uint64_t driveSequence = 0;
+    std::uint32_t framesSkipped = 0;
+    std::int64_t connectedUs = 0;
+    std::int64_t partialSinceUs = 0;  // when the decoder started holding a partial frame
+};
+
+ConsoleServer::ConsoleServer(ServerConfig config, std::string roverName, ServerHandler& handler,
+                             QObject* parent)
+    : QObject(parent), config_(std::move(config)), roverName_(std::move(roverName)), handler_(handler)
+{
+    connect(&server_, &QTcpServer::newConnection, this, &ConsoleServer::onNewConnection);
+    connect(&housekeeping_, &QTimer::timeout, this, &ConsoleServer::checkStalledReads);
+    housekeeping_.start(500);
+}
+
+ConsoleServer::~ConsoleServer()
+{
+    for (auto& [socket, c] : connections_) {
+        socket->disconnect(this);
+        socket->abort();
+        socket->deleteLater();
+    }
+}
+
+Status ConsoleServer::listen()
+{
+    QHostAddress address;
+    if (config_.listenHost == "localhost") {
+        address = QHostAddress::LocalHost;
+    } else if (!address.setAddress(QString::fromStdString(config_.listenHost))) {
+        return Status::error("server.listen: '" + config_.listenHost + "' is not an IP address");
+    }
+    server_.setMaxPendingConnections(config_.maxConnections);
+    if (!server_.listen(address, config_.listenPort)) {
+        return Status::error("cannot listen on " + config_.listenHost + ":" +
+                             std::to_string(config_.listenPort) + ": " +
+                             server_.errorString().toStdString());
+    }
+    return Status::ok();
+}
+
+std::uint16_t ConsoleServer::port() const { return server_.serverPort(); }
+
+void ConsoleServer::onNewConnection()
+{
+    while (QTcpSocket* socket = server_.nextPendingConnection()) {
+        auto c = std::make_unique<Connection>(socket);
+        c->peer = socket->peerAddress().toString().toStdString() + ":" +
+                  std::to_string(socket->peerPort());
+        socket->setReadBufferSize(kSocketReadBufferBytes);
+        socket->setSocketOption(QAbstractSocket::LowDelayOption, 1);
+        ++stats_.connectionsAccepted;
+        Connection& ref = *c;
+        connections_[socket] = std::move(c);
+        connect(socket, &QTcpSocket::readyRead, this, [this, &ref] { onReadyRead(ref); });
+        connect(socket, &QTcpSocket::disconnected, this, [this, socket] { onDisconnected(socket); });
+        if (connections_.size() > static_cast<std::size_t>(config_.maxConnections)) {
+            proto::Envelope env;
+            env.mutable_hello_reject()->set_reason("too many connections");
+            env.mutable_hello_reject()->set_supported_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+            send(ref, env);
+            closeConnection(ref, "too many connections");
+            continue;
+        }
+        spdlog::info("server: console connected from {}", ref.peer);
+        ref.nonce = net::makeNonce();
+        proto::Envelope env;
+        proto::Hello* hello = env.mutable_hello();
+        hello->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+        hello->set_peer_name("activelight-agent 0.1.0");
+        hello->set_auth_required(config_.authRequired);
+        hello->set_auth_nonce(ref.nonce);
+        hello->set_rover_name(roverName_);
+        send(ref, env);
+    }
+}
+
+void ConsoleServer::onReadyRead(Connection& c)
+{
+    while (!c.closing && c.socket->bytesAvailable() > 0) {
+        char buf[16 * 1024];
+        const qint64 n = c.socket->read(buf, sizeof buf);
+        if (n <= 0) {
+            break;
+        }
+        if (Status s = c.decoder.feed(buf, static_cast<std::size_t>(n)); !s) {
+            ++stats_.messagesRejected;
+            closeConnection(c, "framing error: " + s.message());
+            return;
+        }
+        while (!c.closing) {
+            std::optional<std::string> payload = c.decoder.next();
+            if (!payload) {
+                break;
+            }
+            auto envelope = net::parseEnvelope(*payload);
+            if (!envelope) {
+                reject(c, "malformed message: " + envelope.error());
+                continue;
+            }
+            dispatch(c, *envelope);
+        }
+    }
+    if (!c.closing) {
+        c.partialSinceUs = c.decoder.partialBytes() > 0 ? (c.partialSinceUs ? c.partialSinceUs : steadyUs()) : 0;
+    }
+}
+
+void ConsoleServer::checkStalledReads()
+{
+    const std::int64_t now = steadyUs();
+    std::vector<Connection*> stalled;
+    for (auto& [socket, c] : connections_) {
+        if (c->closing) {
+            continue;
+        }
+        if (c->partialSinceUs != 0 && now - c->partialSinceUs > kPartialMessageTimeoutUs) {
+            stalled.push_back(c.get());
+        } else if (!c->helloDone && now - c->connectedUs > kHelloTimeoutUs) {
+            stalled.push_back(c.get());
+        }
+    }
+    for (Connection* c : stalled) {
+        closeConnection(*c, "no complete message within the timeout");
+    }
+}
+
+void ConsoleServer::reject(Connection& c, const std::string& reason)
+{
+    ++stats_.messagesRejected;
+    spdlog::warn("server: rejected from {}: {}", c.peer, reason);
+    proto::Envelope env;
+    env.mutable_reject()->set_reason(reason);
+    env.mutable_reject()->set_rejected_total(stats_.messagesRejected);
+    send(c, env);
+}
+
+void ConsoleServer::dispatch(Connection& c, const proto::Envelope& env)
+{
+    if (env.sequence() <= c.rxSequence && c.helloDone) {
+        reject(c, "out-of-order envelope sequence " + std::to_string(env.sequence()) +
+                      " (last " + std::to_string(c.rxSequence) + ")");
+        return;
+    }
+    c.rxSequence = env.sequence();
+    using M = proto::Envelope::MessageCase;
+    const M kind = env.message_case();
+    if (kind == M::kHello) {
+        handleHello(c, env.hello());
+        return;
+    }
+    if (!c.helloDone) {
+        reject(c, "expected Hello first");
+        return;
+    }
+    if (kind == M::kPing) {
+        proto::Envelope reply;
+        reply.mutable_pong()->set_console_time_us(env.ping().console_time_us());
+        reply.mutable_pong()->set_agent_time_us(static_cast<std::uint64_t>(systemUs()));
+        send(c, reply);
+        return;
+    }
+    if (kind == M::kAuth) {
+        handleAuth(c, env.auth());
+        return;
+    }
+    if (!c.authenticated) {
+        reject(c, "not authenticated");
+        return;
+    }
+    const bool controls = controller_ == &c;
+    switch (kind) {
+        case M::kControlRequest:
+            handleControl(c, env.control_request());
+            return;
+        case M::kDrive:
+            handleDrive(c, env.drive());
+            return;
+        case M::kStop:
+            // Any authenticated console may stop the rover; only the controller resets.
+            handler_.onStop(env.stop().estop());
+            return;
+        case M::kConfigGet: {
+            proto::Envelope reply;
+            *reply.mutable_config_state() = handler_.configState();
+            send(c, reply);
+            return;
+        }
+        default:
+            break;
+    }
+    if (kind == M::kResetEstop || kind == M::kConfigSet || kind == M::kRecordStart ||
+        kind == M::kRecordStop) {
+        if (!controls) {
+            reject(c, "only the controlling console may send this (take control first)");
+            return;
+        }
+        proto::Envelope reply;
+        if (kind == M::kResetEstop) {
+            handler_.onResetEstop();
+            return;
+        }
+        if (kind == M::kConfigSet) {
+            *reply.mutable_config_result() = handler_.applyConfig(env.config_set());
+        } else if (kind == M::kRecordStart) {
+            *reply.mutable_record_state() = handler_.startRecording(env.record_start().name());
+        } else {
+            *reply.mutable_record_state() = handler_.stopRecording();
+        }
+        send(c, reply);
+        return;
+    }
+    reject(c, "message type " + std::to_string(static_cast<int>(kind)) +
+                  " is not accepted from a console");
+}
+
+void ConsoleServer::handleHello(Connection& c, const proto::Hello& hello)
+{
+    if (c.helloDone) {
+        reject(c, "duplicate Hello");
+        return;
+    }
+    if (hello.protocol_version() != proto::PROTOCOL_VERSION_CURRENT) {
+        ++stats_.messagesRejected;
+        proto::Envelope env;
+        env.mutable_hello_reject()->set_reason("unsupported protocol version " +
+                                               std::to_string(hello.protocol_version()));
+        env.mutable_hello_reject()->set_supported_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+        send(c, env);
+        closeConnection(c, "protocol version mismatch");
+        return;
+    }
+    c.helloDone = true;
+    c.peer = hello.peer_name().substr(0, 64) + "@" + c.peer;
+    if (!config_.authRequired) {
+        c.authenticated = true;
+        c.operatorName = hello.peer_name().empty() ? "operator" : hello.peer_name().substr(0, 64);
+        sendControlStates();
+    }
+}
+
+void ConsoleServer::handleAuth(Connection& c, const proto::Auth& auth)
+{
+    proto::Envelope reply;
+    proto::AuthResult* result = reply.mutable_auth_result();
+    if (c.authenticated) {
+        result->set_ok(true);
+        result->set_operator_name(c.operatorName);
+        send(c, reply);
+        return;
+    }
+    const auto op = std::find_if(config_.operators.begin(), config_.operators.end(),
+                                 [&](const OperatorKey& k) { return k.name == auth.operator_name(); });
+    // Same answer for unknown operator and wrong key: do not reveal which names exist.
+    const bool ok = op != config_.operators.end() &&
+                    net::verifyHmacResponse(op->key, c.nonce, auth.hmac_sha256());
+    if (!ok) {
+        ++stats_.messagesRejected;
+        result->set_ok(false);
+        result->set_reason("authentication failed");
+        send(c, reply);
+        closeConnection(c, "authentication failed for operator '" + auth.operator_name().substr(0, 64) + "'");
+        return;
+    }
+    c.authenticated = true;
+    c.operatorName = auth.operator_name();
+    result->set_ok(true);
+    result->set_operator_name(c.operatorName);
+    send(c, reply);
+    spdlog::info("server: operator '{}' authenticated from {}", c.operatorName, c.peer);
+    sendControlStates();
+}
+
+void ConsoleServer::handleControl(Connection& c, const proto::ControlRequest& request)
+{
+    if (request.take()) {
+        if (controller_ == nullptr || controller_ == &c || request.force()) {
+            if (controller_ != nullptr && controller_ != &c) {
+                spdlog::warn("server: '{}' took control from '{}'", c.operatorName, controller_->operatorName);
+            }
+            setController(&c);
+        }
+    } else if (controller_ == &c) {
+        setController(nullptr);
+    }
+    sendControlStates();
+}
+
+void ConsoleServer::handleDrive(Connection& c, const proto::Drive& drive)
+{
+    if (controller_ != &c) {
+        reject(c, "drive refused: this console does not hold control");
+        return;
+    }
+    if (drive.sequence() <= c.driveSequence) {
+        reject(c, "drive refused: sequence " + std::to_string(drive.sequence()) + " not after " +
+                      std::to_string(c.driveSequence));
+        return;
+    }
+    c.driveSequence = drive.sequence();
+    handler_.onDrive(drive);
+}
+
+void ConsoleServer::setController(Connection* c)
+{
+    if (controller_ == c) {
+        return;
+    }
+    controller_ = c;
+    if (c != nullptr) {
+        c->driveSequence = 0;
+    }
+    handler_.onControllerChanged(c != nullptr, c != nullptr ? c->operatorName : std::string());
+}
+
+void ConsoleServer::sendControlStates()
+{
+    std::uint32_t total = 0;
+    for (const auto& [socket, c] : connections_) {
+        total += c->closing ? 0 : 1;
+    }
+    for (auto& [socket, c] : connections_) {
+        if (!c->authenticated || c->closing) {
+            continue;
+        }
+        proto::Envelope env;
+        proto::ControlState* state = env.mutable_control_state();
+        state->set_you_control(controller_ == c.get());
+        state->set_controller(controller_ != nullptr ? controller_->operatorName : "");
+        state->set_watchers(total);
+        send(*c, env);
+    }
+}
+
+void ConsoleServer::send(Connection& c, proto::Envelope& envelope)
+{
+    if (c.closing) {
+        return;
+    }
+    envelope.set_sequence(++c.txSequence);
+    std::string out;
+    if (Status s = net::appendEnvelope(out, envelope, net::kAgentToConsoleMaxPayload); !s) {
+        spdlog::error("server: cannot send to {}: {}", c.peer, s.message());
+        return;
+    }
+    if (c.socket->bytesToWrite() > 4 * config_.sendBufferCapBytes) {
+        closeConnection(c, "console does not read (send buffer full)");
+        return;
+    }
+    c.socket->write(out.data(), static_cast<qint64>(out.size()));
+}
+
+void ConsoleServer::broadcastBundle(proto::FrameBundle bundle)
+{
+    const std::uint64_t captureUs = bundle.capture_time_us();
+    proto::Envelope env;
+    for (auto& [socket, c] : connections_) {
+        if (!c->authenticated || c->closing) {
+            continue;
+        }
+        if (socket->bytesToWrite() > config_.sendBufferCapBytes) {
+            ++c->framesSkipped;
+            ++stats_.bundlesSkipped;
+            continue;
+        }
+        bundle.set_frames_skipped(c->framesSkipped);
+        bundle.set_sent_time_us(static_cast<std::uint64_t>(systemUs()));
+        env.mutable_frame_bundle()->Swap(&bundle);
+        send(*c, env);
+        env.mutable_frame_bundle()->Swap(&bundle);
+        c->framesSkipped = 0;
+        ++stats_.bundlesSent;
+        socket->flush();
+        if (sendLatencyMs_.size() < 1000) {
+            sendLatencyMs_.push_back(static_cast<double>(systemUs() - static_cast<std::int64_t>(captureUs)) / 1000.0);
+        }
+    }
+}
+
+double ConsoleServer::takeSendLatencyMedianMs()
+{
+    if (sendLatencyMs_.empty()) {
+        return 0.0;
+    }
+    auto mid = sendLatencyMs_.begin() + static_cast<std::ptrdiff_t>(sendLatencyMs_.size() / 2);
+    std::nth_element(sendLatencyMs_.begin(), mid, sendLatencyMs_.end());
+    const double median = *mid;
+    sendLatencyMs_.clear();
+    return median;
+}
+
+void ConsoleServer::broadcastStatus(const proto::Status& status)
+{
+    for (auto& [socket, c] : connections_) {
+        if (c->authenticated && !c->closing) {
+            proto::Envelope env;
+            *env.mutable_status() = status;
+            env.mutable_status()->set_messages_rejected(stats_.messagesRejected);
+            send(*c, env);
+        }
+    }
+}
+
+void ConsoleServer::broadcastTelemetry(const proto::RoverTelemetry& telemetry)
+{
+    for (auto& [socket, c] : connections_) {
+        if (c->authenticated && !c->closing) {
+            proto::Envelope env;
+            *env.mutable_telemetry() = telemetry;
+            send(*c, env);
+        }
+    }
+}
+
+void ConsoleServer::broadcastConfigState(const proto::ConfigState& state)
+{
+    for (auto& [socket, c] : connections_) {
+        if (c->authenticated && !c->closing) {
+            proto::Envelope env;
+            *env.mutable_config_state() = state;
+            send(*c, env);
+        }
+    }
+}
+
+void ConsoleServer::broadcastRecordState(const proto::RecordState& state)
+{
+    for (auto& [socket, c] : connections_) {
+        if (c->authenticated && !c->closing) {
+            proto::Envelope env;
+            *env.mutable_record_state() = state;
+            send(*c, env);
+        }
+    }
+}
+
+void ConsoleServer::closeConnection(Connection& c, const std::string& why)
+{
+    if (c.closing) {
+        return;
+    }
+    spdlog::info("server: closing {}: {}", c.peer, why);
+    c.closing = true;
+    QTcpSocket* socket = c.socket;
+    socket->disconnect(this);
+    if (controller_ == &c) {
+        setController(nullptr);
+    }
+    // Let queued replies (HelloReject, AuthResult, Reject) go out, then drop the socket.
+    socket->flush();
+    socket->disconnectFromHost();
+    QMetaObject::invokeMethod(this, [this, socket] { onDisconnected(socket); }, Qt::QueuedConnection);
+}
+
+void ConsoleServer::onDisconnected(QTcpSocket* socket)
+{
+    auto it = connections_.find(socket);
+    if (it == connections_.end()) {
+        return;
+    }
+    const bool wasController = controller_ == it->second.get();
+    if (!it->second->closing) {
+        spdlog::info("server: console {} disconnected", it->second->peer);
+    }
+    socket->disconnect(this);
+    connections_.erase(it);
+    socket->deleteLater();
+    if (wasController) {
+        controller_ = nullptr;
+        handler_.onControllerChanged(false, {});
+    }
+    sendControlStates();
+}
+
+}  // namespace activelight::agent

@@ -1,0 +1,105 @@
+// Tests of configuration parsing and validation.
+#include "activelight/agent/config.h"
+
+#include <gtest/gtest.h>
+
+namespace activelight::agent {
+namespace {
+
+const char* kValid = R"(
+rover_name: merlin-2
+camera:
+  source: http://192.168.0.90/axis-cgi/mjpg/video.cgi
+  resolution: 640x480
+  fps: 30
+server:
+  listen: 0.0.0.0:7401
+  auth: hmac
+  operators:
+    - {name: alice, key: 00112233445566778899aabbccddeeff}
+merlin:
+  device: /dev/ttyS0
+  baud: 57600
+safety:
+  deadman_ms: 250
+)";
+
+TEST(AgentConfig, ParsesAValidFile)
+{
+    auto config = parseConfig(kValid, "test.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_EQ(config->roverName, "merlin-2");
+    EXPECT_EQ(config->camera.width, 640);
+    EXPECT_EQ(config->camera.height, 480);
+    EXPECT_DOUBLE_EQ(config->camera.fps, 30.0);
+    EXPECT_EQ(config->server.listenHost, "0.0.0.0");
+    EXPECT_EQ(config->server.listenPort, 7401);
+    ASSERT_EQ(config->server.operators.size(), 1U);
+    EXPECT_EQ(config->server.operators[0].key.size(), 16U);
+    EXPECT_EQ(config->merlin.baud, 57600);
+    EXPECT_EQ(config->safety.deadmanMs, 250);
+}
+
+TEST(AgentConfig, ParsesJson)
+{
+    auto config = parseConfig(R"({"server": {"auth": "none", "listen": "127.0.0.1:0"},
+                                  "detector": {"name": "camshift"}})", "x.json");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_FALSE(config->server.authRequired);
+    EXPECT_EQ(config->server.listenPort, 0);
+    EXPECT_EQ(config->detector.name, "camshift");
+}
+
+void expectError(const std::string& text, const std::string& fragment)
+{
+    auto config = parseConfig(text, "bad.yaml");
+    ASSERT_FALSE(config) << "accepted: " << text;
+    EXPECT_NE(config.error().find(fragment), std::string::npos) << config.error();
+    EXPECT_NE(config.error().find("bad.yaml"), std::string::npos) << config.error();
+}
+
+TEST(AgentConfig, OutOfRangeNamesKeyAndRange)
+{
+    expectError("server: {auth: none}\nsafety: {deadman_ms: 5}", "safety.deadman_ms must be an integer in [50, 2000]");
+    expectError("server: {auth: none}\nmerlin: {baud: fast}", "merlin.baud must be a number");
+    expectError("server: {auth: none}\ncamera: {fps: 0}", "camera.fps");
+    expectError("server: {auth: none}\ncamera: {resolution: big}", "camera.resolution");
+}
+
+TEST(AgentConfig, UnknownKeysAreErrors)
+{
+    expectError("server: {auth: none}\nsafety: {deadman: 300}", "unknown key 'safety.deadman'");
+    expectError("server: {auth: none}\ncamra: {}", "unknown key 'camra'");
+}
+
+TEST(AgentConfig, NoAuthOnlyOnLoopback)
+{
+    expectError("server: {auth: none, listen: '0.0.0.0:7400'}", "only allowed");
+    EXPECT_TRUE(parseConfig("server: {auth: none, listen: 'localhost:7400'}", "ok.yaml"));
+}
+
+TEST(AgentConfig, HmacNeedsOperatorsWithLongKeys)
+{
+    expectError("server: {auth: hmac}", "server.operators");
+    expectError("server: {operators: [{name: bob, key: abcd}]}", "server.operators[0].key");
+}
+
+TEST(AgentConfig, ListenParsing)
+{
+    std::string host;
+    std::uint16_t port = 0;
+    EXPECT_TRUE(parseListen("[::1]:7400", host, port));
+    EXPECT_EQ(host, "::1");
+    EXPECT_EQ(port, 7400);
+    EXPECT_FALSE(parseListen("nohost", host, port));
+    EXPECT_FALSE(parseListen("h:70000", host, port));
+    EXPECT_FALSE(parseListen("h:12a", host, port));
+}
+
+TEST(AgentConfig, NotYaml)
+{
+    expectError("camera: [unclosed", "not valid YAML");
+}
+
+}  // namespace
+}  // namespace activelight::agent

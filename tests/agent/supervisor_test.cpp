@@ -1,0 +1,225 @@
+// Tests of the safety supervisor's rules on a fake clock.
+#include "activelight/agent/supervisor.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace activelight::agent {
+namespace {
+
+class FakeClock final : public Clock {
+public:
+    std::int64_t nowUs() const override { return now_; }
+    void advanceMs(int ms) { now_ += static_cast<std::int64_t>(ms) * 1000; }
+
+private:
+    std::int64_t now_ = 1'000'000;
+};
+
+bool has(const DriveOutput& out, StopReason reason)
+{
+    return std::find(out.reasons.begin(), out.reasons.end(), reason) != out.reasons.end();
+}
+
+// A supervisor with every condition healthy and a controlling console.
+class SupervisorFixture : public ::testing::Test {
+protected:
+    SupervisorFixture() : sup_(SupervisorParams{}, clock_)
+    {
+        sup_.setController(true);
+        sup_.setLinkUp(true);
+        freshFrame();
+    }
+    void freshFrame()
+    {
+        sup_.onFrame(clock_.nowUs());
+        sup_.onDetection(true, false);
+    }
+    DriveOutput driveForward(double speed = 1.0)
+    {
+        sup_.onDrive(speed, 0.1, true);
+        return sup_.evaluate();
+    }
+
+    FakeClock clock_;
+    Supervisor sup_;
+};
+
+TEST_F(SupervisorFixture, DrivesWhenEverythingHolds)
+{
+    const auto out = driveForward(1.0);
+    EXPECT_DOUBLE_EQ(out.speedMps, 1.0);
+    EXPECT_DOUBLE_EQ(out.steeringRad, 0.1);
+    EXPECT_TRUE(out.reasons.empty());
+}
+
+TEST_F(SupervisorFixture, LimitsSpeedAndSteering)
+{
+    sup_.onDrive(100.0, -3.0, true);
+    auto out = sup_.evaluate();
+    EXPECT_DOUBLE_EQ(out.speedMps, SupervisorParams{}.maxSpeedMps);
+    EXPECT_DOUBLE_EQ(out.steeringRad, -SupervisorParams{}.maxSteeringRad);
+    sup_.onDrive(-100.0, 0.0, true);
+    out = sup_.evaluate();
+    EXPECT_DOUBLE_EQ(out.speedMps, -SupervisorParams{}.maxReverseMps);
+}
+
+TEST_F(SupervisorFixture, DeadmanZeroesAfterTimeout)
+{
+    driveForward();
+    clock_.advanceMs(290);
+    freshFrame();
+    EXPECT_FALSE(sup_.evaluate().isZero());
+    clock_.advanceMs(20);
+    freshFrame();
+    const auto out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::Deadman));
+}
+
+TEST_F(SupervisorFixture, DeadmanReleasedIsZero)
+{
+    sup_.onDrive(1.0, 0.0, false);
+    const auto out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::Deadman));
+}
+
+TEST_F(SupervisorFixture, CameraLossZeroes)
+{
+    driveForward();
+    for (int i = 0; i < 6; ++i) {
+        clock_.advanceMs(100);
+        sup_.onDrive(1.0, 0.0, true);
+    }
+    const auto out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::CameraLost));
+}
+
+TEST_F(SupervisorFixture, LinkDownZeroes)
+{
+    driveForward();
+    sup_.setLinkUp(false);
+    const auto out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::LinkDown));
+}
+
+TEST_F(SupervisorFixture, ObstacleStopsForwardButAllowsReversing)
+{
+    driveForward();
+    sup_.onDetection(true, true);
+    auto out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::Obstacle));
+    sup_.onDrive(-0.5, 0.0, true);
+    out = sup_.evaluate();
+    EXPECT_DOUBLE_EQ(out.speedMps, -0.5);
+}
+
+TEST_F(SupervisorFixture, StaysStoppedUntilReArmedAfterObstacleClears)
+{
+    driveForward();
+    sup_.onDetection(true, true);
+    EXPECT_TRUE(sup_.evaluate().isZero());
+    // The detection clears but the operator still holds forward: stay stopped.
+    sup_.onDetection(true, false);
+    auto out = driveForward();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::AwaitingCommand));
+    // A neutral command re-arms; the next forward command drives.
+    sup_.onDrive(0.0, 0.0, true);
+    EXPECT_TRUE(sup_.evaluate().isZero());
+    out = driveForward();
+    EXPECT_DOUBLE_EQ(out.speedMps, 1.0);
+}
+
+TEST_F(SupervisorFixture, EstopLatchesUntilReset)
+{
+    driveForward();
+    sup_.onStop(true);
+    auto out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(out.estopLatched);
+    sup_.onDrive(0.0, 0.0, true);
+    out = driveForward();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::Estop));
+    sup_.resetEstop();
+    EXPECT_TRUE(driveForward().isZero());  // reset alone does not start the rover
+    sup_.onDrive(0.0, 0.0, true);
+    EXPECT_DOUBLE_EQ(driveForward().speedMps, 1.0);
+}
+
+TEST_F(SupervisorFixture, OperatorStopNeedsAFreshCommand)
+{
+    driveForward();
+    sup_.onStop(false);
+    auto out = driveForward();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::OperatorStop));
+    sup_.onDrive(0.0, 0.0, false);
+    EXPECT_DOUBLE_EQ(driveForward().speedMps, 1.0);
+}
+
+TEST_F(SupervisorFixture, ControllerLossZeroesAndForgetsTheCommand)
+{
+    driveForward();
+    sup_.setController(false);
+    auto out = sup_.evaluate();
+    EXPECT_TRUE(has(out, StopReason::NoController));
+    sup_.setController(true);
+    out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+}
+
+TEST_F(SupervisorFixture, DetectorNotReadyBlocksForwardOnly)
+{
+    sup_.onDetection(false, false);
+    auto out = driveForward();
+    EXPECT_TRUE(has(out, StopReason::DetectorNotReady));
+    sup_.onDrive(-0.3, 0.0, true);
+    out = sup_.evaluate();
+    EXPECT_DOUBLE_EQ(out.speedMps, -0.3);
+}
+
+TEST_F(SupervisorFixture, UltrasonicGuardsTheirDirection)
+{
+    sup_.onUltrasonic({-1.0, -1.0, 0.1, -1.0});
+    sup_.onDrive(-0.5, 0.0, true);
+    auto out = sup_.evaluate();
+    EXPECT_TRUE(has(out, StopReason::Obstacle));
+    sup_.onDrive(0.5, 0.0, true);  // opposite direction re-arms and is clear
+    out = sup_.evaluate();
+    EXPECT_DOUBLE_EQ(out.speedMps, 0.5);
+}
+
+TEST_F(SupervisorFixture, ShutdownIsFinal)
+{
+    driveForward();
+    sup_.shutdown();
+    sup_.onDrive(0.0, 0.0, true);
+    const auto out = driveForward();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::Shutdown));
+}
+
+TEST_F(SupervisorFixture, NonFiniteCommandIsNeutral)
+{
+    sup_.onDrive(std::nan(""), 0.0, true);
+    EXPECT_TRUE(sup_.evaluate().isZero());
+}
+
+TEST(SupervisorParams, ValidateNamesTheKey)
+{
+    SupervisorParams p;
+    p.deadmanMs = 10;
+    EXPECT_NE(p.validate().message().find("safety.deadman_ms"), std::string::npos);
+    EXPECT_TRUE(SupervisorParams{}.validate().isOk());
+}
+
+}  // namespace
+}  // namespace activelight::agent
