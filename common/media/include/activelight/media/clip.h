@@ -7,6 +7,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -37,6 +38,15 @@ struct LabelRow {
     std::optional<double> distanceM; // set iff obstacle
 };
 
+// Checks every field's range; the error names the meta.json key and range.
+Status validateMeta(const ClipMeta& meta);
+
+// Bounds on what the readers accept (bytes).
+inline constexpr std::size_t kMaxMetaJsonBytes = 1024 * 1024;
+inline constexpr std::size_t kMaxLabelsCsvBytes = 256 * 1024 * 1024;
+inline constexpr std::size_t kMaxLabelsLineBytes = 256;
+
+// Errors name the file, and the key (meta.json) or line (labels.csv).
 Expected<ClipMeta> readMeta(const std::string& metaJsonPath);
 Status writeMeta(const ClipMeta& meta, const std::string& metaJsonPath);
 Expected<std::vector<LabelRow>> readLabels(const std::string& labelsCsvPath);
@@ -101,5 +111,12 @@ protected:
 // JPEG helpers (libjpeg through OpenCV's imgcodecs).
 Expected<std::string> encodeJpeg(const cv::Mat& image, int quality);
 Expected<cv::Mat> decodeJpeg(std::string_view jpeg);
+
+// Image size from a JPEG's SOF header, without decoding; error when the data
+// does not start like a JPEG or has no frame header.
+Expected<cv::Size> jpegSize(std::string_view jpeg);
+// True when the data starts with SOI and ends with EOI (a few padding bytes
+// after EOI allowed): a cut-off JPEG fails this.
+bool jpegComplete(std::string_view jpeg);
 
 }  // namespace activelight::media
