@@ -10,6 +10,7 @@
 #include "activelight/base/status.h"
 
 #include <opencv2/core/matx.hpp>
+#include <opencv2/core/types.hpp>
 
 #include <string>
 #include <vector>
