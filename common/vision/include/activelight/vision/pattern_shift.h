@@ -1,0 +1,75 @@
+// MeanShift estimation of the whole laser pattern's shift against its
+// flat-ground reference: the rig vibrates, so every detector first cancels
+// the common shift before it compares a frame with the reference.
+#pragma once
+
+#include "activelight/base/status.h"
+
+#include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
+
+#include <vector>
+
+namespace activelight::vision {
+
+struct PatternShiftParams {
+    int maxShiftPx = 16;       // largest shift searched for, pixels
+    int maxIterations = 12;    // per MeanShift stage
+    // Robust stage: every spot votes for the displacement to its nearest
+    // reference spot and MeanShift finds the mode of the votes, so spots moved
+    // by an obstacle do not drag the estimate (the centroid stage alone would).
+    bool robust = true;
+    float bandwidthPx = 1.5F;  // MeanShift kernel radius in displacement space
+};
+
+struct PatternShift {
+    cv::Point2f shift{0.0F, 0.0F};  // pattern position minus reference, pixels (+x right, +y down)
+    int iterations = 0;             // MeanShift iterations used, both stages
+    int votes = 0;                  // spots supporting the mode (robust stage), else 0
+    bool valid = false;             // false without a reference or without laser pixels
+};
+
+class PatternShiftEstimator {
+public:
+    explicit PatternShiftEstimator(PatternShiftParams params = {});
+
+    // referenceMask: 8UC1 laser mask of the flat-ground pattern (frame size);
+    // window: the region holding the pattern (clipped to the frame).
+    Status setReference(const cv::Mat& referenceMask, cv::Rect window);
+    bool hasReference() const { return !window_.empty(); }
+    void setParams(const PatternShiftParams& params) { params_ = params; }
+    const PatternShiftParams& params() const { return params_; }
+
+    // Shift of the pattern in `mask` (8UC1, frame size) against the reference.
+    PatternShift estimate(const cv::Mat& mask);
+
+    // Reference spot centres (pixels), as found in the reference mask.
+    const std::vector<cv::Point2f>& referenceSpots() const { return spots_; }
+
+private:
+    bool windowCentroid(const cv::Mat& mask, cv::Point offset, cv::Point2f& centroid) const;
+    cv::Point2f robustMode(const cv::Mat& mask, cv::Point2f start, PatternShift& out);
+
+    PatternShiftParams params_;
+    cv::Rect window_;
+    cv::Size frameSize_;
+    cv::Point2f referenceCentroid_{0.0F, 0.0F};
+    std::vector<cv::Point2f> spots_;
+    // Grid of reference spot indices (cells of cellSize_ px) for nearest-spot queries.
+    std::vector<std::vector<int>> grid_;
+    int gridCols_ = 0;
+    int gridRows_ = 0;
+    float cellSize_ = 1.0F;
+    // Scratch reused between frames.
+    cv::Mat labels_;
+    cv::Mat stats_;
+    cv::Mat centroids_;
+    std::vector<cv::Point2f> votes_;
+};
+
+// Centres of the connected laser spots of an 8UC1 mask inside roi, pixels;
+// spots smaller than minArea pixels are ignored. Scratch mats are reused.
+std::vector<cv::Point2f> spotCentres(const cv::Mat& mask, cv::Rect roi, int minArea,
+                                     cv::Mat& labels, cv::Mat& stats, cv::Mat& centroids);
+
+}  // namespace activelight::vision

@@ -1,0 +1,206 @@
+// The shared segmentation/reference/vibration stage of the thesis' detectors.
+#include "detector_support.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace activelight::vision::detail {
+
+Status checkFrames(std::span<const cv::Mat> frames, size_t minFrames, const std::string& who)
+{
+    if (frames.size() < minFrames) {
+        return Status::error(who + ": calibration needs at least " + std::to_string(minFrames) +
+                             " reference frame(s), got " + std::to_string(frames.size()));
+    }
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const auto& f = frames[i];
+        if (f.empty() || f.type() != CV_8UC3) {
+            return Status::error(who + ": reference frame " + std::to_string(i) +
+                                 " is not a BGR 8UC3 image");
+        }
+        if (f.size() != frames[0].size()) {
+            return Status::error(who + ": reference frame " + std::to_string(i) +
+                                 " differs in size from frame 0");
+        }
+    }
+    return Status::ok();
+}
+
+cv::Rect grow(cv::Rect r, double f, cv::Size size)
+{
+    const int dx = static_cast<int>(std::lround(r.width * f));
+    const int dy = static_cast<int>(std::lround(r.height * f));
+    return cv::Rect(r.x - dx, r.y - dy, r.width + 2 * dx, r.height + 2 * dy) &
+           cv::Rect(0, 0, size.width, size.height);
+}
+
+std::string sideOf(float x, cv::Rect pattern)
+{
+    if (pattern.width <= 0) {
+        return {};
+    }
+    const float t = (x - static_cast<float>(pattern.x)) / static_cast<float>(pattern.width);
+    if (t < 1.0F / 3.0F) {
+        return "left";
+    }
+    return t > 2.0F / 3.0F ? "right" : "center";
+}
+
+Stats statsOf(std::span<const double> values)
+{
+    Stats s;
+    if (values.empty()) {
+        return s;
+    }
+    for (double v : values) {
+        s.mean += v;
+    }
+    s.mean /= static_cast<double>(values.size());
+    if (values.size() > 1) {
+        double sq = 0.0;
+        for (double v : values) {
+            sq += (v - s.mean) * (v - s.mean);
+        }
+        s.stddev = std::sqrt(sq / static_cast<double>(values.size() - 1));
+    }
+    return s;
+}
+
+Disparity disparityIn(const cv::Mat& mask, const cv::Mat& reference, cv::Point2f shift,
+                      cv::Rect region)
+{
+    Disparity d;
+    const cv::Point s(cvRound(shift.x), cvRound(shift.y));
+    const cv::Rect frameArea(0, 0, mask.cols, mask.rows);
+    // The frame region and its reference counterpart, both inside the image.
+    const cv::Rect r = region & frameArea & (frameArea + s);
+    if (r.empty()) {
+        return d;
+    }
+    const cv::Mat now = mask(r);
+    const cv::Mat ref = reference(r - s);
+    cv::Mat diff;
+    const auto centre = [&](const cv::Mat& m, double& mass, cv::Point2f& c) {
+        const cv::Moments mo = cv::moments(m, true);
+        mass = mo.m00;
+        if (mo.m00 > 0.0) {
+            c = {static_cast<float>(mo.m10 / mo.m00) + static_cast<float>(r.x),
+                 static_cast<float>(mo.m01 / mo.m00) + static_cast<float>(r.y)};
+        }
+    };
+    cv::bitwise_and(now, ~ref, diff);
+    centre(diff, d.extra, d.extraCentre);
+    cv::bitwise_and(ref, ~now, diff);
+    centre(diff, d.missing, d.missingCentre);
+    double refMass = 0.0;
+    centre(ref, refMass, d.referenceCentre);
+    return d;
+}
+
+ObstacleKind kindOf(const Disparity& d, bool positiveUp)
+{
+    if (d.extra <= 0.2 * d.missing) {
+        return ObstacleKind::Negative;
+    }
+    const cv::Point2f from = d.missing > 0.2 * d.extra ? d.missingCentre : d.referenceCentre;
+    const float dy = d.extraCentre.y - from.y;
+    const float towardPositive = positiveUp ? -dy : dy;
+    return towardPositive >= 0.0F ? ObstacleKind::Positive : ObstacleKind::Negative;
+}
+
+Status PatternStage::configure(const SegmentationParams& seg, const CommonParams& common)
+{
+    auto created = createSegmenter(seg);
+    if (!created) {
+        return created.status();
+    }
+    segmenter_ = std::move(*created);
+    seg_ = seg;
+    common_ = common;
+    calibrated_ = false;
+    return Status::ok();
+}
+
+void PatternStage::updateShiftParams()
+{
+    PatternShiftParams p;
+    p.maxShiftPx = std::max(2, static_cast<int>(std::lround(
+                                   common_.maxShift * std::max(box_.width, box_.height))));
+    p.robust = common_.robustShift;
+    // The vote kernel must stay well inside the gap between spots.
+    p.bandwidthPx = std::clamp(0.25F * spacing_, 0.75F, 3.0F);
+    shifter_.setParams(p);
+}
+
+Status PatternStage::calibrate(std::span<const cv::Mat> frames)
+{
+    calibrated_ = false;
+    if (auto s = segmenter_->learn(frames); !s) {
+        return s;
+    }
+    frameSize_ = frames[0].size();
+    mask_ = cv::Mat::zeros(frameSize_, CV_8UC1);
+    cv::Mat votes = cv::Mat::zeros(frameSize_, CV_8UC1);
+    const cv::Rect all(0, 0, frameSize_.width, frameSize_.height);
+    for (const auto& f : frames) {
+        segmenter_->segment(f, all, mask_);
+        cv::add(votes, mask_ / 255, votes);
+    }
+    cv::compare(votes, static_cast<double>(frames.size()) / 2.0, reference_, cv::CMP_GT);
+    cv::Mat labels;
+    cv::Mat stats;
+    cv::Mat centroids;
+    auto spots = spotCentres(reference_, all, 2, labels, stats, centroids);
+    if (spots.size() < 4) {
+        return Status::error("found " + std::to_string(spots.size()) +
+                             " laser spot(s) in the reference frames (need at least 4): check "
+                             "the segmentation method and its parameters");
+    }
+    std::vector<float> nearest;
+    for (const auto& a : spots) {
+        float best = 1e9F;
+        for (const auto& b : spots) {
+            const float d = static_cast<float>(cv::norm(a - b));
+            if (d > 0.0F) {
+                best = std::min(best, d);
+            }
+        }
+        nearest.push_back(best);
+    }
+    std::nth_element(nearest.begin(), nearest.begin() + static_cast<long>(nearest.size() / 2),
+                     nearest.end());
+    spacing_ = nearest[nearest.size() / 2];
+    const cv::Rect centres = cv::boundingRect(spots);
+    const int pad = std::max(2, static_cast<int>(std::lround(spacing_ / 2.0F)));
+    box_ = cv::Rect(centres.x - pad, centres.y - pad, centres.width + 2 * pad,
+                    centres.height + 2 * pad) & all;
+    roi_ = grow(box_, common_.roiMargin, frameSize_);
+    updateShiftParams();
+    if (auto s = shifter_.setReference(reference_, box_); !s) {
+        return s;
+    }
+    calibrated_ = true;
+    return Status::ok();
+}
+
+void PatternStage::segment(const cv::Mat& frame)
+{
+    if (mask_.size() != frame.size()) {
+        mask_ = cv::Mat::zeros(frame.size(), CV_8UC1);
+    }
+    const cv::Rect r = calibrated_ ? roi_ : cv::Rect(0, 0, frame.cols, frame.rows);
+    segmenter_->segment(frame, r, mask_);
+}
+
+cv::Point2f PatternStage::shift()
+{
+    if (!common_.meanshift || !calibrated_) {
+        return {0.0F, 0.0F};
+    }
+    const PatternShift s = shifter_.estimate(mask_);
+    return s.valid ? s.shift : cv::Point2f{0.0F, 0.0F};
+}
+
+}  // namespace activelight::vision::detail

@@ -1,0 +1,326 @@
+// The five laser segmentation methods, their parameter table and factory.
+#include "activelight/vision/segmentation.h"
+
+#include "segmentation_params.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+
+namespace activelight::vision {
+
+namespace {
+
+const detail::ParamTable<SegmentationParams>& segmentationTable()
+{
+    static const detail::ParamTable<SegmentationParams> table = [] {
+        detail::ParamTable<SegmentationParams> t;
+        detail::addSegmentationParams(t, [](SegmentationParams& p) -> SegmentationParams& {
+            return p;
+        });
+        return t;
+    }();
+    return table;
+}
+
+cv::Rect clipped(cv::Rect roi, const cv::Size& size)
+{
+    return roi & cv::Rect(0, 0, size.width, size.height);
+}
+
+void ensureMask(cv::Mat& mask, const cv::Size& size)
+{
+    if (mask.size() != size || mask.type() != CV_8UC1) {
+        mask.create(size, CV_8UC1);
+        mask.setTo(0);
+    }
+}
+
+// Shared by the colour methods: saturated cores (bright in every channel) that
+// lie within `reach` px of a laser-coloured pixel are laser too.
+class WhiteCores {
+public:
+    void apply(const SegmentationParams& p, const cv::Mat& bgr, cv::Mat& mask)
+    {
+        if (!p.whiteCores) {
+            return;
+        }
+        const double w = p.whiteMin;
+        cv::inRange(bgr, cv::Scalar(w, w, w), cv::Scalar(255, 255, 255), white_);
+        if (cv::countNonZero(white_) == 0) {
+            return;
+        }
+        const int k = 2 * p.whiteReach + 1;
+        cv::dilate(mask, near_, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+        cv::bitwise_and(white_, near_, white_);
+        cv::bitwise_or(mask, white_, mask);
+    }
+
+private:
+    cv::Mat white_;
+    cv::Mat near_;
+};
+
+// Hue range with wrap-around through 0 (red sits on both ends of 0..179).
+void hueRange(const SegmentationParams& p, const cv::Mat& hsv, cv::Mat& out, cv::Mat& scratch)
+{
+    const double s = p.satMin;
+    const double v = p.valMin;
+    if (p.hueLow <= p.hueHigh) {
+        cv::inRange(hsv, cv::Scalar(p.hueLow, s, v), cv::Scalar(p.hueHigh, 255, 255), out);
+        return;
+    }
+    cv::inRange(hsv, cv::Scalar(p.hueLow, s, v), cv::Scalar(179, 255, 255), out);
+    cv::inRange(hsv, cv::Scalar(0, s, v), cv::Scalar(p.hueHigh, 255, 255), scratch);
+    cv::bitwise_or(out, scratch, out);
+}
+
+class SegmenterBase : public Segmenter {
+public:
+    explicit SegmenterBase(SegmentationParams p) : params_(std::move(p)) {}
+    std::string name() const override { return params_.method; }
+    Status learn(std::span<const cv::Mat> /*referenceFrames*/) override { return Status::ok(); }
+    const cv::Mat& lastHsv() const override { return hsv_; }
+
+    void segment(const cv::Mat& frameBgr, cv::Rect roi, cv::Mat& mask) override
+    {
+        ensureMask(mask, frameBgr.size());
+        const cv::Rect r = clipped(roi, frameBgr.size());
+        if (r.empty() || frameBgr.type() != CV_8UC3) {
+            return;
+        }
+        cv::Mat out = mask(r);
+        segmentRoi(frameBgr(r), out);
+    }
+
+protected:
+    virtual void segmentRoi(const cv::Mat& bgr, cv::Mat& out) = 0;
+
+    SegmentationParams params_;
+    cv::Mat hsv_;
+    cv::Mat scratch_;
+    WhiteCores white_;
+};
+
+class ThresholdSegmenter final : public SegmenterBase {
+public:
+    using SegmenterBase::SegmenterBase;
+
+    Status learn(std::span<const cv::Mat> frames) override
+    {
+        if (!params_.thresholdAuto || frames.empty()) {
+            return Status::ok();
+        }
+        // Otsu per frame, median over frames: robust to one odd frame.
+        std::vector<double> levels;
+        for (const auto& f : frames) {
+            if (f.type() != CV_8UC3 || f.empty()) {
+                return Status::error("threshold segmentation: reference frames must be BGR 8UC3");
+            }
+            cv::extractChannel(f, red_, 2);
+            levels.push_back(cv::threshold(red_, scratch_, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU));
+        }
+        std::nth_element(levels.begin(), levels.begin() + static_cast<long>(levels.size() / 2),
+                         levels.end());
+        learned_ = std::clamp(levels[levels.size() / 2] + params_.thresholdMargin, 0.0, 254.0);
+        return Status::ok();
+    }
+
+private:
+    void segmentRoi(const cv::Mat& bgr, cv::Mat& out) override
+    {
+        const double level = params_.thresholdAuto && learned_ >= 0.0 ? learned_
+                                                                       : params_.thresholdLevel;
+        cv::extractChannel(bgr, red_, 2);
+        cv::threshold(red_, out, level, 255, cv::THRESH_BINARY);
+    }
+
+    cv::Mat red_;
+    double learned_ = -1.0;
+};
+
+class AdaptiveSegmenter final : public SegmenterBase {
+public:
+    using SegmenterBase::SegmenterBase;
+
+private:
+    void segmentRoi(const cv::Mat& bgr, cv::Mat& out) override
+    {
+        cv::extractChannel(bgr, red_, 2);
+        cv::adaptiveThreshold(red_, out, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY,
+                              params_.adaptiveBlock, -params_.adaptiveC);
+    }
+
+    cv::Mat red_;
+};
+
+class RgbSegmenter final : public SegmenterBase {
+public:
+    using SegmenterBase::SegmenterBase;
+
+private:
+    void segmentRoi(const cv::Mat& bgr, cv::Mat& out) override
+    {
+        // Fixed point (x256) keeps the inner loop integer and vectorisable.
+        const int u = static_cast<int>(params_.rgbU * 256.0 + 0.5);
+        const int v = static_cast<int>(params_.rgbV * 256.0 + 0.5);
+        const int minRed = params_.rgbMinRed;
+        for (int y = 0; y < bgr.rows; ++y) {
+            const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
+            std::uint8_t* o = out.ptr<std::uint8_t>(y);
+            for (int x = 0; x < bgr.cols; ++x) {
+                const int b = px[3 * x];
+                const int g = px[3 * x + 1];
+                const int r = px[3 * x + 2];
+                const bool laser = r >= minRed && (r << 8) > u * b && (r << 8) > v * g;
+                o[x] = laser ? 255 : 0;
+            }
+        }
+        white_.apply(params_, bgr, out);
+    }
+};
+
+class HsvSegmenter final : public SegmenterBase {
+public:
+    using SegmenterBase::SegmenterBase;
+
+private:
+    void segmentRoi(const cv::Mat& bgr, cv::Mat& out) override
+    {
+        cv::cvtColor(bgr, hsv_, cv::COLOR_BGR2HSV);
+        hueRange(params_, hsv_, out, scratch_);
+        white_.apply(params_, bgr, out);
+    }
+};
+
+class BackProjectSegmenter final : public SegmenterBase {
+public:
+    using SegmenterBase::SegmenterBase;
+
+    Status learn(std::span<const cv::Mat> frames) override;
+
+private:
+    void segmentRoi(const cv::Mat& bgr, cv::Mat& out) override
+    {
+        cv::cvtColor(bgr, hsv_, cv::COLOR_BGR2HSV);
+        if (ratio_.empty()) {
+            hueRange(params_, hsv_, out, scratch_);  // nothing learned yet: the hsv rule
+        } else {
+            const std::array<int, 2> channels{0, 1};
+            const std::array<float, 2> hueSpan{0.0F, 180.0F};
+            const std::array<float, 2> satSpan{0.0F, 256.0F};
+            std::array<const float*, 2> ranges{hueSpan.data(), satSpan.data()};
+            cv::calcBackProject(&hsv_, 1, channels.data(), ratio_, prob_, ranges.data());
+            cv::inRange(hsv_, cv::Scalar(0, 0, params_.valMin), cv::Scalar(179, 255, 255),
+                        scratch_);
+            cv::threshold(prob_, out, params_.bpThreshold - 1, 255, cv::THRESH_BINARY);
+            cv::bitwise_and(out, scratch_, out);
+        }
+        white_.apply(params_, bgr, out);
+    }
+
+    cv::Mat ratio_;
+    cv::Mat prob_;
+};
+
+Status BackProjectSegmenter::learn(std::span<const cv::Mat> frames)
+{
+    const std::array<int, 2> channels{0, 1};
+    const std::array<int, 2> bins{params_.bpHueBins, params_.bpSatBins};
+    const std::array<float, 2> hueSpan{0.0F, 180.0F};
+    const std::array<float, 2> satSpan{0.0F, 256.0F};
+    std::array<const float*, 2> ranges{hueSpan.data(), satSpan.data()};
+    cv::Mat laserHist;
+    cv::Mat allHist;
+    cv::Mat seeds;
+    cv::Mat bright;
+    for (const auto& f : frames) {
+        if (f.type() != CV_8UC3 || f.empty()) {
+            return Status::error("backproject segmentation: reference frames must be BGR 8UC3");
+        }
+        cv::cvtColor(f, hsv_, cv::COLOR_BGR2HSV);
+        hueRange(params_, hsv_, seeds, scratch_);
+        cv::inRange(hsv_, cv::Scalar(0, 0, params_.valMin), cv::Scalar(179, 255, 255), bright);
+        cv::calcHist(&hsv_, 1, channels.data(), seeds, laserHist, 2, bins.data(), ranges.data(),
+                     true, !laserHist.empty());
+        cv::calcHist(&hsv_, 1, channels.data(), bright, allHist, 2, bins.data(), ranges.data(),
+                     true, !allHist.empty());
+    }
+    if (laserHist.empty() || cv::sum(laserHist)[0] <= 0.0) {
+        ratio_.release();
+        return Status::error(
+            "backproject segmentation: no laser-coloured pixels in the reference frames "
+            "(check segment.hsv.* ranges)");
+    }
+    // P(laser | hue, sat) = laser count / all count, scaled to 0..255.
+    ratio_.create(laserHist.size(), CV_32F);
+    for (int i = 0; i < laserHist.rows; ++i) {
+        for (int j = 0; j < laserHist.cols; ++j) {
+            const float all = allHist.at<float>(i, j);
+            ratio_.at<float>(i, j) = all > 0.0F ? 255.0F * laserHist.at<float>(i, j) / all : 0.0F;
+        }
+    }
+    return Status::ok();
+}
+
+}  // namespace
+
+std::vector<std::string> segmenterNames()
+{
+    return {"threshold", "adaptive", "rgb", "hsv", "backproject"};
+}
+
+std::vector<ParamDescriptor> describeSegmentationParams(const SegmentationParams& defaults)
+{
+    auto descriptors = segmentationTable().describe();
+    const auto values = segmentationValues(defaults);
+    for (auto& d : descriptors) {
+        d.defaultValue = values.at(d.name);
+    }
+    return descriptors;
+}
+
+ParamValues segmentationValues(const SegmentationParams& params)
+{
+    return segmentationTable().values(params);
+}
+
+std::vector<ParamError> applySegmentationValues(SegmentationParams& params,
+                                                const ParamValues& values)
+{
+    return segmentationTable().apply(params, values);
+}
+
+Expected<std::unique_ptr<Segmenter>> createSegmenter(const SegmentationParams& params)
+{
+    const std::string& m = params.method;
+    std::unique_ptr<Segmenter> s;
+    if (m == "threshold") {
+        s = std::make_unique<ThresholdSegmenter>(params);
+    } else if (m == "adaptive") {
+        s = std::make_unique<AdaptiveSegmenter>(params);
+    } else if (m == "rgb") {
+        s = std::make_unique<RgbSegmenter>(params);
+    } else if (m == "hsv") {
+        s = std::make_unique<HsvSegmenter>(params);
+    } else if (m == "backproject") {
+        s = std::make_unique<BackProjectSegmenter>(params);
+    } else {
+        return Status::error("unknown segmentation method '" + m +
+                             "' (known: threshold, adaptive, rgb, hsv, backproject)");
+    }
+    return s;
+}
+
+cv::Mat backgroundSubtracted(const cv::Mat& frameBgr, const cv::Mat& mask)
+{
+    cv::Mat out(frameBgr.size(), frameBgr.type(), cv::Scalar::all(0));
+    if (mask.size() == frameBgr.size()) {
+        frameBgr.copyTo(out, mask);
+    }
+    return out;
+}
+
+}  // namespace activelight::vision

@@ -1,0 +1,105 @@
+// Internal: the plumbing shared by the thesis' four detectors (parameters,
+// recalibration on a live change, the segmented view), so each detector's
+// .cpp holds only its method.
+#pragma once
+
+#include "activelight/vision/detector.h"
+#include "detector_support.h"
+
+#include <span>
+#include <vector>
+
+namespace activelight::vision::detail {
+
+// P must have members `segment` (SegmentationParams) and `common` (CommonParams).
+template <typename P>
+class ThesisDetector : public Detector {
+public:
+    std::vector<ParamDescriptor> describeParams() const override { return table().describe(); }
+    ParamValues params() const override { return table().values(params_); }
+
+    std::vector<ParamError> setParams(const ParamValues& values) override
+    {
+        const P previous = params_;
+        auto errors = table().apply(params_, values);
+        if (!errors.empty()) {
+            return errors;
+        }
+        if (Status s = reconfigure(); !s) {
+            // Keep a working detector: return to the previous parameters.
+            params_ = previous;
+            (void)reconfigure();
+            return {{"segment.method", s.message()}};
+        }
+        return {};
+    }
+
+    Status calibrate(std::span<const cv::Mat> frames) override
+    {
+        if (Status s = checkFrames(frames, 1, name()); !s) {
+            return s;
+        }
+        frames_.clear();
+        for (const auto& f : frames) {
+            frames_.push_back(f.clone());
+        }
+        return reconfigure();
+    }
+
+    bool calibrated() const override { return calibrated_; }
+    cv::Mat lastSegmented() const override { return stage_.mask().clone(); }
+
+protected:
+    ThesisDetector() { (void)stage_.configure(params_.segment, params_.common); }
+
+    virtual const ParamTable<P>& table() const = 0;
+    // Learns the detector's own reference once the stage is calibrated.
+    virtual Status learn(std::span<const cv::Mat> frames) = 0;
+
+    // A Detection for frames that cannot be processed.
+    Detection notReady(const cv::Mat& frame) const
+    {
+        Detection d;
+        d.ready = calibrated_ && !frame.empty() && frame.type() == CV_8UC3 &&
+                  frame.size() == stage_.frameSize();
+        return d;
+    }
+    bool usable(const cv::Mat& frame) const
+    {
+        return calibrated_ && !frame.empty() && frame.type() == CV_8UC3 &&
+               frame.size() == stage_.frameSize();
+    }
+
+    P params_;
+    PatternStage stage_;
+    Persistence persistence_;
+
+private:
+    // New parameters or new frames: rebuild the segmenter and relearn
+    // everything from the stored reference frames.
+    Status reconfigure()
+    {
+        calibrated_ = false;
+        persistence_.reset();
+        if (Status s = stage_.configure(params_.segment, params_.common); !s) {
+            return s;
+        }
+        if (frames_.empty()) {
+            return Status::ok();
+        }
+        const std::span<const cv::Mat> frames(frames_);
+        if (Status s = stage_.calibrate(frames); !s) {
+            return Status::error(name() + ": " + s.message());
+        }
+        if (Status s = learn(frames); !s) {
+            return s;
+        }
+        calibrated_ = true;
+        return Status::ok();
+    }
+
+    std::vector<cv::Mat> frames_;
+    bool calibrated_ = false;
+};
+
+}  // namespace activelight::vision::detail
