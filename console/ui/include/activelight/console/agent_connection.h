@@ -1,0 +1,148 @@
+// Client side of the agent protocol: one TCP session to activelight-agent with
+// framing, hello/auth handshake, clock-offset pings and automatic reconnect.
+#pragma once
+
+#include "activelight/console/clock_offset.h"
+
+#include <QByteArray>
+#include <QElapsedTimer>
+#include <QObject>
+#include <QString>
+#include <QTimer>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+class QTcpSocket;
+
+namespace activelight::proto {
+class Envelope;
+class Hello;
+class ControlState;
+class Status;
+class FrameBundle;
+class RoverTelemetry;
+class ConfigState;
+class ConfigResult;
+class RecordState;
+class ParamValue;
+}  // namespace activelight::proto
+
+namespace activelight::net {
+class FrameDecoder;
+}
+
+namespace activelight::console {
+
+// Where and as whom to connect.
+struct ConnectionSettings {
+    QString host = QStringLiteral("127.0.0.1");
+    quint16 port = 7450;
+    QString operatorName;
+    QByteArray key;  // operator key; empty when the agent needs none
+};
+
+enum class ConnectionState {
+    Idle,          // not asked to connect
+    Connecting,    // TCP connect in progress (first attempt)
+    Handshaking,   // TCP up, waiting for hello / auth result
+    Connected,     // session ready: messages flow
+    Reconnecting,  // connection lost; retrying with backoff
+    Failed,        // refused for good (wrong protocol version, bad key)
+};
+
+QString connectionStateName(ConnectionState state);
+
+// Owns the socket; lives on the GUI thread and never blocks (QTcpSocket is
+// fully asynchronous). Parsed messages go out as signals; frame bundles are
+// shared pointers so a decoder thread can hold them without copying the JPEGs.
+class AgentConnection final : public QObject {
+    Q_OBJECT
+public:
+    explicit AgentConnection(QObject* parent = nullptr);
+    ~AgentConnection() override;
+
+    // Starts a session and keeps it up (reconnecting) until disconnectFromAgent().
+    void connectToAgent(const ConnectionSettings& settings);
+    void disconnectFromAgent();
+
+    ConnectionState state() const { return state_; }
+    bool isReady() const { return state_ == ConnectionState::Connected; }
+    const ConnectionSettings& settings() const { return settings_; }
+    // Milliseconds since the last session was lost; -1 while connected or idle.
+    qint64 lostForMs() const;
+    int reconnectAttempt() const { return attempt_; }
+    QString lastError() const { return lastError_; }
+    QString agentName() const { return agentName_; }
+    QString roverName() const { return roverName_; }
+    const ClockOffsetEstimator& clock() const { return clock_; }
+
+    // Each returns false (and sends nothing) when the session is not ready.
+    bool sendDrive(double speedMps, double steeringRad, bool deadmanHeld);
+    bool sendStop(bool estop);
+    bool sendResetEstop();
+    bool requestControl(bool take, bool force = false);
+    bool requestConfig();
+    // Returns the request id (0 when not sent).
+    std::uint64_t sendConfig(const std::vector<proto::ParamValue>& values);
+    bool startRecording(const QString& clipName);
+    bool stopRecording();
+    std::uint64_t lastDriveSequence() const { return driveSequence_; }
+
+    // Reconnect backoff bounds, milliseconds (tests shorten them).
+    void setReconnectDelays(int firstMs, int maxMs);
+
+signals:
+    void stateChanged(activelight::console::ConnectionState state);
+    void sessionReady();
+    void sessionLost();  // emitted once when a ready session ends for any reason
+    void errorOccurred(const QString& message);
+    void controlStateReceived(const activelight::proto::ControlState& state);
+    void statusReceived(const activelight::proto::Status& status);
+    void frameBundleReceived(std::shared_ptr<const activelight::proto::FrameBundle> bundle);
+    void telemetryReceived(const activelight::proto::RoverTelemetry& telemetry);
+    void configStateReceived(const activelight::proto::ConfigState& state);
+    void configResultReceived(const activelight::proto::ConfigResult& result);
+    void recordStateReceived(const activelight::proto::RecordState& state);
+    void rejectReceived(const QString& reason);
+    void clockOffsetChanged();
+
+private:
+    void openSocket();
+    void onConnected();
+    void onReadyRead();
+    void onSocketClosed();
+    void dispatch(proto::Envelope& envelope);
+    void handleHello(const proto::Hello& hello);
+    void becomeReady();
+    void endSession(const QString& reason, bool retry);
+    void scheduleReconnect();
+    void setState(ConnectionState state);
+    bool send(proto::Envelope& envelope, bool requireReady = true);
+    void sendPing();
+
+    ConnectionSettings settings_;
+    ConnectionState state_ = ConnectionState::Idle;
+    QTcpSocket* socket_ = nullptr;  // child; recreated per attempt
+    std::unique_ptr<net::FrameDecoder> decoder_;
+    QTimer reconnectTimer_;
+    QTimer handshakeTimer_;
+    QTimer pingTimer_;
+    QElapsedTimer lostTimer_;
+    bool wanted_ = false;      // the user asked for a session
+    bool wasReady_ = false;    // the current socket reached Connected
+    bool authPending_ = false;
+    int attempt_ = 0;
+    int firstDelayMs_ = 500;
+    int maxDelayMs_ = 5000;
+    std::uint64_t sendSequence_ = 0;
+    std::uint64_t driveSequence_ = 0;
+    std::uint64_t configRequestId_ = 0;
+    QString lastError_;
+    QString agentName_;
+    QString roverName_;
+    ClockOffsetEstimator clock_;
+};
+
+}  // namespace activelight::console

@@ -1,0 +1,59 @@
+// Connect dialog (host, port, operator, key) with the recently used agents,
+// and loading of operator key files.
+#pragma once
+
+#include "activelight/base/status.h"
+#include "activelight/console/agent_connection.h"
+
+#include <QDialog>
+#include <QSettings>
+
+class QComboBox;
+class QLineEdit;
+class QSpinBox;
+
+namespace activelight::console {
+
+// One remembered agent. The key itself is never stored, only its file.
+struct RecentAgent {
+    QString host;
+    quint16 port = 0;
+    QString operatorName;
+    QString keyFile;
+    QString label() const;
+};
+
+QList<RecentAgent> loadRecentAgents(QSettings& settings);
+// Puts `agent` first, removes duplicates, keeps the 10 most recent.
+void rememberAgent(QSettings& settings, const RecentAgent& agent);
+
+// Reads an operator key: the file's bytes with trailing whitespace removed.
+// Fails (naming the file) when it is missing, empty or larger than 4 KiB.
+Expected<QByteArray> loadOperatorKey(const QString& path);
+
+class ConnectionDialog final : public QDialog {
+    Q_OBJECT
+public:
+    ConnectionDialog(QSettings* settings, const RecentAgent& initial, QWidget* parent = nullptr);
+
+    // Valid after exec() == Accepted.
+    ConnectionSettings connectionSettings() const { return result_; }
+    RecentAgent recentAgent() const;
+
+    void accept() override;
+
+private:
+    void fill(const RecentAgent& agent);
+
+    QSettings* settings_;
+    QList<RecentAgent> recent_;
+    QComboBox* recentBox_ = nullptr;
+    QLineEdit* host_ = nullptr;
+    QSpinBox* port_ = nullptr;
+    QLineEdit* operator_ = nullptr;
+    QLineEdit* keyFile_ = nullptr;
+    QLineEdit* key_ = nullptr;
+    ConnectionSettings result_;
+};
+
+}  // namespace activelight::console

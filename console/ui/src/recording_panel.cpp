@@ -1,0 +1,85 @@
+// RecordingPanel: start/stop the agent's recorder.
+#include "activelight/console/recording_panel.h"
+
+#include "activelight.pb.h"
+#include "activelight/console/agent_connection.h"
+
+#include <QFormLayout>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPushButton>
+#include <QRegularExpressionValidator>
+#include <QVBoxLayout>
+
+namespace activelight::console {
+
+RecordingPanel::RecordingPanel(AgentConnection* connection, QWidget* parent)
+    : QWidget(parent), connection_(connection)
+{
+    auto* layout = new QVBoxLayout(this);
+    auto* form = new QFormLayout;
+    name_ = new QLineEdit(this);
+    name_->setPlaceholderText(tr("empty = timestamped"));
+    // A clip is a folder on the rover: keep names to safe file-name characters.
+    name_->setValidator(new QRegularExpressionValidator(QRegularExpression(QStringLiteral("[A-Za-z0-9_.-]{0,64}")), name_));
+    form->addRow(tr("Clip name"), name_);
+    layout->addLayout(form);
+    button_ = new QPushButton(this);
+    button_->setMinimumHeight(36);
+    layout->addWidget(button_);
+    state_ = new QLabel(tr("Not recording"), this);
+    state_->setWordWrap(true);
+    layout->addWidget(state_);
+    layout->addStretch(1);
+    connect(button_, &QPushButton::clicked, this, [this] {
+        if (recording_) {
+            connection_->stopRecording();
+        } else {
+            connection_->startRecording(name_->text());
+        }
+    });
+    refreshButton();
+}
+
+void RecordingPanel::setControlling(bool controlling)
+{
+    controlling_ = controlling;
+    refreshButton();
+}
+
+void RecordingPanel::refreshButton()
+{
+    button_->setText(recording_ ? tr("■  Stop recording") : tr("●  Start recording"));
+    button_->setStyleSheet(recording_ ? QStringLiteral("background:#a02020; color:white; font-weight:bold")
+                                      : QString());
+    button_->setEnabled(controlling_);
+    button_->setToolTip(controlling_ ? QString() : tr("Take control to record"));
+}
+
+void RecordingPanel::applyRecordState(const proto::RecordState& state)
+{
+    recording_ = state.recording();
+    QString text;
+    if (state.recording()) {
+        text = tr("<b style='color:#ff5050'>● REC</b> %1 — %2 s, %3 frames")
+                   .arg(QString::fromStdString(state.clip_name()).toHtmlEscaped())
+                   .arg(state.duration_s(), 0, 'f', 1)
+                   .arg(state.frames());
+    } else if (!state.clip_name().empty()) {
+        text = tr("Last clip %1 — %2 s, %3 frames")
+                   .arg(QString::fromStdString(state.clip_name()).toHtmlEscaped())
+                   .arg(state.duration_s(), 0, 'f', 1)
+                   .arg(state.frames());
+    } else {
+        text = tr("Not recording");
+    }
+    if (!state.error().empty()) {
+        text += tr("<br><b style='color:#ff5050'>Error:</b> %1").arg(QString::fromStdString(state.error()).toHtmlEscaped());
+    }
+    state_->setText(text);
+    refreshButton();
+}
+
+QString RecordingPanel::stateText() const { return state_->text(); }
+
+}  // namespace activelight::console
