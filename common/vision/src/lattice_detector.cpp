@@ -1,47 +1,220 @@
-// The lattice detector (the product's default): per-dot correspondence against
-// a reference lattice, vibration compensation, triangulated heights and
-// Pathfinder-style hazard rules. This first version only provides the factory.
-#include "detectors.h"
-
+// The lattice detector (the product's default): every laser dot matched to its
+// reference dot, the rig's common motion removed, each dot's shift along its
+// epipolar line turned into a height (metric with a rig calibration), and
+// Pathfinder-style hazard rules applied to the height grid.
+#include "activelight/vision/lattice.h"
+#include "activelight/vision/lattice_hazard.h"
 #include "activelight/vision/rig_calibration.h"
+#include "detectors.h"
+#include "lattice_pipeline.h"
+#include "lattice_model.h"
+#include "lattice_settings.h"
 
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <optional>
 
 namespace activelight::vision {
 
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point start)
+{
+    return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
 class LatticeDetector final : public Detector {
 public:
+    LatticeDetector() : descriptors_(latticeDescriptors()), values_(defaultValues(descriptors_))
+    {
+        settings_ = parseLatticeSettings(values_);
+    }
+
     std::string name() const override { return "lattice"; }
+    bool calibrated() const override { return calibrated_; }
 
     Status calibrate(std::span<const cv::Mat> referenceFrames) override
     {
-        if (referenceFrames.empty()) {
-            return Status::error("lattice: calibrate needs at least one reference frame");
+        CalibrationInput input{referenceFrames, settings_, rig_ ? &*rig_ : nullptr};
+        auto result = calibrateLattice(input);
+        if (!result) {
+            calibrated_ = false;
+            return result.status();
         }
-        return Status::error("lattice: calibration is not implemented yet");
+        model_ = std::move(result->model);
+        calibrationShifts_ = std::move(result->shifts);
+        frameSize_ = referenceFrames.front().size();
+        updateNoise();
+        calibrated_ = true;
+        lastMotion_ = cv::Point2f(0.0F, 0.0F);
+        previousEvidence_ = false;
+        return Status::ok();
     }
 
-    bool calibrated() const override { return false; }
+    Detection detect(const cv::Mat& frameBgr) override;
 
-    Detection detect(const cv::Mat& /*frameBgr*/) override
-    {
-        Detection detection;
-        detection.ready = false;
-        return detection;
-    }
+    cv::Mat lastSegmented() const override;
 
-    cv::Mat lastSegmented() const override { return {}; }
-    std::vector<ParamDescriptor> describeParams() const override { return {}; }
-    ParamValues params() const override { return {}; }
+    std::vector<ParamDescriptor> describeParams() const override { return descriptors_; }
+    ParamValues params() const override { return values_; }
+
     std::vector<ParamError> setParams(const ParamValues& values) override
     {
-        return validateParams(describeParams(), values);
+        auto errors = validateParams(descriptors_, values);
+        if (!errors.empty()) {
+            return errors;
+        }
+        for (const auto& [key, value] : values) {
+            const auto it = std::find_if(descriptors_.begin(), descriptors_.end(),
+                                         [&](const ParamDescriptor& d) { return d.name == key; });
+            values_[key] = *validateParam(*it, value);
+        }
+        settings_ = parseLatticeSettings(values_);
+        if (calibrated_) {
+            updateNoise();
+        }
+        return {};
     }
 
-    Status setRigCalibration(const RigCalibration& /*rig*/) override { return Status::ok(); }
+    Status setRigCalibration(const RigCalibration& rig) override
+    {
+        if (rig.rows < 2 || rig.cols < 2 || rig.beamDirections.size() != static_cast<size_t>(rig.rows * rig.cols)) {
+            return Status::error("rig calibration: rows*cols must equal the number of beam_directions (" +
+                                 std::to_string(rig.beamDirections.size()) + ")");
+        }
+        if (calibrated_) {
+            LatticeModel updated = model_;
+            if (auto status = applyRigCalibration(updated, rig, frameSize_); !status) {
+                return status;
+            }
+            model_ = std::move(updated);
+            updateNoise();
+        }
+        rig_ = rig;
+        return Status::ok();
+    }
+
+private:
+    const HazardParams& hazardParams() const { return model_.metric ? settings_.metric : settings_.uncalibrated; }
+
+    void updateNoise() { assignCalibrationNoise(model_, calibrationShifts_, hazardParams()); }
+
+    cv::Point2f coarseMotion(const cv::Mat& frame) const
+    {
+        if (settings_.method == "meanshift") {
+            return meanShiftMotion(frame, model_, lastMotion_);
+        }
+        if (settings_.method == "phase") {
+            return phaseMotion(frame, model_);
+        }
+        if (settings_.method == "previous") {
+            return lastMotion_;
+        }
+        return {0.0F, 0.0F};
+    }
+
+    void fillDetection(const HazardGrid& grid, const HazardResult& result, Detection& out) const;
+
+    std::vector<ParamDescriptor> descriptors_;
+    ParamValues values_;
+    LatticeSettings settings_;
+    std::optional<RigCalibration> rig_;
+    bool calibrated_ = false;
+    cv::Size frameSize_;
+    LatticeModel model_;
+    std::vector<std::vector<float>> calibrationShifts_;  // per calibration frame, per dot (NaN = missing)
+    FrameMatch match_;
+    cv::Point2f lastMotion_{0.0F, 0.0F};
+    bool previousEvidence_ = false;
+    cv::Mat lastPatch_;  // copy of the last frame's pattern region, for lastSegmented()
+    cv::Rect lastPatchRect_;
 };
+
+Detection LatticeDetector::detect(const cv::Mat& frameBgr)
+{
+    const auto start = Clock::now();
+    Detection out;
+    if (!calibrated_ || frameBgr.type() != CV_8UC3 || frameBgr.size() != frameSize_) {
+        out.ready = false;
+        return out;
+    }
+    auto stageStart = Clock::now();
+    cv::Point2f motion = coarseMotion(frameBgr);
+    out.stages.push_back({"motion", msSince(stageStart)});
+
+    stageStart = Clock::now();
+    motion = matchWithMotion(frameBgr, model_, settings_, motion, match_);
+    lastMotion_ = motion;
+    out.stages.push_back({"match", msSince(stageStart)});
+
+    stageStart = Clock::now();
+    HazardGrid grid = heightGrid(model_, match_, motion);
+    interpolateMissing(grid, hazardParams().stepThreshold);
+    out.stages.push_back({"heights", msSince(stageStart)});
+
+    stageStart = Clock::now();
+    HazardResult result = evaluateHazards(grid, hazardParams());
+    // Weak evidence must persist one frame; strong evidence alarms at once, so
+    // reaction time is only spent where the evidence is doubtful.
+    const bool evidence = result.obstacle;
+    if (result.obstacle && !result.strong && settings_.confirmWeak && !previousEvidence_) {
+        result.obstacle = false;
+    }
+    previousEvidence_ = evidence;
+    out.pose.shift = motion;
+    fillDetection(grid, result, out);
+    out.stages.push_back({"rules", msSince(stageStart)});
+
+    lastPatchRect_ = (model_.patternBox + cv::Point(cvRound(motion.x), cvRound(motion.y))) &
+                     cv::Rect(0, 0, frameBgr.cols, frameBgr.rows);
+    frameBgr(lastPatchRect_).copyTo(lastPatch_);
+    out.detectMs = msSince(start);
+    return out;
+}
+
+void LatticeDetector::fillDetection(const HazardGrid& grid, const HazardResult& result, Detection& out) const
+{
+    const size_t n = model_.dots.size();
+    DotGrid& dots = out.dots;
+    dots.rows = model_.rows;
+    dots.cols = model_.cols;
+    dots.metric = model_.metric;
+    dots.height = result.residual;
+    dots.state = grid.state;
+    dots.measured = match_.measured;
+    dots.hazard = result.obstacle ? result.hazard : std::vector<std::uint8_t>(n, 0);
+    dots.reference.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        dots.reference[i] = model_.dots[i].ref;
+    }
+    summarisePose(match_, out.pose);
+    out.obstacle = result.obstacle;
+    if (!result.obstacle) {
+        return;
+    }
+    out.kind = result.kind;
+    out.confidence = std::clamp(0.4F + 0.3F * result.score, 0.0F, 1.0F);
+    describeHazard(model_, grid, result, match_, out);
+}
+
+cv::Mat LatticeDetector::lastSegmented() const
+{
+    if (!calibrated_) {
+        return {};
+    }
+    cv::Mat out(frameSize_, CV_8UC1, cv::Scalar(0));
+    if (lastPatch_.empty()) {
+        return out;
+    }
+    // Score 0 is the mean background, 1 a mean spot centre: show 0..1.6 as 0..255.
+    scoreImage(lastPatch_, model_.scorer).convertTo(out(lastPatchRect_), CV_8U, 160.0);
+    return out;
+}
 
 }  // namespace
 

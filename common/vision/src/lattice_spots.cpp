@@ -79,6 +79,16 @@ WindowMoments windowMoments(const cv::Mat& frame, const SpotScorer& scorer, int 
 
 }  // namespace
 
+cv::Mat scoreImage(const cv::Mat& bgr, const SpotScorer& scorer)
+{
+    cv::Mat floating;
+    bgr.convertTo(floating, CV_32FC3);
+    cv::Mat score;
+    cv::transform(floating, score,
+                  cv::Matx14f(scorer.weights[0], scorer.weights[1], scorer.weights[2], scorer.offset));
+    return score;
+}
+
 SpotScorer defaultSpotScorer()
 {
     return SpotScorer{cv::Vec3f(-0.25F, -0.25F, 1.0F), 0.0F};
@@ -199,10 +209,7 @@ std::vector<Centroid> findSpots(const cv::Mat& frameBgr, const SpotScorer& score
     if (frameBgr.empty() || frameBgr.type() != CV_8UC3) {
         return spots;
     }
-    cv::Mat score;
-    cv::transform(frameBgr, score, cv::Matx13f(scorer.weights[0], scorer.weights[1],
-                                               scorer.weights[2]));
-    score.convertTo(score, CV_32F, 1.0, scorer.offset);
+    const cv::Mat score = scoreImage(frameBgr, scorer);
     const int k = std::max(7, (std::min(frameBgr.cols, frameBgr.rows) / 24) | 1);
     cv::Mat background;
     cv::blur(score, background, cv::Size(k, k));

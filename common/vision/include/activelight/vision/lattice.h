@@ -29,6 +29,9 @@ struct SpotScorer {
     }
 };
 
+// The score of every pixel of `bgr` (CV_32F, same size).
+cv::Mat scoreImage(const cv::Mat& bgr, const SpotScorer& scorer);
+
 // Red channel with a mild penalty on the other two: the scorer used before
 // anything is learned.
 SpotScorer defaultSpotScorer();

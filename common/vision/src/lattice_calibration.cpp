@@ -1,0 +1,248 @@
+// Calibration of the lattice detector: reference lattice, identities,
+// epipolar directions and per-dot reliability and noise from flat-ground frames.
+#include "lattice_pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace activelight::vision {
+
+namespace {
+
+Status checkFrames(std::span<const cv::Mat> frames)
+{
+    if (frames.empty()) {
+        return Status::error("lattice: calibration needs at least one reference frame");
+    }
+    for (size_t i = 0; i < frames.size(); ++i) {
+        if (frames[i].type() != CV_8UC3 || frames[i].cols < 16 || frames[i].rows < 16) {
+            return Status::error("lattice: reference frame " + std::to_string(i) + " must be 8-bit BGR, at least 16x16");
+        }
+        if (frames[i].size() != frames[0].size()) {
+            return Status::error("lattice: reference frame " + std::to_string(i) + " differs in size from frame 0");
+        }
+    }
+    return Status::ok();
+}
+
+// Positions for dots the first frame missed, extrapolated from neighbours.
+void predictMissing(LatticeModel& model, std::vector<std::uint8_t> known)
+{
+    const int rows = model.rows;
+    const int cols = model.cols;
+    auto has = [&](int r, int c) { return r >= 0 && r < rows && c >= 0 && c < cols && known[static_cast<size_t>(r * cols + c)]; };
+    auto at = [&](int r, int c) { return model.dots[static_cast<size_t>(r * cols + c)].ref; };
+    for (bool changed = true; changed;) {
+        changed = false;
+        for (int r = 0; r < rows; ++r) {
+            for (int c = 0; c < cols; ++c) {
+                if (has(r, c)) {
+                    continue;
+                }
+                cv::Point2f sum(0.0F, 0.0F);
+                int n = 0;
+                const int dirs[4][2] = {{0, 1}, {0, -1}, {1, 0}, {-1, 0}};
+                for (const auto& d : dirs) {
+                    if (has(r + d[0], c + d[1]) && has(r - d[0], c - d[1])) {
+                        sum += 0.5F * (at(r + d[0], c + d[1]) + at(r - d[0], c - d[1]));
+                        ++n;
+                    } else if (has(r + d[0], c + d[1]) && has(r + 2 * d[0], c + 2 * d[1])) {
+                        sum += 2.0F * at(r + d[0], c + d[1]) - at(r + 2 * d[0], c + 2 * d[1]);
+                        ++n;
+                    }
+                }
+                if (n > 0) {
+                    model.dots[static_cast<size_t>(r * cols + c)].ref = sum * (1.0F / static_cast<float>(n));
+                    known[static_cast<size_t>(r * cols + c)] = 1;
+                    changed = true;
+                }
+            }
+        }
+    }
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        model.dots[i].valid = known[i] != 0;
+    }
+}
+
+float medianRowSpacing(const LatticeModel& model)
+{
+    std::vector<float> s;
+    for (const auto& d : model.dots) {
+        s.push_back(d.rowSpacing);
+    }
+    std::nth_element(s.begin(), s.begin() + static_cast<long>(s.size() / 2), s.end());
+    return s.empty() ? 2.0F : s[s.size() / 2];
+}
+
+// Window sizes, search paths and motion references after the reference moved.
+void prepareSearch(LatticeModel& model, const LatticeSettings& settings, const cv::Mat& frame, cv::Point2f motion)
+{
+    estimateEpipolarFromLattice(model, settings.raisedTowardNear);
+    const float rowSpacing = medianRowSpacing(model);
+    const float spacing = std::min(rowSpacing, model.colSpacing);
+    model.halfWindow = settings.window > 0 ? settings.window : std::clamp(static_cast<int>(std::lround(0.45F * spacing)), 1, 3);
+    model.bandHalf = std::clamp(0.3F * model.colSpacing, 1.0F, 3.0F);
+    buildColumnPaths(model, settings.match.maxShiftRows * rowSpacing + 2.0F);
+    buildMotionReferences(model, frame, motion);
+}
+
+Expected<LatticeModel> initialModel(const cv::Mat& first, const LatticeSettings& settings, const RigCalibration* rig)
+{
+    const auto coarse = findSpots(first, defaultSpotScorer());
+    std::vector<cv::Point2f> centres;
+    for (const auto& s : coarse) {
+        centres.push_back(s.center);
+    }
+    const SpotScorer scorer = learnSpotScorer(first, centres);
+    const auto refined = findSpots(first, scorer);
+    if (refined.size() >= coarse.size()) {
+        centres.clear();
+        for (const auto& s : refined) {
+            centres.push_back(s.center);
+        }
+    }
+    const int maxRows = rig != nullptr ? rig->rows : settings.rows;
+    const int maxCols = rig != nullptr ? rig->cols : settings.cols;
+    auto index = indexLattice(centres, maxRows, maxCols);
+    if (!index) {
+        return index.status();
+    }
+    if (index->rows < 3 || index->cols < 3) {
+        return Status::error("lattice: only a " + std::to_string(index->rows) + "x" + std::to_string(index->cols) +
+                             " lattice of laser dots was found in the first reference frame");
+    }
+    LatticeModel model;
+    model.rows = index->rows;
+    model.cols = index->cols;
+    model.scorer = scorer;
+    model.dots.resize(index->position.size());
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        model.dots[i].ref = index->position[i];
+        model.dots[i].detectRate = 1.0F;
+    }
+    predictMissing(model, index->found);
+    return model;
+}
+
+}  // namespace
+
+Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
+{
+    if (auto status = checkFrames(input.frames); !status) {
+        return status;
+    }
+    const cv::Mat& first = input.frames.front();
+    auto initial = initialModel(first, input.settings, input.rig);
+    if (!initial) {
+        return initial.status();
+    }
+    LatticeModel model = std::move(*initial);
+    prepareSearch(model, input.settings, first, cv::Point2f(0.0F, 0.0F));
+
+    // Every frame against the first: mean position, reliability and peak per dot.
+    const size_t n = model.dots.size();
+    std::vector<cv::Point2f> sum(n, cv::Point2f(0.0F, 0.0F));
+    std::vector<int> count(n, 0);
+    std::vector<float> peak(n, 0.0F);
+    std::vector<cv::Point2f> motions;
+    FrameMatch match;
+    cv::Point2f motion(0.0F, 0.0F);
+    for (const cv::Mat& frame : input.frames) {
+        motion = meanShiftMotion(frame, model, motion);
+        motion = matchWithMotion(frame, model, input.settings, motion, match);
+        motions.push_back(motion);
+        for (size_t i = 0; i < n; ++i) {
+            if (match.found[i]) {
+                sum[i] += match.measured[i] - motion;
+                peak[i] += match.peak[i];
+                ++count[i];
+            }
+        }
+    }
+    const auto frames = static_cast<float>(input.frames.size());
+    for (size_t i = 0; i < n; ++i) {
+        DotModel& dot = model.dots[i];
+        dot.detectRate = static_cast<float>(count[i]) / frames;
+        dot.valid = dot.valid && dot.detectRate >= 0.5F;
+        if (count[i] > 0) {
+            dot.ref = sum[i] * (1.0F / static_cast<float>(count[i]));
+            dot.peak = std::max(peak[i] / static_cast<float>(count[i]), 1e-3F);
+        }
+    }
+    if (std::count_if(model.dots.begin(), model.dots.end(), [](const DotModel& d) { return d.valid; }) < 9) {
+        return Status::error("lattice: fewer than 9 laser dots were seen reliably in the reference frames");
+    }
+    prepareSearch(model, input.settings, first, motions.front());
+    if (input.rig != nullptr) {
+        if (auto status = applyRigCalibration(model, *input.rig, first.size()); !status) {
+            return status;
+        }
+    }
+
+    CalibrationResult result;
+    for (const cv::Mat& frame : input.frames) {
+        motion = meanShiftMotion(frame, model, motion);
+        motion = matchWithMotion(frame, model, input.settings, motion, match);
+        std::vector<float> shifts(n, std::numeric_limits<float>::quiet_NaN());
+        const HazardGrid grid = heightGrid(model, match, motion);
+        for (size_t i = 0; i < n; ++i) {
+            if (grid.state[i] == DotState::Found) {
+                shifts[i] = (match.measured[i] - model.dots[i].ref - motion).dot(model.dots[i].raised);
+            }
+        }
+        result.shifts.push_back(std::move(shifts));
+    }
+    result.model = std::move(model);
+    return result;
+}
+
+void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<float>>& shifts,
+                            const HazardParams& params)
+{
+    const size_t n = model.dots.size();
+    std::vector<double> sq(n, 0.0);
+    std::vector<int> count(n, 0);
+    for (const auto& frame : shifts) {
+        HazardGrid grid;
+        grid.rows = model.rows;
+        grid.cols = model.cols;
+        for (size_t i = 0; i < n; ++i) {
+            const DotModel& dot = model.dots[i];
+            const bool found = i < frame.size() && std::isfinite(frame[i]);
+            grid.height.push_back(found ? heightFromShift(dot, frame[i], model.metric) : 0.0F);
+            grid.state.push_back(found ? DotState::Found : DotState::Missing);
+            grid.valid.push_back(dot.valid ? 1 : 0);
+            grid.u.push_back(dot.groundX);
+            grid.v.push_back(dot.groundY);
+        }
+        const HazardResult r = evaluateHazards(grid, params);
+        for (size_t i = 0; i < n && !r.residual.empty(); ++i) {
+            if (grid.state[i] == DotState::Found) {
+                sq[i] += static_cast<double>(r.residual[i]) * r.residual[i];
+                ++count[i];
+            }
+        }
+    }
+    std::vector<float> sigma(n, 0.0F);
+    std::vector<float> seen;
+    for (size_t i = 0; i < n; ++i) {
+        if (count[i] > 1) {
+            sigma[i] = static_cast<float>(std::sqrt(sq[i] / (count[i] - 1)));
+            seen.push_back(sigma[i]);
+        }
+    }
+    float pooled = 0.0F;
+    if (!seen.empty()) {
+        std::nth_element(seen.begin(), seen.begin() + static_cast<long>(seen.size() / 2), seen.end());
+        pooled = seen[seen.size() / 2];
+    }
+    // Few frames make one dot's estimate noisy: shrink it towards the pooled value.
+    constexpr double kPrior = 3.0;
+    for (size_t i = 0; i < n; ++i) {
+        const double k = std::max(0, count[i] - 1);
+        model.dots[i].noise = static_cast<float>(std::sqrt((k * sigma[i] * sigma[i] + kPrior * pooled * pooled) / (k + kPrior)));
+    }
+}
+
+}  // namespace activelight::vision

@@ -1,0 +1,347 @@
+// The lattice detector's reference model: epipolar directions (from the
+// lattice or the rig), metric height tables, column search paths and the
+// references of the motion estimators.
+#include "lattice_model.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace activelight::vision {
+
+namespace {
+
+float length(cv::Point2f v)
+{
+    return std::hypot(v.x, v.y);
+}
+
+cv::Point2f unit(cv::Point2f v)
+{
+    const float n = length(v);
+    return n > 1e-6F ? v * (1.0F / n) : cv::Point2f(0.0F, -1.0F);
+}
+
+float medianOf(std::vector<float> v, float fallback)
+{
+    if (v.empty()) {
+        return fallback;
+    }
+    const size_t mid = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(mid), v.end());
+    return v[mid];
+}
+
+float interpolate(const std::vector<float>& xs, const std::vector<float>& ys, float x)
+{
+    if (xs.empty()) {
+        return 0.0F;
+    }
+    if (x <= xs.front()) {
+        return ys.front();
+    }
+    if (x >= xs.back()) {
+        return ys.back();
+    }
+    const auto it = std::upper_bound(xs.begin(), xs.end(), x);
+    const auto k = static_cast<size_t>(it - xs.begin());
+    const float f = (x - xs[k - 1]) / std::max(xs[k] - xs[k - 1], 1e-6F);
+    return ys[k - 1] + f * (ys[k] - ys[k - 1]);
+}
+
+// Shift/height/range tables of one beam: the beam's points from below the
+// ground to near the laser, projected into the image.
+bool beamTables(const RigCalibration& rig, const cv::Vec3d& direction, DotModel& dot)
+{
+    const cv::Vec3d& origin = rig.laserOrigin;
+    if (direction[2] >= -1e-6 || origin[2] <= 0.0) {
+        return false;
+    }
+    auto pointAt = [&](double h) { return origin + direction * ((h - origin[2]) / direction[2]); };
+    cv::Point2d q0;
+    cv::Point2d q1;
+    if (!projectToImage(rig, pointAt(0.0), q0) || !projectToImage(rig, pointAt(0.05), q1)) {
+        return false;
+    }
+    const cv::Point2f e = unit(cv::Point2f(static_cast<float>(q1.x - q0.x), static_cast<float>(q1.y - q0.y)));
+    std::vector<float> s;
+    std::vector<float> h;
+    std::vector<float> x;
+    auto sample = [&](double height, cv::Point2d& q) {
+        if (!projectToImage(rig, pointAt(height), q)) {
+            return false;
+        }
+        return true;
+    };
+    // Downwards (negative heights) then upwards, each while the shift stays monotonic.
+    std::vector<float> downS;
+    std::vector<float> downH;
+    std::vector<float> downX;
+    float last = 0.0F;
+    for (double height = -0.01; height >= -1.5; height -= 0.01) {
+        cv::Point2d q;
+        if (!sample(height, q)) {
+            break;
+        }
+        const float shift = static_cast<float>((q.x - q0.x) * e.x + (q.y - q0.y) * e.y);
+        if (shift >= last) {
+            break;
+        }
+        last = shift;
+        downS.push_back(shift);
+        downH.push_back(static_cast<float>(height));
+        downX.push_back(static_cast<float>(pointAt(height)[0]));
+    }
+    for (size_t k = downS.size(); k-- > 0;) {
+        s.push_back(downS[k]);
+        h.push_back(downH[k]);
+        x.push_back(downX[k]);
+    }
+    s.push_back(0.0F);
+    h.push_back(0.0F);
+    x.push_back(static_cast<float>(pointAt(0.0)[0]));
+    last = 0.0F;
+    for (double height = 0.01; height <= 0.9 * origin[2]; height += 0.01) {
+        cv::Point2d q;
+        if (!sample(height, q)) {
+            break;
+        }
+        const float shift = static_cast<float>((q.x - q0.x) * e.x + (q.y - q0.y) * e.y);
+        if (shift <= last) {
+            break;
+        }
+        last = shift;
+        s.push_back(shift);
+        h.push_back(static_cast<float>(height));
+        x.push_back(static_cast<float>(pointAt(height)[0]));
+    }
+    dot.raised = e;
+    dot.shiftTable = std::move(s);
+    dot.heightTable = std::move(h);
+    dot.rangeTable = std::move(x);
+    const cv::Vec3d ground = pointAt(0.0);
+    dot.groundX = static_cast<float>(ground[0]);
+    dot.groundY = static_cast<float>(ground[1]);
+    return true;
+}
+
+}  // namespace
+
+void estimateEpipolarFromLattice(LatticeModel& model, bool raisedTowardNear)
+{
+    const int rows = model.rows;
+    const int cols = model.cols;
+    auto at = [&](int r, int c) -> DotModel& { return model.dots[static_cast<size_t>(r * cols + c)]; };
+    std::vector<cv::Point2f> along(model.dots.size());
+    std::vector<float> spacing(model.dots.size(), 1.0F);
+    for (int r = 0; r < rows; ++r) {
+        for (int c = 0; c < cols; ++c) {
+            const int lo = std::max(0, r - 1);
+            const int hi = std::min(rows - 1, r + 1);
+            const cv::Point2f d = at(hi, c).ref - at(lo, c).ref;
+            along[static_cast<size_t>(r * cols + c)] = unit(d);
+            spacing[static_cast<size_t>(r * cols + c)] = std::max(0.5F, length(d) / static_cast<float>(std::max(1, hi - lo)));
+        }
+    }
+    for (int r = 0; r < rows; ++r) {
+        for (int c = 0; c < cols; ++c) {
+            // Smoothed over the column neighbours: one noisy dot does not tilt its line.
+            cv::Point2f sum(0.0F, 0.0F);
+            for (int k = std::max(0, r - 1); k <= std::min(rows - 1, r + 1); ++k) {
+                sum += along[static_cast<size_t>(k * cols + c)];
+            }
+            DotModel& dot = at(r, c);
+            const cv::Point2f towardFar = unit(sum);
+            dot.raised = raisedTowardNear ? -towardFar : towardFar;
+            dot.rowSpacing = spacing[static_cast<size_t>(r * cols + c)];
+            dot.groundX = static_cast<float>(c);
+            dot.groundY = static_cast<float>(r);
+            dot.shiftTable.clear();
+            dot.heightTable.clear();
+            dot.rangeTable.clear();
+        }
+    }
+    std::vector<float> lateral;
+    for (int r = 0; r < rows; ++r) {
+        for (int c = 0; c + 1 < cols; ++c) {
+            lateral.push_back(length(at(r, c + 1).ref - at(r, c).ref));
+        }
+    }
+    model.colSpacing = medianOf(lateral, 4.0F);
+    model.metric = false;
+}
+
+Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, cv::Size frameSize)
+{
+    if (original.width <= 0 || original.height <= 0 || original.fx <= 0.0 || original.fy <= 0.0) {
+        return Status::error("rig calibration: width, height, fx and fy must be positive");
+    }
+    const double sx = static_cast<double>(frameSize.width) / original.width;
+    const double sy = static_cast<double>(frameSize.height) / original.height;
+    if (std::abs(sx - sy) > 0.01 * sx) {
+        return Status::error("rig calibration is for " + std::to_string(original.width) + "x" +
+                             std::to_string(original.height) + ", frames are " +
+                             std::to_string(frameSize.width) + "x" + std::to_string(frameSize.height) +
+                             " (different aspect ratio)");
+    }
+    RigCalibration rig = original;
+    rig.fx *= sx;
+    rig.fy *= sy;
+    rig.cx *= sx;
+    rig.cy *= sy;
+    if (rig.rows < model.rows || rig.cols < model.cols ||
+        rig.beamDirections.size() != static_cast<size_t>(rig.rows * rig.cols)) {
+        return Status::error("rig calibration: beam_directions must hold rows*cols beams and the rig must have at least the " +
+                             std::to_string(model.rows) + "x" + std::to_string(model.cols) + " dots seen");
+    }
+    std::vector<cv::Point2f> projected(rig.beamDirections.size(), cv::Point2f(-1e6F, -1e6F));
+    for (size_t b = 0; b < projected.size(); ++b) {
+        const cv::Vec3d& d = rig.beamDirections[b];
+        if (d[2] < -1e-6) {
+            const cv::Vec3d g = rig.laserOrigin + d * (-rig.laserOrigin[2] / d[2]);
+            cv::Point2d q;
+            if (projectToImage(rig, g, q)) {
+                projected[b] = cv::Point2f(static_cast<float>(q.x), static_cast<float>(q.y));
+            }
+        }
+    }
+    // Which beams the seen dots are: the row/column offset that fits best.
+    float bestError = std::numeric_limits<float>::max();
+    int bestDr = 0;
+    int bestDc = 0;
+    for (int dr = 0; dr <= rig.rows - model.rows; ++dr) {
+        for (int dc = 0; dc <= rig.cols - model.cols; ++dc) {
+            std::vector<float> ex;
+            std::vector<float> ey;
+            for (int r = 0; r < model.rows; ++r) {
+                for (int c = 0; c < model.cols; ++c) {
+                    const DotModel& dot = model.dots[static_cast<size_t>(r * model.cols + c)];
+                    if (dot.valid) {
+                        const cv::Point2f p = projected[static_cast<size_t>((r + dr) * rig.cols + c + dc)];
+                        ex.push_back(dot.ref.x - p.x);
+                        ey.push_back(dot.ref.y - p.y);
+                    }
+                }
+            }
+            const float mx = medianOf(ex, 0.0F);
+            const float my = medianOf(ey, 0.0F);
+            std::vector<float> residual;
+            for (size_t k = 0; k < ex.size(); ++k) {
+                residual.push_back(std::hypot(ex[k] - mx, ey[k] - my));
+            }
+            const float error = medianOf(residual, std::numeric_limits<float>::max());
+            if (error < bestError) {
+                bestError = error;
+                bestDr = dr;
+                bestDc = dc;
+            }
+        }
+    }
+    if (!(bestError < 0.5F * model.colSpacing)) {
+        return Status::error("rig calibration does not match the observed dot pattern (median error " +
+                             std::to_string(bestError) + " px)");
+    }
+    for (int r = 0; r < model.rows; ++r) {
+        for (int c = 0; c < model.cols; ++c) {
+            DotModel& dot = model.dots[static_cast<size_t>(r * model.cols + c)];
+            const cv::Vec3d& d = rig.beamDirections[static_cast<size_t>((r + bestDr) * rig.cols + c + bestDc)];
+            if (!beamTables(rig, d, dot)) {
+                dot.valid = false;
+            }
+        }
+    }
+    model.metric = true;
+    return Status::ok();
+}
+
+float heightFromShift(const DotModel& dot, float shift, bool metric)
+{
+    if (!metric || dot.shiftTable.empty()) {
+        return shift / std::max(dot.rowSpacing, 0.1F);
+    }
+    return interpolate(dot.shiftTable, dot.heightTable, shift);
+}
+
+float rangeFromShift(const DotModel& dot, float shift)
+{
+    if (dot.shiftTable.empty()) {
+        return std::numeric_limits<float>::quiet_NaN();
+    }
+    return interpolate(dot.shiftTable, dot.rangeTable, shift);
+}
+
+void buildColumnPaths(LatticeModel& model, float marginPx)
+{
+    model.columns.assign(static_cast<size_t>(model.cols), ColumnPath{});
+    for (int c = 0; c < model.cols; ++c) {
+        ColumnPath& path = model.columns[static_cast<size_t>(c)];
+        std::vector<cv::Point2f> nodes;
+        for (int r = 0; r < model.rows; ++r) {
+            const DotModel& dot = model.dots[static_cast<size_t>(r * model.cols + c)];
+            if (dot.valid) {
+                path.rows.push_back(r);
+                nodes.push_back(dot.ref);
+            }
+        }
+        if (nodes.size() < 2) {
+            path.rows.clear();
+            continue;
+        }
+        const cv::Point2f head = nodes.front() - unit(nodes[1] - nodes[0]) * marginPx;
+        const cv::Point2f tail = nodes.back() + unit(nodes.back() - nodes[nodes.size() - 2]) * marginPx;
+        std::vector<cv::Point2f> poly{head};
+        poly.insert(poly.end(), nodes.begin(), nodes.end());
+        poly.push_back(tail);
+        float arc = 0.0F;
+        float next = 0.0F;
+        for (size_t k = 0; k + 1 < poly.size(); ++k) {
+            const cv::Point2f d = poly[k + 1] - poly[k];
+            const float len = length(d);
+            const cv::Point2f t = unit(d);
+            if (k >= 1) {
+                path.rowT.push_back(arc);
+            }
+            while (next <= arc + len) {
+                path.pos.push_back(poly[k] + t * (next - arc));
+                path.tangent.push_back(t);
+                path.normal.emplace_back(-t.y, t.x);
+                next += 1.0F;
+            }
+            arc += len;
+        }
+    }
+}
+
+void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv::Point2f referenceMotion)
+{
+    cv::Rect2f box;
+    bool first = true;
+    for (const DotModel& dot : model.dots) {
+        if (!dot.valid) {
+            continue;
+        }
+        const cv::Rect2f r(dot.ref.x, dot.ref.y, 0.0F, 0.0F);
+        box = first ? r : (box | r);
+        first = false;
+    }
+    const float margin = std::max(8.0F, 2.0F * model.colSpacing);
+    cv::Rect grown(cvFloor(box.x - margin), cvFloor(box.y - margin), cvCeil(box.width + 2 * margin),
+                   cvCeil(box.height + 2 * margin));
+    grown &= cv::Rect(0, 0, referenceBgr.cols, referenceBgr.rows);
+    model.patternBox = grown;
+    const auto centroid = scoreCentroid(referenceBgr, model, grown + cv::Point(cvRound(referenceMotion.x), cvRound(referenceMotion.y)));
+    model.meanShiftRef = centroid.value_or(cv::Point2f(0.0F, 0.0F)) - referenceMotion;
+    // Phase correlation wants an even, DFT-friendly patch size.
+    cv::Rect phaseBox = grown;
+    phaseBox.width = cv::getOptimalDFTSize(phaseBox.width);
+    phaseBox.height = cv::getOptimalDFTSize(phaseBox.height);
+    phaseBox &= cv::Rect(0, 0, referenceBgr.cols, referenceBgr.rows);
+    model.phaseRef = scoreImage(referenceBgr(phaseBox), model.scorer);
+    cv::createHanningWindow(model.phaseWindow, model.phaseRef.size(), CV_32F);
+    model.phaseOffset = referenceMotion;
+    model.phaseBox = phaseBox;
+}
+
+}  // namespace activelight::vision

@@ -1,0 +1,101 @@
+// Internal to the lattice detector: the calibrated reference model (per-dot
+// reference positions, epipolar directions, noise, metric tables), the
+// per-column search paths, and the per-frame matcher and motion estimators.
+#pragma once
+
+#include "activelight/vision/lattice.h"
+#include "activelight/vision/rig_calibration.h"
+
+#include <opencv2/core/mat.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace activelight::vision {
+
+struct DotModel {
+    cv::Point2f ref{0.0F, 0.0F};      // flat-ground position, pixels
+    cv::Point2f raised{0.0F, -1.0F};  // unit image direction the dot moves as the surface rises
+    float rowSpacing = 1.0F;          // pixels to the neighbouring rows along `raised`
+    bool valid = false;               // reliably seen during calibration
+    float peak = 1.0F;                // mean calibration peak score
+    float detectRate = 0.0F;          // fraction of calibration frames the dot was found in
+    float noise = 0.0F;               // height noise during calibration (height units)
+    // Metric mode: shift along `raised` (pixels, ascending) -> height (m) and
+    // rover-frame forward distance (m) of the beam point.
+    std::vector<float> shiftTable;
+    std::vector<float> heightTable;
+    std::vector<float> rangeTable;
+    float groundX = 0.0F;             // plane-fit coordinates: rover-frame metres, or column index
+    float groundY = 0.0F;             // rover-frame metres, or row index
+};
+
+// A column's search path: the polyline through its reference dots, extended
+// at both ends, sampled every pixel of arc length.
+struct ColumnPath {
+    std::vector<int> rows;            // dot rows on this path, nearest first
+    std::vector<float> rowT;          // arc position of each of those rows
+    std::vector<cv::Point2f> pos;     // sample positions (reference, unshifted)
+    std::vector<cv::Point2f> tangent;
+    std::vector<cv::Point2f> normal;
+};
+
+struct LatticeModel {
+    int rows = 0;
+    int cols = 0;
+    bool metric = false;
+    std::vector<DotModel> dots;
+    SpotScorer scorer;
+    int halfWindow = 2;
+    float bandHalf = 1.5F;            // pixels either side of a column path
+    float colSpacing = 4.0F;          // median lateral dot spacing, pixels
+    std::vector<ColumnPath> columns;
+    cv::Rect patternBox;              // reference pattern bounding box with margin
+    cv::Point2f meanShiftRef{0.0F, 0.0F};  // pattern centroid at zero motion
+    cv::Rect phaseBox;                // reference score patch for phase correlation
+    cv::Mat phaseRef;                 // CV_32F
+    cv::Mat phaseWindow;
+    cv::Point2f phaseOffset{0.0F, 0.0F};  // motion of the frame phaseRef came from
+};
+
+struct MatchParams {
+    float spotThreshold = 0.3F;   // fraction of the dot's calibration peak
+    float maxShiftRows = 4.0F;
+    float shiftCost = 0.05F;      // per row spacing of shift
+    float skipCost = 1.0F;
+};
+
+struct FrameMatch {
+    std::vector<cv::Point2f> measured;
+    std::vector<std::uint8_t> found;
+    std::vector<float> peak;
+};
+
+// Epipolar directions and row spacings from the lattice itself (column
+// directions): exact when the laser sits above or below the camera in the
+// driving plane, as on the thesis rig.
+void estimateEpipolarFromLattice(LatticeModel& model, bool raisedTowardNear);
+
+// Epipolar directions and metric tables from the rig; dots are matched to
+// beams by the offset that best fits the projected flat-ground pattern.
+Status applyRigCalibration(LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
+
+// Height (metres or row spacings) and forward distance for a shift along `raised`.
+float heightFromShift(const DotModel& dot, float shift, bool metric);
+float rangeFromShift(const DotModel& dot, float shift);
+
+void buildColumnPaths(LatticeModel& model, float marginPx);
+void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv::Point2f referenceMotion);
+
+// Every dot of the frame matched along its column path (ordered dynamic
+// programming, so shifts of several rows keep their identities).
+void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
+                const MatchParams& params, FrameMatch& out);
+
+// Coarse common motion of the pattern against the reference.
+std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeModel& model, cv::Rect box);
+cv::Point2f meanShiftMotion(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f start);
+cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model);
+
+}  // namespace activelight::vision

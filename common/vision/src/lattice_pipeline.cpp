@@ -1,0 +1,174 @@
+// Per-frame steps of the lattice detector after the coarse motion: robust
+// motion refinement, the height grid and the description of a hazard.
+#include "lattice_pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace activelight::vision {
+
+namespace {
+
+std::optional<cv::Point2f> refineMotion(const LatticeModel& model, const FrameMatch& match, float huberPx)
+{
+    thread_local std::vector<cv::Point2f> reference;
+    thread_local std::vector<float> weights;
+    const size_t n = model.dots.size();
+    reference.resize(n);
+    weights.resize(n);
+    // Far rows meet obstacles first; the near rows carry most of the weight so
+    // a large obstacle cannot pass itself off as rig motion.
+    const int nearRows = std::max(1, (model.rows * 3) / 5);
+    for (size_t i = 0; i < n; ++i) {
+        reference[i] = model.dots[i].ref;
+        const bool near = static_cast<int>(i) / model.cols < nearRows;
+        weights[i] = (match.found[i] && model.dots[i].valid) ? (near ? 1.0F : 0.25F) : 0.0F;
+    }
+    return robustTranslation(reference, match.measured, weights, huberPx);
+}
+
+}  // namespace
+
+cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
+                            cv::Point2f motion, FrameMatch& match)
+{
+    matchFrame(frameBgr, model, motion, settings.match, match);
+    if (!settings.refine) {
+        return motion;
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+        const auto refined = refineMotion(model, match, settings.huberPx);
+        if (!refined) {
+            return motion;
+        }
+        const bool moved = std::hypot(refined->x - motion.x, refined->y - motion.y) > 0.75F;
+        motion = *refined;
+        if (!moved) {
+            break;
+        }
+        matchFrame(frameBgr, model, motion, settings.match, match);
+    }
+    return motion;
+}
+
+HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion)
+{
+    HazardGrid grid;
+    grid.rows = model.rows;
+    grid.cols = model.cols;
+    const size_t n = model.dots.size();
+    grid.height.assign(n, 0.0F);
+    grid.state.assign(n, DotState::Missing);
+    grid.valid.assign(n, 0);
+    grid.u.resize(n);
+    grid.v.resize(n);
+    grid.noise.resize(n);
+    // Dots this far off their epipolar line were matched to the wrong spot.
+    const float offLine = std::max(1.5F, 0.45F * model.colSpacing);
+    for (size_t i = 0; i < n; ++i) {
+        const DotModel& dot = model.dots[i];
+        grid.valid[i] = dot.valid ? 1 : 0;
+        grid.u[i] = dot.groundX;
+        grid.v[i] = dot.groundY;
+        grid.noise[i] = dot.noise;
+        if (!match.found[i] || !dot.valid) {
+            continue;
+        }
+        const cv::Point2f r = match.measured[i] - dot.ref - motion;
+        const float along = r.dot(dot.raised);
+        const float across = r.x * -dot.raised.y + r.y * dot.raised.x;
+        if (std::abs(across) > offLine) {
+            continue;
+        }
+        grid.state[i] = DotState::Found;
+        grid.height[i] = heightFromShift(dot, along, model.metric);
+    }
+    return grid;
+}
+
+void summarisePose(const FrameMatch& match, PatternPose& pose)
+{
+    float minX = std::numeric_limits<float>::max();
+    float minY = minX;
+    float maxX = -minX;
+    float maxY = -minX;
+    for (size_t i = 0; i < match.measured.size(); ++i) {
+        if (match.found[i]) {
+            minX = std::min(minX, match.measured[i].x);
+            minY = std::min(minY, match.measured[i].y);
+            maxX = std::max(maxX, match.measured[i].x);
+            maxY = std::max(maxY, match.measured[i].y);
+        }
+    }
+    if (minX > maxX) {
+        return;
+    }
+    pose.center = cv::Point2f(0.5F * (minX + maxX), 0.5F * (minY + maxY));
+    pose.size = cv::Size2f(maxX - minX, maxY - minY);
+    pose.angleDeg = 0.0F;
+}
+
+void describeHazard(const LatticeModel& model, const HazardGrid& grid, const HazardResult& result,
+                    const FrameMatch& match, Detection& out)
+{
+    const int rows = model.rows;
+    const int cols = model.cols;
+    std::vector<int> label(model.dots.size(), -1);
+    float columnSum = 0.0F;
+    int hazardCount = 0;
+    float nearest = std::numeric_limits<float>::max();
+    for (int start = 0; start < rows * cols; ++start) {
+        if (!result.hazard[static_cast<size_t>(start)] || label[static_cast<size_t>(start)] >= 0) {
+            continue;
+        }
+        std::vector<int> comp{start};
+        label[static_cast<size_t>(start)] = start;
+        cv::Rect2f box(match.measured[static_cast<size_t>(start)], cv::Size2f(0.0F, 0.0F));
+        for (size_t k = 0; k < comp.size(); ++k) {
+            const int i = comp[k];
+            const auto ui = static_cast<size_t>(i);
+            const DotModel& dot = model.dots[ui];
+            box |= cv::Rect2f(match.measured[ui], cv::Size2f(0.0F, 0.0F));
+            columnSum += static_cast<float>(i % cols);
+            ++hazardCount;
+            if (model.metric) {
+                float x = 0.0F;
+                if (grid.state[ui] == DotState::Missing) {
+                    // No return: the edge lies between this dot and the one nearer the rover.
+                    const int r = i / cols;
+                    x = r > 0 ? 0.5F * (dot.groundX + model.dots[ui - static_cast<size_t>(cols)].groundX) : dot.groundX;
+                } else {
+                    const float along = (match.measured[ui] - dot.ref - out.pose.shift).dot(dot.raised);
+                    x = rangeFromShift(dot, along);
+                }
+                if (std::isfinite(x)) {
+                    nearest = std::min(nearest, x);
+                }
+            }
+            for (int dr = -1; dr <= 1; ++dr) {
+                for (int dc = -1; dc <= 1; ++dc) {
+                    const int r = i / cols + dr;
+                    const int c = i % cols + dc;
+                    const int j = r * cols + c;
+                    if (r >= 0 && r < rows && c >= 0 && c < cols && result.hazard[static_cast<size_t>(j)] &&
+                        label[static_cast<size_t>(j)] < 0) {
+                        label[static_cast<size_t>(j)] = start;
+                        comp.push_back(j);
+                    }
+                }
+            }
+        }
+        const float pad = 0.5F * model.colSpacing + 1.0F;
+        out.regions.emplace_back(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad);
+    }
+    if (hazardCount > 0) {
+        const float meanColumn = columnSum / static_cast<float>(hazardCount);
+        out.side = meanColumn < cols / 3.0F ? "left" : (meanColumn > 2.0F * cols / 3.0F ? "right" : "center");
+    }
+    if (model.metric && nearest < std::numeric_limits<float>::max()) {
+        out.distanceM = std::max(0.0F, nearest);
+    }
+}
+
+}  // namespace activelight::vision

@@ -1,0 +1,101 @@
+// Tunable parameters of the lattice detector: descriptors and typed settings.
+#include "lattice_settings.h"
+
+namespace activelight::vision {
+
+namespace {
+
+ParamDescriptor number(std::string name, std::string group, std::string label, double min,
+                       double max, double step, std::string unit, double value, std::string help)
+{
+    return ParamDescriptor{std::move(name), std::move(group), std::move(label), ParamType::Double, min, max,
+                           step, std::move(unit), value, {}, std::move(help)};
+}
+
+ParamDescriptor integer(std::string name, std::string group, std::string label, int min, int max,
+                        int value, std::string help)
+{
+    return ParamDescriptor{std::move(name), std::move(group), std::move(label), ParamType::Int, static_cast<double>(min),
+                           static_cast<double>(max), 1.0, "", static_cast<std::int64_t>(value), {}, std::move(help)};
+}
+
+ParamDescriptor flag(std::string name, std::string group, std::string label, bool value, std::string help)
+{
+    return ParamDescriptor{std::move(name), std::move(group), std::move(label), ParamType::Bool, 0.0, 1.0, 1.0, "",
+                           value, {}, std::move(help)};
+}
+
+ParamDescriptor choice(std::string name, std::string group, std::string label, std::vector<std::string> choices,
+                       std::string value, std::string help)
+{
+    return ParamDescriptor{std::move(name), std::move(group), std::move(label), ParamType::Enum, 0.0, 0.0, 1.0, "",
+                           std::move(value), std::move(choices), std::move(help)};
+}
+
+}  // namespace
+
+std::vector<ParamDescriptor> latticeDescriptors()
+{
+    const std::string L = "Lattice";
+    const std::string V = "Vibration";
+    return {
+        integer("lattice.rows", L, "Pattern rows", 2, 40, 20, "Dot rows of the pattern when no rig calibration is given (next calibration)"),
+        integer("lattice.cols", L, "Pattern columns", 2, 40, 20, "Dot columns of the pattern when no rig calibration is given (next calibration)"),
+        number("lattice.spot_threshold", L, "Spot threshold", 0.05, 1.0, 0.05, "", 0.3, "A spot must score this fraction of its calibration peak"),
+        integer("lattice.window", L, "Centroid window", 0, 5, 0, "Half size of the centroid window in pixels; 0 = from the dot spacing"),
+        number("lattice.max_shift_rows", L, "Largest shift", 0.5, 10.0, 0.5, "rows", 4.0, "Largest shift of a dot along its epipolar line, in row spacings"),
+        number("lattice.height_threshold", L, "Height threshold", 0.01, 0.5, 0.005, "m", 0.065, "Height above the fitted ground plane that makes a dot a hazard (calibrated rig)"),
+        number("lattice.step_threshold", L, "Step threshold", 0.01, 0.5, 0.005, "m", 0.065, "Height step between neighbouring dots that is a hazard (calibrated rig)"),
+        number("lattice.range_threshold", L, "Max-min threshold", 0.02, 1.0, 0.01, "m", 0.10, "Spread of heights over the grid that is a hazard (calibrated rig)"),
+        number("lattice.height_threshold_rows", L, "Height threshold (uncalibrated)", 0.05, 5.0, 0.05, "rows", 0.6, "As height_threshold, in row spacings, without a rig calibration"),
+        number("lattice.step_threshold_rows", L, "Step threshold (uncalibrated)", 0.05, 5.0, 0.05, "rows", 0.6, "As step_threshold, in row spacings, without a rig calibration"),
+        number("lattice.range_threshold_rows", L, "Max-min threshold (uncalibrated)", 0.1, 10.0, 0.05, "rows", 1.0, "As range_threshold, in row spacings, without a rig calibration"),
+        number("lattice.noise_factor", L, "Noise factor", 1.0, 20.0, 0.5, "", 5.0, "Per-dot thresholds are at least this many times the dot's calibration noise"),
+        integer("lattice.near_rows", L, "Near rows", 0, 10, 2, "Rows nearest the rover in which missing dots alarm"),
+        integer("lattice.min_missing_near", L, "Missing near dots", 1, 20, 2, "Adjacent missing dots in a near row that alarm"),
+        integer("lattice.min_missing_cluster", L, "Missing cluster", 1, 100, 3, "Connected missing dots anywhere that alarm"),
+        integer("lattice.min_hazard_dots", L, "Hazard support", 1, 20, 2, "Connected dots a height or step finding needs"),
+        flag("lattice.fit_plane", L, "Fit ground plane", true, "Judge heights against a robust ground plane (slopes and rig pitch do not alarm)"),
+        flag("lattice.confirm_weak", L, "Confirm weak evidence", true, "Evidence just above threshold must persist for two frames; strong evidence alarms at once"),
+        choice("lattice.height_sign", L, "Raised dots move", {"toward_near", "toward_far"}, "toward_near", "Without a rig calibration: image direction of a rising surface (laser below camera: toward_near)"),
+        choice("vibration.method", V, "Coarse motion", {"meanshift", "phase", "previous", "none"}, "meanshift", "Coarse common shift of the pattern before matching"),
+        flag("vibration.refine", V, "Robust refinement", true, "Refine the common shift by a robust fit over the matched dots"),
+        number("vibration.huber_px", V, "Huber scale", 0.2, 10.0, 0.1, "px", 1.0, "Residual beyond which a dot's pull on the common shift is reduced"),
+    };
+}
+
+
+LatticeSettings parseLatticeSettings(const ParamValues& v)
+{
+    LatticeSettings s;
+    auto d = [&](const char* k) { return static_cast<float>(asDouble(v.at(k))); };
+    auto i = [&](const char* k) { return static_cast<int>(asInt(v.at(k))); };
+    s.rows = i("lattice.rows");
+    s.cols = i("lattice.cols");
+    s.window = i("lattice.window");
+    s.raisedTowardNear = asString(v.at("lattice.height_sign")) == "toward_near";
+    s.confirmWeak = asBool(v.at("lattice.confirm_weak"));
+    s.refine = asBool(v.at("vibration.refine"));
+    s.huberPx = d("vibration.huber_px");
+    s.method = asString(v.at("vibration.method"));
+    s.match.spotThreshold = d("lattice.spot_threshold");
+    s.match.maxShiftRows = d("lattice.max_shift_rows");
+    HazardParams common;
+    common.noiseFactor = d("lattice.noise_factor");
+    common.nearRows = i("lattice.near_rows");
+    common.minMissingNear = i("lattice.min_missing_near");
+    common.minMissingCluster = i("lattice.min_missing_cluster");
+    common.minHazardDots = i("lattice.min_hazard_dots");
+    common.fitPlane = asBool(v.at("lattice.fit_plane"));
+    s.metric = common;
+    s.metric.heightThreshold = d("lattice.height_threshold");
+    s.metric.stepThreshold = d("lattice.step_threshold");
+    s.metric.rangeThreshold = d("lattice.range_threshold");
+    s.uncalibrated = common;
+    s.uncalibrated.heightThreshold = d("lattice.height_threshold_rows");
+    s.uncalibrated.stepThreshold = d("lattice.step_threshold_rows");
+    s.uncalibrated.rangeThreshold = d("lattice.range_threshold_rows");
+    return s;
+}
+
+}  // namespace activelight::vision

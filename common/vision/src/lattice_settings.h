@@ -1,0 +1,33 @@
+// Internal to the lattice detector: its parameter descriptors and the typed
+// settings parsed from validated values.
+#pragma once
+
+#include "activelight/vision/lattice_hazard.h"
+#include "activelight/vision/params.h"
+#include "lattice_model.h"
+
+#include <string>
+#include <vector>
+
+namespace activelight::vision {
+
+struct LatticeSettings {
+    int rows = 20;
+    int cols = 20;
+    int window = 0;
+    bool raisedTowardNear = true;
+    bool confirmWeak = true;
+    bool refine = true;
+    float huberPx = 1.0F;
+    std::string method = "meanshift";
+    MatchParams match;
+    HazardParams metric;  // thresholds in metres (calibrated rig)
+    HazardParams uncalibrated;  // thresholds in row spacings (no rig)
+};
+
+std::vector<ParamDescriptor> latticeDescriptors();
+
+// `values` must hold every descriptor's name with a validated value.
+LatticeSettings parseLatticeSettings(const ParamValues& values);
+
+}  // namespace activelight::vision
