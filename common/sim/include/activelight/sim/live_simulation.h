@@ -3,6 +3,7 @@
 #pragma once
 
 #include "activelight/base/status.h"
+#include "activelight/sim/ground_truth.h"
 #include "activelight/vision/rig_calibration.h"
 
 #include <opencv2/core/mat.hpp>
@@ -12,14 +13,6 @@
 #include <string>
 
 namespace activelight::sim {
-
-// Ground truth of one frame, from the scene geometry (never from the image);
-// the same rule as labels.csv in the clip format.
-struct GroundTruth {
-    bool obstacle = false;
-    std::string kind = "none";         // none | positive | negative
-    std::optional<double> distanceM;   // rover front to nearest struck obstacle point, metres
-};
 
 class LiveSimulation {
 public:
