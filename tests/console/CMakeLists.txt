@@ -12,6 +12,7 @@ add_executable(activelight_console_tests
   console_fixture.h
   agent_connection_test.cpp
   clock_offset_test.cpp
+  connection_dialog_test.cpp
   frame_decoder_test.cpp
   obstacle_alert_test.cpp
   param_profile_test.cpp
@@ -25,3 +26,20 @@ target_link_libraries(activelight_console_tests PRIVATE
 gtest_discover_tests(activelight_console_tests
   DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen" TIMEOUT 60)
+
+# The screenshot test runs the real binaries: activelight-agent (sim:// scene)
+# and activelight-console under xvfb-run. It skips when the agent is not built.
+add_executable(activelight_console_screenshot_test test_main.cpp screenshot_test.cpp)
+activelight_target_defaults(activelight_console_screenshot_test)
+target_compile_definitions(activelight_console_screenshot_test PRIVATE
+  ACTIVELIGHT_AGENT_BIN="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/activelight-agent"
+  ACTIVELIGHT_CONSOLE_BIN="$<TARGET_FILE:activelight-console>"
+  ACTIVELIGHT_SCREENSHOT_OUT="${CMAKE_CURRENT_BINARY_DIR}/console-screenshot.png"
+  ACTIVELIGHT_DOC_IMAGE="${PROJECT_SOURCE_DIR}/docs/images/console.png")
+target_link_libraries(activelight_console_screenshot_test PRIVATE Qt6::Widgets GTest::gtest)
+# Only the console is a build dependency: a full build makes the agent too,
+# and building just the console's targets must not wait for the agent.
+add_dependencies(activelight_console_screenshot_test activelight-console)
+gtest_discover_tests(activelight_console_screenshot_test
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "QT_QPA_PLATFORM=offscreen" TIMEOUT 120)

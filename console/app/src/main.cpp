@@ -61,12 +61,13 @@ int main(int argc, char** argv)
     const QCommandLineOption host({QStringLiteral("host")}, QStringLiteral("Agent host name or address (default: last used, else 127.0.0.1)."), QStringLiteral("H"));
     const QCommandLineOption port({QStringLiteral("port")}, QStringLiteral("Agent TCP port, 1-65535 (default: last used, else 7450)."), QStringLiteral("P"));
     const QCommandLineOption op({QStringLiteral("operator")}, QStringLiteral("Operator name sent with the authentication."), QStringLiteral("NAME"));
-    const QCommandLineOption keyFile({QStringLiteral("key-file")}, QStringLiteral("File holding the operator key (trailing whitespace ignored; at most 4 KiB)."), QStringLiteral("F"));
+    const QCommandLineOption keyFile({QStringLiteral("key-file")}, QStringLiteral("File holding the operator key as hex digits, as in the agent's server.operators[].key (whitespace ignored)."), QStringLiteral("F"));
     const QCommandLineOption connectNow({QStringLiteral("connect")}, QStringLiteral("Connect at once instead of showing the connect dialog."));
+    const QCommandLineOption takeControl({QStringLiteral("take-control")}, QStringLiteral("Ask for control as soon as connected (otherwise the console starts watching)."));
     const QCommandLineOption screenshot({QStringLiteral("screenshot")}, QStringLiteral("Save a PNG of the window to OUT.png and exit (see --screenshot-after)."), QStringLiteral("OUT.png"));
     const QCommandLineOption after({QStringLiteral("screenshot-after")}, QStringLiteral("Seconds to run before the screenshot, 0.1-3600 (default 5)."), QStringLiteral("SECONDS"), QStringLiteral("5"));
     const QCommandLineOption settingsFile({QStringLiteral("settings")}, QStringLiteral("Keep settings (recent agents, overlays, tuning) in this INI file instead of the user's."), QStringLiteral("FILE"));
-    parser.addOptions({host, port, op, keyFile, connectNow, screenshot, after, settingsFile});
+    parser.addOptions({host, port, op, keyFile, connectNow, takeControl, screenshot, after, settingsFile});
     // Parsed before the QApplication exists so --help works without a display.
     QStringList args;
     for (int i = 0; i < argc; ++i) {
@@ -130,6 +131,7 @@ int main(int argc, char** argv)
     QApplication app(argc, argv);
     applyDarkPalette(app);
     activelight::console::MainWindow window(settings.get());
+    window.setTakeControlOnConnect(parser.isSet(takeControl));
     window.show();
     if (parser.isSet(connectNow) || parser.isSet(screenshot)) {
         window.connectToAgent(target);

@@ -14,6 +14,8 @@
 #include <QSpinBox>
 #include <QVBoxLayout>
 
+#include <cctype>
+
 namespace activelight::console {
 namespace {
 
@@ -79,14 +81,29 @@ Expected<QByteArray> loadOperatorKey(const QString& path)
     if (file.size() > kMaxKeyBytes) {
         return Status::error(QStringLiteral("key file %1: larger than %2 bytes").arg(path).arg(kMaxKeyBytes).toStdString());
     }
-    QByteArray key = file.read(kMaxKeyBytes);
-    while (!key.isEmpty() && QChar::isSpace(key.back())) {
-        key.chop(1);
-    }
-    if (key.isEmpty()) {
-        return Status::error(QStringLiteral("key file %1: empty").arg(path).toStdString());
+    Expected<QByteArray> key = parseOperatorKey(file.read(kMaxKeyBytes));
+    if (!key) {
+        return Status::error(QStringLiteral("key file %1: %2").arg(path, QString::fromStdString(key.error())).toStdString());
     }
     return key;
+}
+
+Expected<QByteArray> parseOperatorKey(const QByteArray& hexText)
+{
+    QByteArray digits;
+    for (const char c : hexText) {
+        if (QChar::isSpace(static_cast<uchar>(c))) {
+            continue;
+        }
+        if (!std::isxdigit(static_cast<unsigned char>(c))) {
+            return Status::error("the key must be hexadecimal digits (as in the agent's server.operators[].key)");
+        }
+        digits.append(c);
+    }
+    if (digits.size() % 2 != 0 || digits.size() < 32) {
+        return Status::error("the key must be an even number of hex digits, at least 32 (16 bytes)");
+    }
+    return QByteArray::fromHex(digits);
 }
 
 ConnectionDialog::ConnectionDialog(QSettings* settings, const RecentAgent& initial, QWidget* parent)
@@ -116,7 +133,7 @@ ConnectionDialog::ConnectionDialog(QSettings* settings, const RecentAgent& initi
     keyRow->addWidget(browse);
     key_ = new QLineEdit(this);
     key_->setEchoMode(QLineEdit::Password);
-    key_->setPlaceholderText(tr("or type the key (not remembered)"));
+    key_->setPlaceholderText(tr("or type the key in hex (not remembered)"));
     form->addRow(tr("Host"), host_);
     form->addRow(tr("Port"), port_);
     form->addRow(tr("Operator"), operator_);
@@ -163,8 +180,15 @@ void ConnectionDialog::accept()
         QMessageBox::warning(this, windowTitle(), tr("Enter the agent's host name or address."));
         return;
     }
-    result_ = {a.host, a.port, a.operatorName, key_->text().toUtf8()};
-    if (result_.key.isEmpty() && !a.keyFile.isEmpty()) {
+    result_ = {a.host, a.port, a.operatorName, {}};
+    if (!key_->text().isEmpty()) {
+        Expected<QByteArray> key = parseOperatorKey(key_->text().toUtf8());
+        if (!key) {
+            QMessageBox::warning(this, windowTitle(), QString::fromStdString(key.error()));
+            return;
+        }
+        result_.key = *key;
+    } else if (!a.keyFile.isEmpty()) {
         Expected<QByteArray> key = loadOperatorKey(a.keyFile);
         if (!key) {
             QMessageBox::warning(this, windowTitle(), QString::fromStdString(key.error()));

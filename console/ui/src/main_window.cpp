@@ -262,6 +262,9 @@ void MainWindow::wireConnection()
         agentSkipped_ = 0;
         framesShown_ = 0;
         connection_->requestConfig();
+        if (takeControlOnConnect_) {
+            connection_->requestControl(true);
+        }
         const QString rover = connection_->roverName();
         setWindowTitle(rover.isEmpty() ? tr("ActiveLight console") : tr("ActiveLight console — %1").arg(rover));
         refreshConnectionBadge();

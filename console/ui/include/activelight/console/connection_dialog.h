@@ -27,8 +27,11 @@ QList<RecentAgent> loadRecentAgents(QSettings& settings);
 // Puts `agent` first, removes duplicates, keeps the 10 most recent.
 void rememberAgent(QSettings& settings, const RecentAgent& agent);
 
-// Reads an operator key: the file's bytes with trailing whitespace removed.
-// Fails (naming the file) when it is missing, empty or larger than 4 KiB.
+// An operator key is written as hexadecimal digits, exactly as in the agent's
+// config (server.operators[].key); whitespace is ignored. Returns the raw key
+// bytes, or an error when the text is not hex or shorter than 16 bytes.
+Expected<QByteArray> parseOperatorKey(const QByteArray& hexText);
+// Reads and parses a key file; errors name the file (missing, > 4 KiB, not hex).
 Expected<QByteArray> loadOperatorKey(const QString& path);
 
 class ConnectionDialog final : public QDialog {

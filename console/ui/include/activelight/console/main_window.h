@@ -44,6 +44,8 @@ public:
     ~MainWindow() override;
 
     void connectToAgent(const ConnectionSettings& settings);
+    // Asks for control each time a session becomes ready (scripted runs).
+    void setTakeControlOnConnect(bool on) { takeControlOnConnect_ = on; }
     // Shows the connect dialog; connects when accepted.
     void showConnectDialog();
     bool saveScreenshot(const QString& path);
@@ -115,6 +117,7 @@ private:
     QTimer uiTimer_;   // connection badge ("lost for N s")
     QTimer fpsTimer_;  // display fps once a second
     bool youControl_ = false;
+    bool takeControlOnConnect_ = false;
     QString controller_;
     bool agentEstop_ = false;
     std::uint64_t framesShown_ = 0;
