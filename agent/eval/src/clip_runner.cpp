@@ -1,0 +1,201 @@
+// Clip replay: calibration, timed detection per frame, parallel over clips.
+#include "clip_runner.h"
+
+#include "activelight/eval/frames_csv.h"
+#include "activelight/media/clip.h"
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+namespace activelight::evaltool {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct MethodState {
+    std::string method;
+    std::unique_ptr<vision::Detector> detector;
+    std::vector<eval::FrameOutcome> frames;
+};
+
+Expected<std::optional<vision::RigCalibration>> clipRig(const std::string& clipDir, const RunOptions& options)
+{
+    if (options.rig) {
+        return options.rig;
+    }
+    for (const char* name : {"rig.json", "rig.yaml"}) {
+        const std::string path = (fs::path(clipDir) / name).string();
+        std::error_code ec;
+        if (fs::is_regular_file(path, ec)) {
+            auto rig = vision::loadRigCalibration(path);
+            if (!rig) {
+                return rig.status();
+            }
+            return std::optional<vision::RigCalibration>(*rig);
+        }
+    }
+    return std::optional<vision::RigCalibration>();
+}
+
+Expected<std::vector<MethodState>> makeDetectors(const std::string& clipDir, const RunOptions& options)
+{
+    auto rig = clipRig(clipDir, options);
+    if (!rig) {
+        return rig.status();
+    }
+    std::vector<MethodState> states;
+    for (const std::string& method : options.methods) {
+        auto detector = options.makeDetector(method);
+        if (!detector) {
+            return Status::error(method + ": " + detector.error());
+        }
+        if (*rig) {
+            // Detectors without metric geometry decline the rig and work
+            // without it; that is not an error for scoring.
+            (void)(*detector)->setRigCalibration(**rig);
+        }
+        states.push_back({method, std::move(*detector), {}});
+    }
+    return states;
+}
+
+eval::FrameOutcome timedDetect(vision::Detector& detector, const cv::Mat& frame)
+{
+    const auto start = std::chrono::steady_clock::now();
+    const vision::Detection detection = detector.detect(frame);
+    const auto end = std::chrono::steady_clock::now();
+    eval::FrameOutcome outcome;
+    outcome.obstacle = detection.ready && detection.obstacle;
+    outcome.kind = outcome.obstacle ? vision::toString(detection.kind) : "none";
+    outcome.ms = std::chrono::duration<double, std::milli>(end - start).count();
+    return outcome;
+}
+
+Status checkClip(const media::ClipReader& reader)
+{
+    const std::string labelsPath = (fs::path(reader.dir()) / "labels.csv").string();
+    if (reader.labels() == nullptr) {
+        return Status::error(labelsPath + ": file not found (scoring needs the clip's ground truth)");
+    }
+    const int calibration = reader.meta().calibrationFrames;
+    const auto frames = static_cast<int>(reader.labels()->size());
+    if (calibration < 1 || calibration > kMaxCalibrationFrames) {
+        return Status::error((fs::path(reader.dir()) / "meta.json").string() + ": calibration_frames is " +
+                             std::to_string(calibration) + ", activelight-eval needs 1 to " +
+                             std::to_string(kMaxCalibrationFrames));
+    }
+    if (calibration >= frames) {
+        return Status::error(labelsPath + ": " + std::to_string(frames) + " frames leave none after the " +
+                             std::to_string(calibration) + " calibration frames");
+    }
+    return Status::ok();
+}
+
+}  // namespace
+
+Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& options)
+{
+    auto opened = media::ClipReader::open(clipDir);
+    if (!opened) {
+        return opened.status();
+    }
+    media::ClipReader& reader = **opened;
+    if (Status status = checkClip(reader); !status) {
+        return status;
+    }
+    auto states = makeDetectors(reader.dir(), options);
+    if (!states) {
+        return Status::error(reader.dir() + ": " + states.error());
+    }
+    const int calibrationCount = reader.meta().calibrationFrames;
+    std::vector<cv::Mat> calibration;
+    cv::Mat frame;
+    while (static_cast<int>(calibration.size()) < calibrationCount) {
+        auto more = reader.next(frame);
+        if (!more) {
+            return more.status();
+        }
+        if (!*more) {
+            return Status::error(reader.dir() + ": the video ends inside the calibration frames");
+        }
+        calibration.push_back(frame.clone());
+    }
+    for (MethodState& state : *states) {
+        if (Status status = state.detector->calibrate(calibration); !status) {
+            return Status::error(reader.dir() + ": " + state.method + " calibration failed: " + status.message());
+        }
+    }
+    for (const cv::Mat& reference : calibration) {
+        for (MethodState& state : *states) {
+            state.frames.push_back(timedDetect(*state.detector, reference));
+        }
+    }
+    calibration.clear();
+    while (true) {
+        auto more = reader.next(frame);
+        if (!more) {
+            return more.status();
+        }
+        if (!*more) {
+            break;
+        }
+        for (MethodState& state : *states) {
+            state.frames.push_back(timedDetect(*state.detector, frame));
+        }
+    }
+    eval::ClipRun run;
+    run.name = eval::clipName(reader.dir());
+    run.path = reader.dir();
+    run.meta = reader.meta();
+    run.labels = *reader.labels();
+    for (MethodState& state : *states) {
+        run.outcomes.push_back(std::move(state.frames));
+    }
+    return run;
+}
+
+std::vector<ClipOutcome> runClips(const std::vector<std::string>& clipDirs, const RunOptions& options)
+{
+    std::vector<ClipOutcome> outcomes(clipDirs.size());
+    std::atomic<std::size_t> nextClip{0};
+    std::atomic<std::size_t> finished{0};
+    std::mutex progressMutex;  // guards stderr progress lines only
+    // Each worker claims clip indices from nextClip and writes only those
+    // slots of `outcomes`, so the results need no lock.
+    const auto worker = [&]() {
+        for (std::size_t i = nextClip++; i < clipDirs.size(); i = nextClip++) {
+            ClipOutcome& outcome = outcomes[i];
+            outcome.clipDir = clipDirs[i];
+            auto run = runClip(clipDirs[i], options);
+            if (run) {
+                outcome.run = std::move(*run);
+            } else {
+                outcome.error = run.error();
+            }
+            const std::size_t done = ++finished;
+            if (options.progress) {
+                const std::lock_guard<std::mutex> lock(progressMutex);
+                std::fprintf(stderr, "[%zu/%zu] %s %s\n", done, clipDirs.size(), clipDirs[i].c_str(),
+                             outcome.run ? "done" : "FAILED");
+            }
+        }
+    };
+    const std::size_t threads = std::clamp<std::size_t>(static_cast<std::size_t>(std::max(options.jobs, 1)), 1,
+                                                        std::max<std::size_t>(clipDirs.size(), 1));
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < threads; ++t) {
+        pool.emplace_back(worker);
+    }
+    worker();
+    for (std::thread& thread : pool) {
+        thread.join();
+    }
+    return outcomes;
+}
+
+}  // namespace activelight::evaltool

@@ -1,0 +1,83 @@
+// The Chapter 5 tables: detection ratio and false alarm rate grouped by the
+// scenario (shape, type, placement, compression, colour level, frame rate,
+// resolution, speed, lighting, surface) and latency by resolution, frame rate
+// and compression, for one or several methods side by side; text and JSON.
+#pragma once
+
+#include "activelight/base/status.h"
+#include "activelight/eval/scoring.h"
+#include "activelight/media/clip.h"
+
+#include <string>
+#include <vector>
+
+namespace activelight::eval {
+
+// One clip replayed through every method of the run.
+struct ClipRun {
+    std::string name;  // clipName() of the folder
+    std::string path;
+    media::ClipMeta meta;
+    std::vector<media::LabelRow> labels;
+    std::vector<std::vector<FrameOutcome>> outcomes;  // one per method, in the report's method order
+};
+
+// Detection counts of one method over a group of clips.
+struct GroupCell {
+    int attempts = 0;
+    int hits = 0;
+    int scoredClearFrames = 0;
+    int falseAlarmFrames = 0;
+    double detectionRatio() const { return attempts > 0 ? static_cast<double>(hits) / attempts : 0.0; }
+    double falseAlarmRate() const
+    {
+        return scoredClearFrames > 0 ? static_cast<double>(falseAlarmFrames) / scoredClearFrames : 0.0;
+    }
+};
+
+struct GroupRow {
+    std::string value;  // the group, e.g. "box" or "sand positive"
+    int clips = 0;
+    std::vector<GroupCell> methods;
+};
+
+struct DetectionTable {
+    std::string key;     // "shape", "type", ...
+    std::string title;   // with the thesis table it reproduces
+    std::vector<GroupRow> rows;
+};
+
+struct LatencyRow {
+    std::string value;  // "320x240", "5 fps", ...
+    int clips = 0;
+    std::vector<LatencyStats> methods;
+};
+
+struct LatencyTable {
+    std::string key;
+    std::string title;
+    std::vector<LatencyRow> rows;
+};
+
+struct Report {
+    std::vector<std::string> methods;
+    GroupRow overall;                          // every clip
+    std::vector<LatencyStats> overallLatency;  // per method, every frame
+    std::vector<DetectionTable> detection;
+    std::vector<LatencyTable> latency;
+    // scores[clip][method], clips in input order.
+    std::vector<std::vector<ClipScore>> scores;
+};
+
+// Scores every clip and builds the tables. A clip whose scenario lists the
+// thesis tables it belongs to ("tables": ["5", "table7", "shape", ...]) is
+// counted only in those tables; a clip without the list counts in all.
+Expected<Report> buildReport(const std::vector<std::string>& methods, const std::vector<ClipRun>& runs);
+
+// The tables as aligned text, methods side by side.
+std::string formatReport(const Report& report);
+
+// The report and per-clip scores as JSON (pretty-printed).
+std::string reportJson(const Report& report, const std::vector<ClipRun>& runs);
+
+}  // namespace activelight::eval

@@ -1,0 +1,291 @@
+// Grouping of clip scores into the Chapter 5 tables, and their text and JSON forms.
+#include "activelight/eval/report.h"
+
+#include "report_groups.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+
+namespace activelight::eval {
+
+namespace {
+
+using nlohmann::json;
+
+void addScore(GroupCell& cell, const ClipScore& score)
+{
+    cell.attempts += score.attempt ? 1 : 0;
+    cell.hits += score.hit ? 1 : 0;
+    cell.scoredClearFrames += score.scoredClearFrames;
+    cell.falseAlarmFrames += score.falseAlarmFrames;
+}
+
+std::vector<double> latencySamples(const std::vector<ClipRun>& runs, const std::vector<std::size_t>& clips,
+                                   std::size_t method)
+{
+    std::vector<double> ms;
+    for (const std::size_t clip : clips) {
+        for (const FrameOutcome& frame : runs[clip].outcomes[method]) {
+            ms.push_back(frame.ms);
+        }
+    }
+    return ms;
+}
+
+// Clip indices per group value of one table, in natural order of the values.
+std::vector<std::pair<std::string, std::vector<std::size_t>>> groupClips(const TableSpec& spec,
+                                                                         const std::vector<ClipRun>& runs,
+                                                                         const std::vector<ClipFacts>& facts)
+{
+    std::map<std::string, std::vector<std::size_t>, NaturalLess> groups;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+        if (!facts[i].inTable(spec)) {
+            continue;
+        }
+        for (const std::string& value : spec.values(runs[i], facts[i])) {
+            groups[value].push_back(i);
+        }
+    }
+    return {groups.begin(), groups.end()};
+}
+
+}  // namespace
+
+Expected<Report> buildReport(const std::vector<std::string>& methods, const std::vector<ClipRun>& runs)
+{
+    Report report;
+    report.methods = methods;
+    const std::size_t methodCount = methods.size();
+    std::vector<ClipFacts> facts;
+    for (const ClipRun& run : runs) {
+        if (run.outcomes.size() != methodCount) {
+            return Status::error(run.path + ": results for " + std::to_string(run.outcomes.size()) + " methods, expected " +
+                                 std::to_string(methodCount));
+        }
+        std::vector<ClipScore> scores;
+        for (std::size_t m = 0; m < methodCount; ++m) {
+            auto score = scoreClip(run.labels, run.meta.calibrationFrames, run.outcomes[m]);
+            if (!score) {
+                return Status::error(run.path + " (" + methods[m] + "): " + score.error());
+            }
+            scores.push_back(*score);
+        }
+        report.scores.push_back(std::move(scores));
+        facts.push_back(ClipFacts::of(run));
+    }
+    std::vector<std::size_t> all(runs.size());
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        all[i] = i;
+    }
+    report.overall = {"all clips", static_cast<int>(runs.size()), std::vector<GroupCell>(methodCount)};
+    for (std::size_t m = 0; m < methodCount; ++m) {
+        for (const std::size_t clip : all) {
+            addScore(report.overall.methods[m], report.scores[clip][m]);
+        }
+        report.overallLatency.push_back(summarizeLatency(latencySamples(runs, all, m)));
+    }
+    for (const TableSpec& spec : detectionTables()) {
+        DetectionTable table{spec.key, spec.title, {}};
+        for (const auto& [value, clips] : groupClips(spec, runs, facts)) {
+            GroupRow row{value, static_cast<int>(clips.size()), std::vector<GroupCell>(methodCount)};
+            for (std::size_t m = 0; m < methodCount; ++m) {
+                for (const std::size_t clip : clips) {
+                    addScore(row.methods[m], report.scores[clip][m]);
+                }
+            }
+            table.rows.push_back(std::move(row));
+        }
+        report.detection.push_back(std::move(table));
+    }
+    for (const TableSpec& spec : latencyTables()) {
+        LatencyTable table{spec.key, spec.title, {}};
+        for (const auto& [value, clips] : groupClips(spec, runs, facts)) {
+            LatencyRow row{value, static_cast<int>(clips.size()), {}};
+            for (std::size_t m = 0; m < methodCount; ++m) {
+                row.methods.push_back(summarizeLatency(latencySamples(runs, clips, m)));
+            }
+            table.rows.push_back(std::move(row));
+        }
+        report.latency.push_back(std::move(table));
+    }
+    return report;
+}
+
+namespace {
+
+constexpr int kLabelWidth = 26;
+constexpr int kCellWidth = 24;
+
+std::string pad(std::string text, int width)
+{
+    if (static_cast<int>(text.size()) > width) {
+        text = text.substr(0, static_cast<std::size_t>(width - 1)) + "~";
+    }
+    return text + std::string(static_cast<std::size_t>(width - static_cast<int>(text.size())), ' ');
+}
+
+std::string detectionCell(const GroupCell& cell)
+{
+    char text[64];
+    if (cell.attempts > 0) {
+        std::snprintf(text, sizeof text, "%.2f %d/%d fa %.1f%%", cell.detectionRatio(), cell.hits, cell.attempts,
+                      100.0 * cell.falseAlarmRate());
+    } else {
+        std::snprintf(text, sizeof text, "  -  0/0 fa %.1f%%", 100.0 * cell.falseAlarmRate());
+    }
+    return text;
+}
+
+std::string latencyCell(const LatencyStats& stats)
+{
+    char text[64];
+    std::snprintf(text, sizeof text, "%.3f / %.3f", stats.medianMs, stats.p99Ms);
+    return text;
+}
+
+std::string headerLine(const std::string& first, const std::vector<std::string>& methods)
+{
+    std::string line = pad(first, kLabelWidth) + pad("clips", 6);
+    for (const std::string& method : methods) {
+        line += "| " + pad(method, kCellWidth);
+    }
+    return line + "\n";
+}
+
+}  // namespace
+
+std::string formatReport(const Report& report)
+{
+    std::string out;
+    out += "Overall: detection ratio (hits/attempts), false alarm rate (fa) on clear frames\n";
+    out += headerLine("", report.methods);
+    std::string line = pad(report.overall.value, kLabelWidth) + pad(std::to_string(report.overall.clips), 6);
+    for (const GroupCell& cell : report.overall.methods) {
+        line += "| " + pad(detectionCell(cell), kCellWidth);
+    }
+    out += line + "\n";
+    line = pad("latency ms median / p99", kLabelWidth) + pad("", 6);
+    for (const LatencyStats& stats : report.overallLatency) {
+        line += "| " + pad(latencyCell(stats), kCellWidth);
+    }
+    out += line + "\n";
+    for (const DetectionTable& table : report.detection) {
+        out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
+        for (const GroupRow& row : table.rows) {
+            line = pad(row.value, kLabelWidth) + pad(std::to_string(row.clips), 6);
+            for (const GroupCell& cell : row.methods) {
+                line += "| " + pad(detectionCell(cell), kCellWidth);
+            }
+            out += line + "\n";
+        }
+    }
+    for (const LatencyTable& table : report.latency) {
+        out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
+        for (const LatencyRow& row : table.rows) {
+            line = pad(row.value, kLabelWidth) + pad(std::to_string(row.clips), 6);
+            for (const LatencyStats& stats : row.methods) {
+                line += "| " + pad(latencyCell(stats), kCellWidth);
+            }
+            out += line + "\n";
+        }
+    }
+    return out;
+}
+
+namespace {
+
+json cellJson(const GroupCell& cell)
+{
+    return {{"attempts", cell.attempts},
+            {"hits", cell.hits},
+            {"detection_ratio", cell.attempts > 0 ? json(cell.detectionRatio()) : json(nullptr)},
+            {"scored_clear_frames", cell.scoredClearFrames},
+            {"false_alarm_frames", cell.falseAlarmFrames},
+            {"false_alarm_rate", cell.scoredClearFrames > 0 ? json(cell.falseAlarmRate()) : json(nullptr)}};
+}
+
+json latencyJson(const LatencyStats& stats)
+{
+    return {{"frames", stats.frames}, {"median_ms", stats.medianMs}, {"p99_ms", stats.p99Ms}, {"max_ms", stats.maxMs}};
+}
+
+json scoreJson(const ClipScore& score)
+{
+    return {{"attempt", score.attempt},
+            {"hit", score.hit},
+            {"early_false_alarm", score.earlyFalseAlarm},
+            {"first_obstacle_frame", score.firstObstacleFrame},
+            {"grace_frame", score.graceFrame},
+            {"first_detection_frame", score.firstDetectionFrame},
+            {"obstacle_frames", score.obstacleFrames},
+            {"detected_obstacle_frames", score.detectedObstacleFrames},
+            {"scored_clear_frames", score.scoredClearFrames},
+            {"false_alarm_frames", score.falseAlarmFrames}};
+}
+
+json methodsJson(const std::vector<std::string>& methods, const auto& values, const auto& toJson)
+{
+    json object = json::object();
+    for (std::size_t m = 0; m < methods.size() && m < values.size(); ++m) {
+        object[methods[m]] = toJson(values[m]);
+    }
+    return object;
+}
+
+}  // namespace
+
+std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
+{
+    json root;
+    root["methods"] = report.methods;
+    json overall = methodsJson(report.methods, report.overall.methods, cellJson);
+    for (std::size_t m = 0; m < report.methods.size(); ++m) {
+        overall[report.methods[m]]["latency"] = latencyJson(report.overallLatency[m]);
+    }
+    root["overall"] = {{"clips", report.overall.clips}, {"methods", overall}};
+    json detection = json::array();
+    for (const DetectionTable& table : report.detection) {
+        json rows = json::array();
+        for (const GroupRow& row : table.rows) {
+            rows.push_back({{"value", row.value}, {"clips", row.clips},
+                            {"methods", methodsJson(report.methods, row.methods, cellJson)}});
+        }
+        detection.push_back({{"key", table.key}, {"title", table.title}, {"rows", rows}});
+    }
+    root["detection_tables"] = detection;
+    json latency = json::array();
+    for (const LatencyTable& table : report.latency) {
+        json rows = json::array();
+        for (const LatencyRow& row : table.rows) {
+            rows.push_back({{"value", row.value}, {"clips", row.clips},
+                            {"methods", methodsJson(report.methods, row.methods, latencyJson)}});
+        }
+        latency.push_back({{"key", table.key}, {"title", table.title}, {"rows", rows}});
+    }
+    root["latency_tables"] = latency;
+    json clips = json::array();
+    for (std::size_t i = 0; i < runs.size() && i < report.scores.size(); ++i) {
+        const ClipRun& run = runs[i];
+        json methods = methodsJson(report.methods, report.scores[i], scoreJson);
+        for (std::size_t m = 0; m < report.methods.size(); ++m) {
+            std::vector<double> ms;
+            for (const FrameOutcome& frame : run.outcomes[m]) {
+                ms.push_back(frame.ms);
+            }
+            methods[report.methods[m]]["latency"] = latencyJson(summarizeLatency(std::move(ms)));
+        }
+        clips.push_back({{"name", run.name},
+                         {"path", run.path},
+                         {"frames", run.labels.size()},
+                         {"calibration_frames", run.meta.calibrationFrames},
+                         {"scenario", json::parse(run.meta.scenarioJson, nullptr, false)},
+                         {"methods", methods}});
+    }
+    root["clips"] = clips;
+    return root.dump(2) + "\n";
+}
+
+}  // namespace activelight::eval

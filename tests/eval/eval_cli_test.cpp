@@ -1,0 +1,263 @@
+// The activelight-eval binary: command-line errors, directory search, the
+// per-method frames CSV and JSON on clips written with ClipWriter.
+#include "activelight/media/clip.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+
+#include <sys/wait.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using activelight::media::ClipMeta;
+using activelight::media::ClipWriter;
+using activelight::media::LabelRow;
+
+class TempDir {
+public:
+    TempDir()
+    {
+        std::string pattern = (fs::temp_directory_path() / "activelight-eval-XXXXXX").string();
+        if (mkdtemp(pattern.data()) == nullptr) {
+            throw std::runtime_error("cannot create a temporary folder");
+        }
+        path_ = pattern;
+    }
+    ~TempDir()
+    {
+        std::error_code ec;
+        fs::remove_all(path_, ec);
+    }
+    TempDir(const TempDir&) = delete;
+    TempDir& operator=(const TempDir&) = delete;
+    std::string sub(const std::string& name) const { return (path_ / name).string(); }
+
+private:
+    fs::path path_;
+};
+
+struct Result {
+    int exitCode = -1;
+    std::string out;
+    std::string err;
+};
+
+std::string readFile(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+Result runEval(const TempDir& tmp, const std::string& args)
+{
+    const std::string errPath = tmp.sub("stderr.txt");
+    const std::string command = std::string(ACTIVELIGHT_EVAL_BINARY) + " " + args + " 2>" + errPath;
+    Result result;
+    FILE* pipe = popen(command.c_str(), "r");
+    if (pipe == nullptr) {
+        return result;
+    }
+    char buffer[4096];
+    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) {
+        result.out.append(buffer, n);
+    }
+    const int status = pclose(pipe);
+    result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.err = readFile(errPath);
+    return result;
+}
+
+// A 20x20 red dot lattice on dark ground; from `obstacleFrom` on, the dots of
+// the central columns shift up as if struck by a box.
+cv::Mat latticeFrame(int frame, int obstacleFrom, cv::RNG& rng)
+{
+    cv::Mat image(240, 320, CV_8UC3);
+    rng.fill(image, cv::RNG::NORMAL, cv::Scalar::all(25), cv::Scalar::all(4));
+    for (int r = 0; r < 20; ++r) {
+        for (int c = 0; c < 20; ++c) {
+            const double y = 60 + r * 8.0;
+            const double half = 80 + r * 3.0;
+            double x = 160 - half + c * (2 * half / 19.0);
+            const bool struck = frame >= obstacleFrom && c >= 7 && c <= 12 && r >= 8 && r <= 14;
+            cv::circle(image, cv::Point(static_cast<int>(x), static_cast<int>(y - (struck ? 12 : 0))), 2,
+                       cv::Scalar(40, 40, 250), cv::FILLED);
+        }
+    }
+    return image;
+}
+
+void writeClip(const std::string& dir, int frames, int obstacleFrom, bool withLabels = true)
+{
+    ClipMeta meta;
+    meta.calibrationFrames = 5;
+    meta.scenarioJson = R"({"obstacle":"box","surface":"indoor","lighting":"dark","speed_kmh":5})";
+    auto writer = ClipWriter::create(dir, meta);
+    ASSERT_TRUE(writer.hasValue()) << writer.error();
+    cv::RNG rng(7);
+    for (int i = 0; i < frames; ++i) {
+        ASSERT_TRUE((*writer)->write(latticeFrame(i, obstacleFrom, rng)).isOk());
+        if (withLabels) {
+            LabelRow row;
+            row.frame = i;
+            row.tS = i / meta.fps;
+            row.obstacle = i >= obstacleFrom;
+            row.kind = row.obstacle ? "positive" : "none";
+            if (row.obstacle) {
+                row.distanceM = 2.4;
+            }
+            (*writer)->addLabel(row);
+        }
+    }
+    ASSERT_TRUE((*writer)->close().isOk());
+}
+
+std::vector<std::string> lines(const std::string& text)
+{
+    std::vector<std::string> out;
+    std::stringstream stream(text);
+    for (std::string line; std::getline(stream, line);) {
+        out.push_back(line);
+    }
+    return out;
+}
+
+TEST(EvalCli, HelpDescribesTheOptions)
+{
+    TempDir tmp;
+    const Result result = runEval(tmp, "--help");
+    EXPECT_EQ(result.exitCode, 0);
+    for (const char* option : {"--method", "--profile", "--rig", "--frames-csv", "--json", "--jobs"}) {
+        EXPECT_NE(result.out.find(option), std::string::npos) << option;
+    }
+}
+
+TEST(EvalCli, UnknownMethodIsAnError)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("clip"), 8, 6);
+    const Result result = runEval(tmp, "--method nosuch " + tmp.sub("clip"));
+    EXPECT_EQ(result.exitCode, 1);
+    EXPECT_NE(result.err.find("unknown method 'nosuch'"), std::string::npos) << result.err;
+    EXPECT_NE(result.err.find("camshift"), std::string::npos) << result.err;
+}
+
+TEST(EvalCli, MissingClipIsAnError)
+{
+    TempDir tmp;
+    const Result result = runEval(tmp, "--method camshift " + tmp.sub("nothing"));
+    EXPECT_EQ(result.exitCode, 1);
+    EXPECT_NE(result.err.find(tmp.sub("nothing") + ": no such clip or directory"), std::string::npos) << result.err;
+}
+
+TEST(EvalCli, DirectoryWithoutClipsIsAnError)
+{
+    TempDir tmp;
+    fs::create_directories(tmp.sub("empty/sub"));
+    const Result result = runEval(tmp, "--method camshift " + tmp.sub("empty"));
+    EXPECT_EQ(result.exitCode, 1);
+    EXPECT_NE(result.err.find("no clips found"), std::string::npos) << result.err;
+}
+
+TEST(EvalCli, BadProfileIsAnError)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("clip"), 8, 6);
+    std::ofstream(tmp.sub("bad.yaml")) << "camshift: [unclosed\n";
+    Result result = runEval(tmp, "--method camshift --profile " + tmp.sub("bad.yaml") + " " + tmp.sub("clip"));
+    EXPECT_EQ(result.exitCode, 1);
+    EXPECT_NE(result.err.find(tmp.sub("bad.yaml")), std::string::npos) << result.err;
+    result = runEval(tmp, "--method camshift --profile " + tmp.sub("missing.yaml") + " " + tmp.sub("clip"));
+    EXPECT_EQ(result.exitCode, 1);
+    EXPECT_NE(result.err.find(tmp.sub("missing.yaml")), std::string::npos) << result.err;
+}
+
+TEST(EvalCli, BadRigIsAnError)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("clip"), 8, 6);
+    const Result result = runEval(tmp, "--method camshift --rig " + tmp.sub("rig.json") + " " + tmp.sub("clip"));
+    EXPECT_EQ(result.exitCode, 1);
+    EXPECT_NE(result.err.find(tmp.sub("rig.json")), std::string::npos) << result.err;
+}
+
+TEST(EvalCli, ClipWithoutLabelsFailsNamingTheFile)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("set/live"), 8, 6, false);
+    writeClip(tmp.sub("set/labelled"), 8, 6);
+    const Result result = runEval(tmp, "--quiet --method camshift " + tmp.sub("set"));
+    EXPECT_EQ(result.exitCode, 2);
+    EXPECT_NE(result.err.find(tmp.sub("set/live") + "/labels.csv: file not found"), std::string::npos)
+        << result.err;
+    // The labelled clip is still evaluated and reported.
+    EXPECT_NE(result.out.find("all clips"), std::string::npos) << result.out;
+}
+
+TEST(EvalCli, AllMethodsWriteOneFramesCsvEachAndJson)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("set/a/box_front"), 14, 9);
+    writeClip(tmp.sub("set/b/clear_run"), 10, 100);
+    const Result result = runEval(tmp, "--method all --jobs 2 --frames-csv " + tmp.sub("out/frames.csv") +
+                                           " --json " + tmp.sub("out/report.json") + " " + tmp.sub("set") + "/");
+    // The output folder does not exist: writing fails with a clear error.
+    EXPECT_EQ(result.exitCode, 1);
+    EXPECT_NE(result.err.find("out/frames_"), std::string::npos) << result.err;
+
+    fs::create_directories(tmp.sub("out"));
+    const Result ok = runEval(tmp, "--method all --jobs 2 --frames-csv " + tmp.sub("out/frames.csv") + " --json " +
+                                       tmp.sub("out/report.json") + " " + tmp.sub("set") + "/");
+    ASSERT_EQ(ok.exitCode, 0) << ok.err;
+    const auto report = nlohmann::json::parse(readFile(tmp.sub("out/report.json")));
+    const auto methods = report["methods"].get<std::vector<std::string>>();
+    ASSERT_FALSE(methods.empty());
+    EXPECT_EQ(report["clips"].size(), 2U);
+    EXPECT_EQ(report["clips"][0]["name"], "box_front");
+    for (const std::string& method : methods) {
+        EXPECT_NE(ok.out.find(method), std::string::npos) << method;
+        EXPECT_EQ(report["overall"]["methods"][method]["attempts"], 1) << method;
+        const auto csv = lines(readFile(tmp.sub("out/frames_" + method + ".csv")));
+        ASSERT_EQ(csv.size(), 1U + 14U + 10U) << method;
+        EXPECT_EQ(csv[0], "clip,frame,obstacle,kind,ms");
+        for (std::size_t i = 1; i < csv.size(); ++i) {
+            const bool first = i <= 14;
+            const std::string prefix = (first ? "box_front," : "clear_run,") + std::to_string(first ? i - 1 : i - 15) + ",";
+            ASSERT_EQ(csv[i].rfind(prefix, 0), 0U) << csv[i];
+            std::stringstream fields(csv[i].substr(prefix.size()));
+            std::string obstacle;
+            std::string kind;
+            std::string ms;
+            std::getline(fields, obstacle, ',');
+            std::getline(fields, kind, ',');
+            std::getline(fields, ms, ',');
+            EXPECT_TRUE(obstacle == "0" || obstacle == "1") << csv[i];
+            EXPECT_TRUE(kind == "none" || kind == "positive" || kind == "negative") << csv[i];
+            EXPECT_TRUE(obstacle == "1" || kind == "none") << csv[i];
+            EXPECT_GE(std::stod(ms), 0.0) << csv[i];
+        }
+    }
+    EXPECT_FALSE(fs::exists(tmp.sub("out/frames.csv")));
+}
+
+TEST(EvalCli, SingleMethodWritesTheNamedFile)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("clip"), 10, 7);
+    const Result result =
+        runEval(tmp, "--quiet --method camshift --frames-csv " + tmp.sub("f.csv") + " " + tmp.sub("clip") + "//");
+    ASSERT_EQ(result.exitCode, 0) << result.err;
+    const auto csv = lines(readFile(tmp.sub("f.csv")));
+    ASSERT_EQ(csv.size(), 11U);
+    EXPECT_EQ(csv[1].rfind("clip,0,", 0), 0U) << csv[1];
+    EXPECT_NE(result.out.find("Table 5"), std::string::npos);
+}
+
+}  // namespace
