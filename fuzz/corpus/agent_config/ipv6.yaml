@@ -1,0 +1,4 @@
+server:
+  listen: "[::1]:7400"
+  auth: none
+merlin: {device: ""}

@@ -1,0 +1,2 @@
+server: {auth: none}
+safety: {deadman_ms: 5}

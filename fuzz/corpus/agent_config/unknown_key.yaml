@@ -1,0 +1,2 @@
+server: {auth: none}
+camra: {}

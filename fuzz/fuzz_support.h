@@ -1,0 +1,90 @@
+// Shared helpers of the libFuzzer harnesses: invariant checks that abort (so
+// libFuzzer and the replay tests record a crash), a deterministic split-size
+// generator, and per-process scratch files for parsers that only read paths.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <string_view>
+#include <unistd.h>
+
+// Every harness defines this entry point (libFuzzer's ABI).
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
+
+namespace activelight::fuzz {
+
+// A broken invariant is a finding: report it and abort like a sanitizer would.
+[[noreturn]] inline void fail(const char* file, int line, const char* what)
+{
+    std::fprintf(stderr, "fuzz invariant failed at %s:%d: %s\n", file, line, what);
+    std::abort();
+}
+
+#define ACTIVELIGHT_FUZZ_CHECK(cond)                                  \
+    do {                                                              \
+        if (!(cond)) {                                                \
+            ::activelight::fuzz::fail(__FILE__, __LINE__, #cond);     \
+        }                                                             \
+    } while (false)
+
+// SplitMix64: tiny, deterministic, good enough to pick chunk sizes.
+class SplitMix {
+public:
+    explicit SplitMix(std::uint64_t seed) : state_(seed) {}
+    std::uint64_t next()
+    {
+        std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+        z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+        z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+        return z ^ (z >> 31U);
+    }
+    // Uniform-ish in [lo, hi].
+    std::size_t between(std::size_t lo, std::size_t hi)
+    {
+        return lo + static_cast<std::size_t>(next() % (hi - lo + 1));
+    }
+
+private:
+    std::uint64_t state_;
+};
+
+// Chunk sizes for feeding a stream: mostly tiny (1-8 bytes, to cross every
+// header boundary), sometimes up to 300 bytes.
+inline std::size_t nextChunk(SplitMix& rng, std::size_t remaining)
+{
+    const std::size_t want = rng.next() % 4 == 0 ? rng.between(1, 300) : rng.between(1, 8);
+    return want < remaining ? want : remaining;
+}
+
+// A file in /dev/shm private to this process, rewritten by every run, removed
+// at exit. For readers whose only API takes a path.
+class ScratchFile {
+public:
+    explicit ScratchFile(const std::string& name)
+        : path_("/dev/shm/activelight-fuzz-" + std::to_string(::getpid()) + "-" + name)
+    {
+    }
+    ~ScratchFile() { std::remove(path_.c_str()); }
+    ScratchFile(const ScratchFile&) = delete;
+    ScratchFile& operator=(const ScratchFile&) = delete;
+
+    const std::string& path() const { return path_; }
+    // Replaces the file's contents; aborts when /dev/shm cannot be written,
+    // because a run that parses a stale file would test nothing.
+    void write(std::string_view contents) const
+    {
+        std::FILE* f = std::fopen(path_.c_str(), "wb");
+        ACTIVELIGHT_FUZZ_CHECK(f != nullptr);
+        const std::size_t written = contents.empty() ? 0 : std::fwrite(contents.data(), 1, contents.size(), f);
+        const bool closed = std::fclose(f) == 0;
+        ACTIVELIGHT_FUZZ_CHECK(written == contents.size() && closed);
+    }
+
+private:
+    std::string path_;
+};
+
+}  // namespace activelight::fuzz
