@@ -16,6 +16,8 @@ add_executable(activelight_console_tests
   frame_decoder_test.cpp
   obstacle_alert_test.cpp
   param_profile_test.cpp
+  recording_panel_test.cpp
+  telemetry_panel_test.cpp
   teleop_controller_test.cpp
   tuning_panel_test.cpp
   video_view_test.cpp)

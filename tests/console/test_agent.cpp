@@ -127,6 +127,18 @@ void TestAgent::handle(Client& client, const proto::Envelope& in)
     case proto::Envelope::kConfigSet:
         handleConfigSet(client, in.config_set());
         return;
+    case proto::Envelope::kRecordStart:
+        out.mutable_record_state()->set_recording(true);
+        out.mutable_record_state()->set_clip_name(in.record_start().name().empty() ? "clip-0001" : in.record_start().name());
+        sendTo(client, out);
+        return;
+    case proto::Envelope::kRecordStop:
+        out.mutable_record_state()->set_recording(false);
+        out.mutable_record_state()->set_clip_name("clip-0001");
+        out.mutable_record_state()->set_duration_s(2.5);
+        out.mutable_record_state()->set_frames(75);
+        sendTo(client, out);
+        return;
     default:
         return;
     }

@@ -142,10 +142,12 @@ int main(int argc, char** argv)
         const QString out = parser.value(screenshot);
         QTimer::singleShot(static_cast<int>(afterSeconds * 1000), &window, [&window, out] {
             const bool saved = window.saveScreenshot(out);
-            std::fprintf(saved ? stdout : stderr, "%s %s (%llu frames shown, %llu dropped, %s)\n",
+            std::fprintf(saved ? stdout : stderr,
+                         "%s %s (%llu frames shown, %llu dropped, capture-to-display median %.1f ms, %s)\n",
                          saved ? "screenshot saved to" : "cannot write screenshot", qPrintable(out),
                          static_cast<unsigned long long>(window.framesShown()),
                          static_cast<unsigned long long>(window.framesDropped()),
+                         window.captureToDisplayMedianMs(),
                          qPrintable(activelight::console::connectionStateName(window.connection()->state())));
             QApplication::exit(saved ? 0 : 1);
         });

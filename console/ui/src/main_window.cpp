@@ -35,6 +35,9 @@
 #include <QTextEdit>
 #include <QVBoxLayout>
 
+#include <algorithm>
+#include <vector>
+
 namespace activelight::console {
 namespace {
 
@@ -310,11 +313,27 @@ void MainWindow::onFrameReady()
     if (clock.hasEstimate() && b.capture_time_us() > 0) {
         lastLatencyMs_ = double(clock.toAgentClock(nowUs()) - static_cast<std::int64_t>(b.capture_time_us())) / 1000.0;
     }
+    if (lastLatencyMs_ >= 0) {
+        latencies_.push_back(lastLatencyMs_);
+        if (latencies_.size() > 300) {
+            latencies_.pop_front();
+        }
+    }
     telemetry_->addFrame(b.detection().detect_ms(), b.detection().confidence(), lastLatencyMs_);
     refreshFrameInfo();
 }
 
 std::uint64_t MainWindow::framesDropped() const { return agentSkipped_ + decoder_->dropped(); }
+
+double MainWindow::captureToDisplayMedianMs() const
+{
+    if (latencies_.empty()) {
+        return -1.0;
+    }
+    std::vector<double> sorted(latencies_.begin(), latencies_.end());
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    return sorted[sorted.size() / 2];
+}
 
 void MainWindow::refreshFrameInfo()
 {

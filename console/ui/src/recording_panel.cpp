@@ -38,6 +38,8 @@ RecordingPanel::RecordingPanel(AgentConnection* connection, QWidget* parent)
             connection_->startRecording(name_->text());
         }
     });
+    tick_.setInterval(500);
+    connect(&tick_, &QTimer::timeout, this, &RecordingPanel::refreshText);
     refreshButton();
 }
 
@@ -59,25 +61,36 @@ void RecordingPanel::refreshButton()
 void RecordingPanel::applyRecordState(const proto::RecordState& state)
 {
     recording_ = state.recording();
+    clipName_ = QString::fromStdString(state.clip_name());
+    reportedDuration_ = state.duration_s();
+    frames_ = state.frames();
+    error_ = QString::fromStdString(state.error());
+    sinceReport_.start();
+    if (recording_) {
+        tick_.start();
+    } else {
+        tick_.stop();
+    }
+    refreshText();
+    refreshButton();
+}
+
+void RecordingPanel::refreshText()
+{
     QString text;
-    if (state.recording()) {
-        text = tr("<b style='color:#ff5050'>● REC</b> %1 — %2 s, %3 frames")
-                   .arg(QString::fromStdString(state.clip_name()).toHtmlEscaped())
-                   .arg(state.duration_s(), 0, 'f', 1)
-                   .arg(state.frames());
-    } else if (!state.clip_name().empty()) {
-        text = tr("Last clip %1 — %2 s, %3 frames")
-                   .arg(QString::fromStdString(state.clip_name()).toHtmlEscaped())
-                   .arg(state.duration_s(), 0, 'f', 1)
-                   .arg(state.frames());
+    if (recording_) {
+        // The agent reports on start/stop; between reports the duration runs on here.
+        const double duration = reportedDuration_ + double(sinceReport_.elapsed()) / 1000.0;
+        text = tr("<b style='color:#ff5050'>● REC</b> %1 — %2 s").arg(clipName_.toHtmlEscaped()).arg(duration, 0, 'f', 1);
+    } else if (!clipName_.isEmpty()) {
+        text = tr("Last clip %1 — %2 s, %3 frames").arg(clipName_.toHtmlEscaped()).arg(reportedDuration_, 0, 'f', 1).arg(frames_);
     } else {
         text = tr("Not recording");
     }
-    if (!state.error().empty()) {
-        text += tr("<br><b style='color:#ff5050'>Error:</b> %1").arg(QString::fromStdString(state.error()).toHtmlEscaped());
+    if (!error_.isEmpty()) {
+        text += tr("<br><b style='color:#ff5050'>Error:</b> %1").arg(error_.toHtmlEscaped());
     }
     state_->setText(text);
-    refreshButton();
 }
 
 QString RecordingPanel::stateText() const { return state_->text(); }

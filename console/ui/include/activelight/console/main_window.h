@@ -11,6 +11,7 @@
 #include <QTimer>
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 
 class QCheckBox;
@@ -69,6 +70,8 @@ public:
     bool bannerWarning() const;
     std::uint64_t framesShown() const { return framesShown_; }
     std::uint64_t framesDropped() const;
+    // Median capture-to-display latency over the last 300 frames, ms; -1 if unknown.
+    double captureToDisplayMedianMs() const;
 
 protected:
     bool eventFilter(QObject* watched, QEvent* event) override;
@@ -125,6 +128,7 @@ private:
     std::uint64_t agentSkipped_ = 0;
     std::uint64_t lastFrameIndex_ = 0;
     double lastLatencyMs_ = -1.0;
+    std::deque<double> latencies_;  // last 300 capture-to-display latencies, ms
 };
 
 }  // namespace activelight::console

@@ -2,6 +2,8 @@
 // clip name, duration and frame count the agent reports.
 #pragma once
 
+#include <QElapsedTimer>
+#include <QTimer>
 #include <QWidget>
 
 class QLabel;
@@ -28,11 +30,18 @@ public:
 
 private:
     void refreshButton();
+    void refreshText();
 
     AgentConnection* connection_;
     QLineEdit* name_ = nullptr;
     QPushButton* button_ = nullptr;
     QLabel* state_ = nullptr;
+    QTimer tick_;             // advances the shown duration between agent reports
+    QElapsedTimer sinceReport_;
+    double reportedDuration_ = 0.0;
+    QString clipName_;
+    quint64 frames_ = 0;
+    QString error_;
     bool recording_ = false;
     bool controlling_ = false;
 };
