@@ -7,4 +7,4 @@ add_executable(activelight-eval
 activelight_target_defaults(activelight-eval)
 target_include_directories(activelight-eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(activelight-eval PRIVATE activelight_evaluation activelight_media activelight_vision
-  CLI11::CLI11 opencv_core Threads::Threads)
+  CLI11::CLI11 nlohmann_json::nlohmann_json opencv_core Threads::Threads)

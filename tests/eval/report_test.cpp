@@ -143,6 +143,18 @@ TEST(Report, ClipsListingTablesOnlyCountThere)
     EXPECT_EQ(report->overall.clips, 3);
 }
 
+TEST(Report, ClearTableHoldsOnlyObstacleFreeClips)
+{
+    auto report = buildReport({"a", "b"}, sampleRuns());
+    ASSERT_TRUE(report.hasValue());
+    const DetectionTable& clear = table(*report, "clear");
+    ASSERT_EQ(clear.rows.size(), 1U);
+    EXPECT_EQ(clear.rows[0].value, "sand unspecified");
+    EXPECT_EQ(clear.rows[0].clips, 1);
+    EXPECT_EQ(clear.rows[0].methods[0].falseAlarmFrames, 1);
+    EXPECT_EQ(clear.rows[0].methods[0].attempts, 0);
+}
+
 TEST(Report, LatencyTablesByResolutionAndFrameRate)
 {
     std::vector<ClipRun> runs = sampleRuns();

@@ -4,6 +4,8 @@
 #include "activelight/eval/frames_csv.h"
 #include "activelight/media/clip.h"
 
+#include <nlohmann/json.hpp>
+
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -23,13 +25,22 @@ struct MethodState {
     std::vector<eval::FrameOutcome> frames;
 };
 
-Expected<std::optional<vision::RigCalibration>> clipRig(const std::string& clipDir, const RunOptions& options)
+// The rig for a clip: --rig, else the file meta.json's "rig_calibration"
+// names (activelight-sim writes it), else CLIP/rig.json or CLIP/rig.yaml.
+Expected<std::optional<vision::RigCalibration>> clipRig(const media::ClipReader& reader, const RunOptions& options)
 {
     if (options.rig) {
         return options.rig;
     }
-    for (const char* name : {"rig.json", "rig.yaml"}) {
-        const std::string path = (fs::path(clipDir) / name).string();
+    std::vector<std::string> candidates;
+    const auto extra = nlohmann::json::parse(reader.meta().extraJson, nullptr, false);
+    if (extra.is_object() && extra.contains("rig_calibration") && extra["rig_calibration"].is_string()) {
+        const fs::path named = extra["rig_calibration"].get<std::string>();
+        candidates.push_back((named.is_absolute() ? named : fs::path(reader.dir()) / named).string());
+    }
+    candidates.push_back((fs::path(reader.dir()) / "rig.json").string());
+    candidates.push_back((fs::path(reader.dir()) / "rig.yaml").string());
+    for (const std::string& path : candidates) {
         std::error_code ec;
         if (fs::is_regular_file(path, ec)) {
             auto rig = vision::loadRigCalibration(path);
@@ -42,9 +53,9 @@ Expected<std::optional<vision::RigCalibration>> clipRig(const std::string& clipD
     return std::optional<vision::RigCalibration>();
 }
 
-Expected<std::vector<MethodState>> makeDetectors(const std::string& clipDir, const RunOptions& options)
+Expected<std::vector<MethodState>> makeDetectors(const media::ClipReader& reader, const RunOptions& options)
 {
-    auto rig = clipRig(clipDir, options);
+    auto rig = clipRig(reader, options);
     if (!rig) {
         return rig.status();
     }
@@ -108,7 +119,7 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
     if (Status status = checkClip(reader); !status) {
         return status;
     }
-    auto states = makeDetectors(reader.dir(), options);
+    auto states = makeDetectors(reader, options);
     if (!states) {
         return Status::error(reader.dir() + ": " + states.error());
     }

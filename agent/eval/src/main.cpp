@@ -189,6 +189,13 @@ int run(const CliOptions& cli)
             errors.push_back(outcome.error);
         }
     }
+    for (const std::string& error : errors) {
+        std::fprintf(stderr, "activelight-eval: clip failed: %s\n", error.c_str());
+    }
+    if (runs.empty()) {
+        std::fprintf(stderr, "activelight-eval: no clip could be evaluated\n");
+        return kExitClipFailed;
+    }
     auto report = eval::buildReport(*methods, runs);
     if (!report) {
         return fail(report.error());
@@ -196,9 +203,6 @@ int run(const CliOptions& cli)
     std::fputs(eval::formatReport(*report).c_str(), stdout);
     if (Status status = writeOutputs(cli, *report, runs); !status) {
         return fail(status.message());
-    }
-    for (const std::string& error : errors) {
-        std::fprintf(stderr, "activelight-eval: clip failed: %s\n", error.c_str());
     }
     if (!errors.empty()) {
         std::fprintf(stderr, "activelight-eval: %zu of %zu clip(s) failed\n", errors.size(), clips->size());

@@ -83,6 +83,14 @@ std::vector<std::string> surface(const ClipRun&, const ClipFacts& f)
     return {f.text("surface") + " " + f.kind};
 }
 
+std::vector<std::string> clearConditions(const ClipRun&, const ClipFacts& f)
+{
+    if (f.kind != "none") {
+        return {};
+    }
+    return {f.text("surface") + " " + f.text("lighting")};
+}
+
 }  // namespace
 
 ClipFacts ClipFacts::of(const ClipRun& run)
@@ -193,6 +201,8 @@ const std::vector<TableSpec>& detectionTables()
         {"speed", "Detection ratio by surface and rover speed (thesis Tables 13, 15)", {"13", "15"}, &speed},
         {"lighting", "Detection ratio by lighting (thesis Table 14)", {"14"}, &lighting},
         {"surface", "Detection ratio by surface and obstacle kind (thesis Table 16)", {"16"}, &surface},
+        // Not in the thesis: false alarms on runs without any obstacle.
+        {"clear", "Obstacle-free runs by surface and lighting (false alarms only)", {}, &clearConditions},
     };
     return kTables;
 }

@@ -18,7 +18,7 @@ struct TableSpec {
     const char* key;
     const char* title;
     std::vector<std::string> thesisTables;  // numbers of the thesis tables it reproduces
-    // The group(s) the clip falls in.
+    // The group(s) the clip falls in; none leaves it out of the table.
     std::vector<std::string> (*values)(const ClipRun& run, const ClipFacts& facts);
 };
 
