@@ -265,6 +265,10 @@ void MainWindow::wireConnection()
         agentSkipped_ = 0;
         framesShown_ = 0;
         connection_->requestConfig();
+        controlLabel_->setText(tr("<b style='color:#f0c040'>Watching</b>"));
+        teleopPanel_->clearDriveState(tr("Waiting for the agent's status…"));
+        live_->clearFrame(tr("Waiting for frames…"));
+        subtracted_->clearFrame(tr("Waiting for frames…"));
         if (takeControlOnConnect_) {
             connection_->requestControl(true);
         }
