@@ -7,13 +7,33 @@ add_library(activelight_merlin_protocol STATIC src/merlin/protocol.cpp)
 activelight_target_defaults(activelight_merlin_protocol)
 target_include_directories(activelight_merlin_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
+set(AGENT_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include/activelight/agent)
 add_library(activelight_agent_core STATIC
+  ${AGENT_INCLUDE}/agent.h
+  ${AGENT_INCLUDE}/console_server.h
+  ${AGENT_INCLUDE}/merlin/link.h
+  src/agent.cpp
+  src/agent_requests.cpp
+  src/capture.cpp
+  src/capture_sources.cpp
   src/config.cpp
+  src/console_server.cpp
+  src/detection_proto.cpp
+  src/merlin/link.cpp
+  src/pipeline.cpp
+  src/recorder.cpp
   src/supervisor.cpp)
 activelight_target_defaults(activelight_agent_core)
+set_target_properties(activelight_agent_core PROPERTIES AUTOMOC ON)
 target_include_directories(activelight_agent_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(activelight_agent_core
   PUBLIC activelight_base activelight_merlin_protocol activelight_proto activelight_net
-         Qt6::Core Qt6::Network Qt6::SerialPort Threads::Threads
-  PRIVATE yaml-cpp spdlog::spdlog)
+         activelight_media activelight_vision
+         Qt6::Core Qt6::Network Qt6::SerialPort Threads::Threads opencv_core
+  PRIVATE yaml-cpp spdlog::spdlog PkgConfig::FFMPEG)
+# The live simulator is optional: without it sim:// sources report an error.
+if(TARGET activelight_sim)
+  target_link_libraries(activelight_agent_core PRIVATE activelight_sim)
+  target_compile_definitions(activelight_agent_core PRIVATE ACTIVELIGHT_AGENT_HAVE_SIM=1)
+endif()

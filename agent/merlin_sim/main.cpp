@@ -29,7 +29,10 @@ using activelight::merlin_sim::RoverModel;
 using activelight::merlin_sim::RoverModelParams;
 
 volatile std::sig_atomic_t gStop = 0;
+volatile std::sig_atomic_t gMuted = 0;
 void onSignal(int) { gStop = 1; }
+// SIGUSR1 toggles the telemetry transmitter: a C167 whose TX line is cut.
+void onMute(int) { gMuted = gMuted == 0 ? 1 : 0; }
 
 std::int64_t steadyUs()
 {
@@ -206,6 +209,9 @@ int run(const Options& opt)
             if (nextTelemetry < now) {
                 nextTelemetry = now + telemetryPeriodUs;
             }
+            if (gMuted != 0) {
+                continue;
+            }
             const merlin::Telemetry t = model.telemetry();
             std::string out = opt.noise && txSeq % 5 == 0 ? noiseBurst(rng, txSeq, t) : std::string();
             out += merlin::encodeTelemetry(txSeq++, t);
@@ -249,5 +255,6 @@ int main(int argc, char** argv)
     std::signal(SIGTERM, onSignal);
     std::signal(SIGINT, onSignal);
     std::signal(SIGPIPE, SIG_IGN);
+    std::signal(SIGUSR1, onMute);
     return run(opt);
 }

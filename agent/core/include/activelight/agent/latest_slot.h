@@ -37,6 +37,14 @@ public:
         return takeLocked();
     }
 
+    // Waits up to `timeout` until the consumer took the value (or close()).
+    template <typename Rep, typename Period>
+    bool waitEmpty(std::chrono::duration<Rep, Period> timeout)
+    {
+        std::unique_lock lock(mutex_);
+        return taken_.wait_for(lock, timeout, [this] { return !value_.has_value() || closed_; });
+    }
+
     // The value if one is waiting, without blocking.
     std::optional<T> tryTake()
     {
@@ -52,6 +60,7 @@ public:
             closed_ = true;
         }
         ready_.notify_all();
+        taken_.notify_all();
     }
 
     bool closed() const
@@ -76,11 +85,13 @@ private:
     {
         std::optional<T> out = std::move(value_);
         value_.reset();
+        taken_.notify_all();
         return out;
     }
 
     mutable std::mutex mutex_;  // guards value_, closed_, dropped_, puts_
-    std::condition_variable ready_;
+    std::condition_variable ready_;  // a value arrived, or closed
+    std::condition_variable taken_;  // the value was taken, or closed
     std::optional<T> value_;
     bool closed_ = false;
     std::uint64_t dropped_ = 0;

@@ -1,0 +1,15 @@
+# Integration tests that start the real binaries (agent, merlin-sim) with
+# socat ptys and ffmpeg's HTTP server; everything on 127.0.0.1.
+add_executable(agent_integration_tests
+  process_fixture.cpp
+  agent_safety_test.cpp
+  agent_camera_test.cpp
+  agent_protocol_test.cpp)
+activelight_target_defaults(agent_integration_tests)
+target_link_libraries(agent_integration_tests PRIVATE activelight_net activelight_proto activelight_media
+  GTest::gtest_main)
+target_compile_definitions(agent_integration_tests PRIVATE
+  ACTIVELIGHT_AGENT_BIN="$<TARGET_FILE:activelight-agent>"
+  ACTIVELIGHT_MERLIN_SIM_BIN="$<TARGET_FILE:activelight-merlin-sim>")
+add_dependencies(agent_integration_tests activelight-agent activelight-merlin-sim)
+gtest_discover_tests(agent_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS integration)

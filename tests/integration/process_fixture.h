@@ -1,0 +1,133 @@
+// Shared fixtures of the agent integration tests: child processes (agent,
+// merlin-sim, socat, ffmpeg), a blocking console client speaking the real
+// framing, and a reader of merlin-sim's timestamped log.
+#pragma once
+
+#include "activelight.pb.h"
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace activelight::itest {
+
+std::int64_t systemUs();
+std::string readFile(const std::string& path);
+// Polls `pred` every 10 ms until it holds or `timeout` passes.
+bool waitFor(const std::function<bool()>& pred, std::chrono::milliseconds timeout);
+// A TCP port that was free a moment ago (bound on 127.0.0.1 and released).
+int freeTcpPort();
+
+// A child process with stdout/stderr captured to files in `dir`.
+class Process {
+public:
+    Process(std::string name, std::vector<std::string> argv, const std::string& dir);
+    ~Process();
+    Process(const Process&) = delete;
+    Process& operator=(const Process&) = delete;
+
+    int pid() const { return pid_; }
+    bool running();
+    void signal(int sig);
+    // Sends SIGTERM (then SIGKILL after `grace`) and reaps; returns the exit status.
+    int stop(std::chrono::milliseconds grace = std::chrono::milliseconds(3000));
+    // Waits for exit; nullopt on timeout. Exit code, or 128 + signal.
+    std::optional<int> wait(std::chrono::milliseconds timeout);
+    std::string stdoutText() const { return readFile(outPath_); }
+    std::string stderrText() const { return readFile(errPath_); }
+
+private:
+    std::string name_;
+    std::string outPath_;
+    std::string errPath_;
+    int pid_ = -1;
+    std::optional<int> status_;
+};
+
+// A scratch folder removed at the end of the test.
+class TempDir {
+public:
+    TempDir();
+    ~TempDir();
+    const std::string& path() const { return path_; }
+    std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+private:
+    std::string path_;
+};
+
+// Blocking console client over the real framing (common/net).
+class Client {
+public:
+    Client() = default;
+    ~Client();
+    bool connect(int port, std::chrono::milliseconds timeout = std::chrono::milliseconds(10000));
+    void close();
+    bool send(proto::Envelope envelope);          // sets the next sequence number
+    bool sendRaw(const std::string& bytes);       // exactly these bytes
+    // Next envelope (any type) within `timeout`; nullopt on timeout or close.
+    std::optional<proto::Envelope> receive(std::chrono::milliseconds timeout);
+    // Skips other messages until one of `kind` arrives.
+    std::optional<proto::Envelope> receiveKind(proto::Envelope::MessageCase kind,
+                                               std::chrono::milliseconds timeout);
+    // True once the agent closed the connection.
+    bool closedByPeer(std::chrono::milliseconds timeout);
+
+    // Hello (+ Auth with `key` when given). Returns the agent's Hello.
+    std::optional<proto::Hello> handshake(const std::string& operatorName = "tester",
+                                          const std::string& key = "");
+    bool takeControl(bool force = false);
+    bool drive(double speed, double steering, bool deadman = true);
+    std::uint64_t nextSequence() const { return sequence_ + 1; }
+    void setSequence(std::uint64_t s) { sequence_ = s; }
+
+private:
+    int fd_ = -1;
+    std::uint64_t sequence_ = 0;
+    std::uint64_t driveSequence_ = 0;
+    std::string buffer_;
+    bool peerClosed_ = false;
+};
+
+// One line of merlin-sim's log: "<us> rx <type> seq=N speed=S steering=A".
+struct SerialEvent {
+    std::int64_t us = 0;
+    std::string type;  // drive, stop, heartbeat, watchdog
+    double speed = 0.0;
+};
+std::vector<SerialEvent> readSerialLog(const std::string& path);
+// First event at or after `fromUs` whose commanded speed is zero (stop,
+// heartbeat or zero drive); nullopt when none.
+std::optional<SerialEvent> firstZeroAfter(const std::vector<SerialEvent>& events, std::int64_t fromUs);
+// Last drive with non-zero speed; nullopt when none.
+std::optional<SerialEvent> lastMotion(const std::vector<SerialEvent>& events);
+
+// Paths of the binaries under test (compile definitions).
+std::string agentBinary();
+std::string merlinSimBinary();
+
+// A socat pty pair + activelight-merlin-sim on one end.
+struct SerialRig {
+    explicit SerialRig(const TempDir& dir, std::vector<std::string> simArgs = {});
+    std::string agentEnd;
+    std::string simLog;
+    std::unique_ptr<Process> socat;
+    std::unique_ptr<Process> sim;
+};
+
+// An MJPEG AVI made by ffmpeg's test source (created once per process).
+std::string testVideo();
+
+// Starts activelight-agent with a config written to dir/agent.yaml; waits for
+// its port line. `extraYaml` is appended to a loopback, no-auth base config.
+struct AgentProcess {
+    AgentProcess(const TempDir& dir, const std::string& source, const std::string& serial,
+                 const std::string& extraYaml = "", std::vector<std::string> extraArgs = {});
+    int port = 0;
+    std::unique_ptr<Process> process;
+};
+
+}  // namespace activelight::itest
