@@ -95,6 +95,16 @@ TEST(Labels, MissingFileIsNamed)
     EXPECT_NE(read.error().find(tmp.sub("labels.csv") + ": file not found"), std::string::npos) << read.error();
 }
 
+TEST(Labels, OversizeFileIsRejectedBeforeReading)
+{
+    TempDir tmp;
+    writeFile(tmp.sub("labels.csv"), kHeader);
+    std::filesystem::resize_file(tmp.sub("labels.csv"), kMaxLabelsCsvBytes + 1);
+    auto read = readLabels(tmp.sub("labels.csv"));
+    ASSERT_FALSE(read.hasValue());
+    EXPECT_NE(read.error().find("more than the"), std::string::npos) << read.error();
+}
+
 TEST(Labels, WriteRejectsInconsistentRows)
 {
     TempDir tmp;

@@ -43,7 +43,7 @@ Status validateMeta(const ClipMeta& meta);
 
 // Bounds on what the readers accept (bytes).
 inline constexpr std::size_t kMaxMetaJsonBytes = 1024 * 1024;
-inline constexpr std::size_t kMaxLabelsCsvBytes = 256 * 1024 * 1024;
+inline constexpr std::size_t kMaxLabelsCsvBytes = 32 * 1024 * 1024;  // ~1.5 million rows
 inline constexpr std::size_t kMaxLabelsLineBytes = 256;
 
 // Errors name the file, and the key (meta.json) or line (labels.csv).
