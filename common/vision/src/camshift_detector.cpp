@@ -1,7 +1,9 @@
 // The CamShift detector (thesis 4.2.5): red hue segmentation, contours for the
-// initial windows, CamShift on the laser-hue back-projection, and deformation
-// = change of the pattern's (and each tile's) size, centre, angle and mass
-// against what the calibration frames showed.
+// initial window, CamShift on the laser-hue back-projection, and deformation
+// = change of the pattern's size, centre, angle and mass against what the
+// calibration frames showed. The same moment features are also measured over
+// a grid of soft tiles of the pattern, so a local deformation (one box) is not
+// averaged away by the 400 spots around it.
 #include "detectors.h"
 #include "thesis_detector.h"
 
@@ -11,27 +13,26 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 namespace activelight::vision {
 
 namespace {
 
-using detail::Stats;
-
 struct CamShiftParams {
     SegmentationParams segment;  // hsv by default
     detail::CommonParams common;
     int histBins = 16;           // camshift.hist_bins
-    int tiles = 3;               // camshift.tiles: tiles x tiles windows besides the whole pattern
+    int tiles = 5;               // camshift.tiles: tiles x tiles windows besides the whole pattern
     int maxIterations = 10;      // camshift.max_iterations
     double sizeChange = 5.0;     // camshift.size_change: x calibration variation
-    double minSizeChange = 0.08; // camshift.min_size_change: relative
+    double minSizeChange = 0.05; // camshift.min_size_change: relative
     double centreChange = 5.0;   // camshift.centre_change
-    double minCentreChange = 0.4;  // camshift.min_centre_change: spot spacings
+    double minCentreChange = 0.15;  // camshift.min_centre_change: spot spacings
     double angleChange = 5.0;    // camshift.angle_change
     double minAngleChange = 6.0; // camshift.min_angle_change: degrees
     double massChange = 5.0;     // camshift.mass_change
-    double minMassChange = 0.25; // camshift.min_mass_change: relative
+    double minMassChange = 0.2;  // camshift.min_mass_change: relative
 };
 
 const detail::ParamTable<CamShiftParams>& camShiftTable()
@@ -83,17 +84,36 @@ const detail::ParamTable<CamShiftParams>& camShiftTable()
     return table;
 }
 
-// What CamShift found in one window, from the moments of its final window.
-struct WindowPose {
-    cv::RotatedRect box;
-    cv::Point2f centre{0.0F, 0.0F};
+// Moment features of the laser probability in a window, centre relative to
+// the window's reference centre with the vibration shift removed.
+struct Features {
+    cv::RotatedRect box;  // the whole pattern only: what CamShift reported
+    double mass = 0.0;    // zeroth moment / 255, pixels
+    cv::Point2d centre{0.0, 0.0};
     double sigmaX = 0.0;
     double sigmaY = 0.0;
-    double mass = 0.0;
+    double angleDeg = 0.0;
     bool found = false;
 };
 
-// Deviations of a pose from the reference window's mean pose.
+Features fromMoments(double m00, double m10, double m01, double m20, double m02, double m11)
+{
+    Features f;
+    if (m00 <= 1e-9) {
+        return f;
+    }
+    f.mass = m00;
+    f.centre = {m10 / m00, m01 / m00};
+    const double a = std::max(0.0, m20 / m00 - f.centre.x * f.centre.x);
+    const double c = std::max(0.0, m02 / m00 - f.centre.y * f.centre.y);
+    const double b = m11 / m00 - f.centre.x * f.centre.y;
+    f.sigmaX = std::sqrt(a);
+    f.sigmaY = std::sqrt(c);
+    f.angleDeg = 0.5 * std::atan2(2.0 * b, a - c) * 180.0 / CV_PI;
+    f.found = true;
+    return f;
+}
+
 struct Deviation {
     double centre = 0.0;  // spot spacings
     double size = 0.0;    // relative
@@ -101,21 +121,105 @@ struct Deviation {
     double mass = 0.0;    // relative
 };
 
-struct WindowModel {
-    cv::Rect window;  // ROI coordinates, reference position
-    WindowPose mean;
-    bool elongated = false;
-    double centreThr = 0.0;
-    double sizeThr = 0.0;
-    double angleThr = 0.0;
-    double massThr = 0.0;
+struct Thresholds {
+    double centre = 1.0;
+    double size = 1.0;
+    double angle = 1.0;
+    double mass = 1.0;
 };
 
-double angleDiff(float a, float b)
+struct Model {
+    Features mean;
+    bool elongated = false;  // orientation is only defined for elongated windows
+    bool sparse = false;     // too little laser in calibration: mass change only
+    double massScale = 1.0;  // what relative mass changes are relative to
+    Thresholds thr;
+};
+
+double angleDiff(double a, double b)
 {
-    double d = std::fmod(std::abs(static_cast<double>(a) - b), 180.0);
+    const double d = std::fmod(std::abs(a - b), 180.0);
     return std::min(d, 180.0 - d);
 }
+
+// Soft (tent-weighted) tiles over the pattern: every pixel is shared by the
+// neighbouring tiles, so a sub-pixel residual of the vibration shift or a
+// spot on a tile border changes the features smoothly, not by whole spots.
+class SoftTiles {
+public:
+    void configure(cv::Rect whole, int n)
+    {
+        whole_ = whole;
+        n_ = n;
+        tw_ = static_cast<double>(whole.width) / n;
+        th_ = static_cast<double>(whole.height) / n;
+        acc_.assign(static_cast<size_t>(n * n) * 6, 0.0);
+    }
+    int count() const { return n_ * n_; }
+    cv::Rect2d tile(int i) const
+    {
+        return {whole_.x + (i % n_) * tw_, whole_.y + static_cast<double>(i / n_) * th_, tw_, th_};
+    }
+
+    void measure(const cv::Mat& prob, cv::Point2f shift, std::vector<Features>& out)
+    {
+        std::fill(acc_.begin(), acc_.end(), 0.0);
+        const cv::Rect area(0, 0, prob.cols, prob.rows);
+        const cv::Rect span = cv::Rect(cvFloor(whole_.x + shift.x - tw_ / 2), cvFloor(whole_.y + shift.y - th_ / 2),
+                                       cvCeil(whole_.width + tw_ + 1), cvCeil(whole_.height + th_ + 1)) & area;
+        for (int y = span.y; y < span.y + span.height; ++y) {
+            const std::uint8_t* row = prob.ptr<std::uint8_t>(y);
+            const double gy = (y - shift.y - whole_.y) / th_ - 0.5;
+            const int j0 = cvFloor(gy);
+            const double fy = gy - j0;
+            for (int x = span.x; x < span.x + span.width; ++x) {
+                if (row[x] == 0) {
+                    continue;
+                }
+                const double v = row[x] / 255.0;
+                const double gx = (x - shift.x - whole_.x) / tw_ - 0.5;
+                const int i0 = cvFloor(gx);
+                const double fx = gx - i0;
+                for (int dj = 0; dj < 2; ++dj) {
+                    const int j = j0 + dj;
+                    if (j < 0 || j >= n_) {
+                        continue;
+                    }
+                    const double wy = dj == 0 ? 1.0 - fy : fy;
+                    for (int di = 0; di < 2; ++di) {
+                        const int i = i0 + di;
+                        if (i < 0 || i >= n_) {
+                            continue;
+                        }
+                        const double w = v * wy * (di == 0 ? 1.0 - fx : fx);
+                        // Coordinates relative to the tile's shifted centre.
+                        const double dx = x - shift.x - (whole_.x + (i + 0.5) * tw_);
+                        const double dy = y - shift.y - (whole_.y + (j + 0.5) * th_);
+                        double* a = &acc_[static_cast<size_t>(j * n_ + i) * 6];
+                        a[0] += w;
+                        a[1] += w * dx;
+                        a[2] += w * dy;
+                        a[3] += w * dx * dx;
+                        a[4] += w * dy * dy;
+                        a[5] += w * dx * dy;
+                    }
+                }
+            }
+        }
+        out.resize(static_cast<size_t>(count()));
+        for (int t = 0; t < count(); ++t) {
+            const double* a = &acc_[static_cast<size_t>(t) * 6];
+            out[static_cast<size_t>(t)] = fromMoments(a[0], a[1], a[2], a[3], a[4], a[5]);
+        }
+    }
+
+private:
+    cv::Rect whole_;
+    int n_ = 1;
+    double tw_ = 1.0;
+    double th_ = 1.0;
+    std::vector<double> acc_;  // per tile: m00, m10, m01, m20, m02, m11
+};
 
 class CamShiftDetector final : public detail::ThesisDetector<CamShiftParams> {
 public:
@@ -129,15 +233,22 @@ protected:
 
 private:
     void probability(const cv::Mat& frame);
-    WindowPose track(cv::Rect start) const;
-    Deviation deviation(const WindowModel& m, const WindowPose& p, cv::Point2f shift) const;
-    double score(const WindowModel& m, const Deviation& d) const;
+    // CamShift of the whole pattern from its reference window moved by `shift`.
+    Features trackWhole(cv::Point2f shift);
+    // All features of one frame: [0] the whole pattern, then the tiles.
+    void measure(cv::Point2f shift, std::vector<Features>& out);
+    Deviation deviation(const Model& m, const Features& f) const;
+    double score(const Model& m, const Features& f) const;
+    void learnModels(const std::vector<std::vector<Features>>& seen);
 
     cv::Mat hist_;
     cv::Mat hsv_;
-    cv::Mat prob_;   // laser probability, ROI size
-    std::vector<WindowModel> models_;
-    std::vector<WindowPose> poses_;
+    cv::Mat prob_;  // laser probability, ROI size
+    cv::Rect whole_;  // reference window of the pattern, ROI coordinates
+    SoftTiles tiles_;
+    std::vector<Model> models_;
+    std::vector<Features> now_;
+    std::vector<Features> tileScratch_;
 };
 
 void CamShiftDetector::probability(const cv::Mat& frame)
@@ -158,53 +269,130 @@ void CamShiftDetector::probability(const cv::Mat& frame)
     cv::bitwise_and(prob_, stage_.mask()(roi), prob_);
 }
 
-WindowPose CamShiftDetector::track(cv::Rect start) const
+Features CamShiftDetector::trackWhole(cv::Point2f shift)
 {
-    WindowPose pose;
-    cv::Rect w = start & cv::Rect(0, 0, prob_.cols, prob_.rows);
+    const cv::Rect area(0, 0, prob_.cols, prob_.rows);
+    cv::Rect w = (whole_ + cv::Point(cvRound(shift.x), cvRound(shift.y))) & area;
     if (w.area() < 4) {
-        return pose;
+        return {};
     }
     const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                 params_.maxIterations, 0.5);
-    pose.box = cv::CamShift(prob_, w, term);
-    w &= cv::Rect(0, 0, prob_.cols, prob_.rows);
+    const cv::RotatedRect box = cv::CamShift(prob_, w, term);
+    w &= area;
     if (w.area() < 1) {
-        return pose;
+        return {};
     }
     const cv::Moments m = cv::moments(prob_(w), false);
-    if (m.m00 <= 0.0) {
-        return pose;
+    Features f = fromMoments(m.m00 / 255.0, m.m10 / 255.0, m.m01 / 255.0, m.m20 / 255.0,
+                             m.m02 / 255.0, m.m11 / 255.0);
+    if (f.found) {
+        // Centre relative to the reference window's centre, shift removed.
+        const cv::Point2d ref(whole_.x + whole_.width / 2.0 + shift.x,
+                              whole_.y + whole_.height / 2.0 + shift.y);
+        f.centre += cv::Point2d(w.x, w.y) - ref;
+        f.box = box;
+        f.angleDeg = box.angle;
     }
-    pose.mass = m.m00 / 255.0;
-    pose.centre = {static_cast<float>(m.m10 / m.m00 + w.x), static_cast<float>(m.m01 / m.m00 + w.y)};
-    pose.sigmaX = std::sqrt(std::max(0.0, m.mu20 / m.m00));
-    pose.sigmaY = std::sqrt(std::max(0.0, m.mu02 / m.m00));
-    pose.found = true;
-    return pose;
+    return f;
 }
 
-Deviation CamShiftDetector::deviation(const WindowModel& m, const WindowPose& p,
-                                      cv::Point2f shift) const
+void CamShiftDetector::measure(cv::Point2f shift, std::vector<Features>& out)
+{
+    out.clear();
+    out.push_back(trackWhole(shift));
+    if (tiles_.count() > 1) {
+        tiles_.measure(prob_, shift, tileScratch_);
+        out.insert(out.end(), tileScratch_.begin(), tileScratch_.end());
+    }
+}
+
+Deviation CamShiftDetector::deviation(const Model& m, const Features& f) const
 {
     Deviation d;
-    if (!p.found) {
-        d.mass = 1.0;
+    d.mass = std::abs(f.mass - m.mean.mass) / m.massScale;
+    if (!f.found || !m.mean.found || m.sparse) {
         return d;
     }
-    const float spacing = std::max(1.0F, stage_.spotSpacing());
-    d.centre = cv::norm(p.centre - (m.mean.centre + shift)) / spacing;
-    d.size = std::max(std::abs(p.sigmaX / std::max(1e-6, m.mean.sigmaX) - 1.0),
-                      std::abs(p.sigmaY / std::max(1e-6, m.mean.sigmaY) - 1.0));
-    d.angle = m.elongated ? angleDiff(p.box.angle, m.mean.box.angle) : 0.0;
-    d.mass = std::abs(p.mass / std::max(1e-6, m.mean.mass) - 1.0);
+    const double spacing = std::max(1.0F, stage_.spotSpacing());
+    d.centre = cv::norm(f.centre - m.mean.centre) / spacing;
+    d.size = std::max(std::abs(f.sigmaX / std::max(1e-6, m.mean.sigmaX) - 1.0),
+                      std::abs(f.sigmaY / std::max(1e-6, m.mean.sigmaY) - 1.0));
+    d.angle = m.elongated ? angleDiff(f.angleDeg, m.mean.angleDeg) : 0.0;
     return d;
 }
 
-double CamShiftDetector::score(const WindowModel& m, const Deviation& d) const
+double CamShiftDetector::score(const Model& m, const Features& f) const
 {
-    return std::max({d.centre / m.centreThr, d.size / m.sizeThr, d.angle / m.angleThr,
-                     d.mass / m.massThr});
+    const Deviation d = deviation(m, f);
+    return std::max({d.centre / m.thr.centre, d.size / m.thr.size, d.angle / m.thr.angle,
+                     d.mass / m.thr.mass});
+}
+
+void CamShiftDetector::learnModels(const std::vector<std::vector<Features>>& seen)
+{
+    const size_t windows = seen.front().size();
+    models_.assign(windows, {});
+    std::vector<double> tileMass;
+    for (size_t i = 0; i < windows; ++i) {
+        Model& m = models_[i];
+        double c = 0.0;
+        double s = 0.0;
+        int found = 0;
+        for (const auto& frame : seen) {
+            const Features& f = frame[i];
+            m.mean.mass += f.mass / static_cast<double>(seen.size());
+            if (!f.found) {
+                continue;
+            }
+            ++found;
+            m.mean.centre += f.centre;
+            m.mean.sigmaX += f.sigmaX;
+            m.mean.sigmaY += f.sigmaY;
+            c += std::cos(2.0 * f.angleDeg * CV_PI / 180.0);  // axial mean
+            s += std::sin(2.0 * f.angleDeg * CV_PI / 180.0);
+        }
+        if (found > 0) {
+            m.mean.centre *= 1.0 / found;
+            m.mean.sigmaX /= found;
+            m.mean.sigmaY /= found;
+            m.mean.angleDeg = std::atan2(s, c) * 90.0 / CV_PI;
+            m.mean.found = true;
+            const double lo = std::min(m.mean.sigmaX, m.mean.sigmaY);
+            const double hi = std::max(m.mean.sigmaX, m.mean.sigmaY);
+            m.elongated = lo > 0.0 && hi / lo >= 1.3;
+        }
+        if (i > 0) {
+            tileMass.push_back(m.mean.mass);
+        }
+    }
+    double typical = models_[0].mean.mass;
+    if (!tileMass.empty()) {
+        std::nth_element(tileMass.begin(), tileMass.begin() + static_cast<long>(tileMass.size() / 2),
+                         tileMass.end());
+        typical = tileMass[tileMass.size() / 2];
+    }
+    for (size_t i = 0; i < windows; ++i) {
+        Model& m = models_[i];
+        // Tiles at the pattern's corners hold few spots: their shape is noise,
+        // only laser appearing or vanishing there counts.
+        m.sparse = i > 0 && m.mean.mass < 0.4 * typical;
+        m.massScale = std::max(m.mean.mass, 0.4 * (i == 0 ? m.mean.mass : typical));
+        m.massScale = std::max(m.massScale, 1.0);
+        // Mean absolute deviation over the calibration frames: their own variation.
+        Deviation spread;
+        for (const auto& frame : seen) {
+            const Deviation d = deviation(m, frame[i]);
+            spread.centre += d.centre / static_cast<double>(seen.size());
+            spread.size += d.size / static_cast<double>(seen.size());
+            spread.angle += d.angle / static_cast<double>(seen.size());
+            spread.mass += d.mass / static_cast<double>(seen.size());
+        }
+        m.thr.centre = std::max(params_.centreChange * spread.centre, params_.minCentreChange);
+        m.thr.size = std::max(params_.sizeChange * spread.size, params_.minSizeChange);
+        m.thr.angle = std::max(params_.angleChange * spread.angle, params_.minAngleChange);
+        m.thr.mass = std::max(params_.massChange * spread.mass, params_.minMassChange);
+    }
 }
 
 Status CamShiftDetector::learn(std::span<const cv::Mat> frames)
@@ -223,104 +411,32 @@ Status CamShiftDetector::learn(std::span<const cv::Mat> frames)
     }
     cv::normalize(hist_, hist_, 0, 255, cv::NORM_MINMAX);
 
-    // Initial windows: the bounding box of the reference contours (the whole
-    // pattern), and its tiles.
+    // Initial window: the bounding box of the reference pattern's contours
+    // (Suzuki-Abe border following, as in the thesis).
     std::vector<std::vector<cv::Point>> contours;
     cv::Mat ref = stage_.referenceMask()(roi).clone();
     cv::findContours(ref, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-    cv::Rect whole;
+    whole_ = {};
     for (const auto& c : contours) {
-        whole |= cv::boundingRect(c);
+        whole_ |= cv::boundingRect(c);
     }
-    models_.clear();
-    models_.push_back({whole, {}, false, 0, 0, 0, 0});
-    const int n = params_.tiles;
-    for (int ty = 0; n > 1 && ty < n; ++ty) {
-        for (int tx = 0; tx < n; ++tx) {
-            const int x0 = whole.x + whole.width * tx / n;
-            const int x1 = whole.x + whole.width * (tx + 1) / n;
-            const int y0 = whole.y + whole.height * ty / n;
-            const int y1 = whole.y + whole.height * (ty + 1) / n;
-            models_.push_back({cv::Rect(x0, y0, x1 - x0, y1 - y0), {}, false, 0, 0, 0, 0});
-        }
+    if (whole_.area() < 4) {
+        return Status::error("camshift: no laser pattern contour in the reference frames");
     }
+    tiles_.configure(whole_, params_.tiles);
 
-    // Track every window on every calibration frame; the mean pose is the
-    // reference and the spread sets the thresholds.
-    std::vector<std::vector<WindowPose>> seen(models_.size());
-    std::vector<cv::Point2f> shifts;
+    std::vector<std::vector<Features>> seen;
     for (const auto& f : frames) {
         stage_.segment(f);
         const cv::Point2f s = stage_.shift();
-        shifts.push_back(s);
         probability(f);
-        for (size_t i = 0; i < models_.size(); ++i) {
-            const cv::Rect start = models_[i].window + cv::Point(cvRound(s.x), cvRound(s.y));
-            seen[i].push_back(track(start));
-        }
+        measure(s, now_);
+        seen.push_back(now_);
     }
-    for (size_t i = 0; i < models_.size(); ++i) {
-        auto& m = models_[i];
-        WindowPose mean;
-        double cosSum = 0.0;
-        double sinSum = 0.0;
-        int found = 0;
-        for (size_t k = 0; k < seen[i].size(); ++k) {
-            const auto& p = seen[i][k];
-            if (!p.found) {
-                continue;
-            }
-            ++found;
-            mean.centre += p.centre - shifts[k];
-            mean.sigmaX += p.sigmaX;
-            mean.sigmaY += p.sigmaY;
-            mean.mass += p.mass;
-            mean.box.size += p.box.size;
-            const double a = 2.0 * p.box.angle * CV_PI / 180.0;  // axial mean
-            cosSum += std::cos(a);
-            sinSum += std::sin(a);
-        }
-        if (found == 0) {
-            continue;  // an empty tile: any laser appearing there shows as mass change
-        }
-        const float inv = 1.0F / static_cast<float>(found);
-        mean.centre *= inv;
-        mean.sigmaX *= inv;
-        mean.sigmaY *= inv;
-        mean.mass *= inv;
-        mean.box.size = {mean.box.size.width * inv, mean.box.size.height * inv};
-        mean.box.angle = static_cast<float>(std::atan2(sinSum, cosSum) * 90.0 / CV_PI);
-        mean.found = true;
-        m.mean = mean;
-        const float lo = std::min(mean.box.size.width, mean.box.size.height);
-        const float hi = std::max(mean.box.size.width, mean.box.size.height);
-        m.elongated = lo > 0.0F && hi / lo >= 1.3F;
-        std::vector<double> dc;
-        std::vector<double> ds;
-        std::vector<double> da;
-        std::vector<double> dm;
-        m.centreThr = m.sizeThr = m.angleThr = m.massThr = 1.0;
-        for (size_t k = 0; k < seen[i].size(); ++k) {
-            const Deviation d = deviation(m, seen[i][k], shifts[k]);
-            dc.push_back(d.centre);
-            ds.push_back(d.size);
-            da.push_back(d.angle);
-            dm.push_back(d.mass);
-        }
-        // Mean absolute deviation from the reference pose: the calibration's
-        // own variation (deviations are already >= 0).
-        const auto rms = [](const std::vector<double>& v) {
-            return Stats{0.0, detail::statsOf(v).mean};
-        };
-        m.centreThr = detail::relativeThreshold(params_.centreChange, rms(dc), params_.minCentreChange);
-        m.sizeThr = detail::relativeThreshold(params_.sizeChange, rms(ds), params_.minSizeChange);
-        m.angleThr = detail::relativeThreshold(params_.angleChange, rms(da), params_.minAngleChange);
-        m.massThr = detail::relativeThreshold(params_.massChange, rms(dm), params_.minMassChange);
-    }
+    learnModels(seen);
     if (!models_[0].mean.found) {
         return Status::error("camshift: CamShift found no pattern in the reference frames");
     }
-    poses_.resize(models_.size());
     return Status::ok();
 }
 
@@ -336,43 +452,35 @@ Detection CamShiftDetector::detect(const cv::Mat& frame)
     const cv::Point2f s = stage_.shift();
     clock.lap(d, "shift");
     probability(frame);
-    double worst = 0.0;
-    cv::Rect region;
-    const cv::Point offset(cvRound(s.x), cvRound(s.y));
-    for (size_t i = 0; i < models_.size(); ++i) {
-        const auto& m = models_[i];
-        poses_[i] = track(m.window + offset);
-        double sc = 0.0;
-        if (m.mean.found) {
-            sc = score(m, deviation(m, poses_[i], s));
-        } else if (poses_[i].found) {
-            sc = poses_[i].mass / std::max(1.0, params_.minMassChange * models_[0].mean.mass /
-                                                      static_cast<double>(models_.size()));
-        }
-        worst = std::max(worst, sc);
-        if (sc >= 1.0 && i > 0) {
-            region |= (m.window + offset) | poses_[i].box.boundingRect();
-        }
-    }
+    measure(s, now_);
     clock.lap(d, "camshift");
     const cv::Point roiOrigin = stage_.roi().tl();
-    if (worst >= 1.0 && region.empty()) {
-        region = models_[0].window + offset;
+    double worst = 0.0;
+    cv::Rect2d region;
+    for (size_t i = 0; i < models_.size(); ++i) {
+        const double sc = score(models_[i], now_[i]);
+        worst = std::max(worst, sc);
+        if (sc >= 1.0 && i > 0) {
+            const cv::Rect2d t = tiles_.tile(static_cast<int>(i) - 1) + cv::Point2d(s.x, s.y);
+            region = region.area() > 0.0 ? (region | t) : t;
+        }
     }
     const bool deformed = worst >= 1.0;
     d.obstacle = persistence_.update(deformed, params_.common.persistence);
     d.confidence = static_cast<float>(deformed ? std::min(1.0, 0.5 + 0.25 * (worst - 1.0))
                                                : 0.5 * worst);
+    const cv::Rect frameArea(0, 0, frame.cols, frame.rows);
     if (d.obstacle) {
-        const cv::Rect frameRegion = (region + roiOrigin) & cv::Rect(0, 0, frame.cols, frame.rows);
-        const auto disparity = detail::disparityIn(stage_.mask(), stage_.referenceMask(), s,
-                                                   frameRegion);
-        d.kind = detail::kindOf(disparity, params_.common.positiveDirection == "up");
-        d.regions.emplace_back(frameRegion);
-        d.side = detail::sideOf(static_cast<float>(frameRegion.x) + 0.5F * frameRegion.width,
+        if (region.area() <= 0.0) {
+            region = cv::Rect2d(whole_) + cv::Point2d(s.x, s.y);
+        }
+        const cv::Rect r = (cv::Rect(region) + roiOrigin) & frameArea;
+        d.kind = detail::kindIn(stage_, r, s);
+        d.regions.emplace_back(r);
+        d.side = detail::sideOf(static_cast<float>(r.x) + 0.5F * static_cast<float>(r.width),
                                 stage_.patternBox());
     }
-    const auto& whole = poses_[0];
+    const Features& whole = now_[0];
     d.pose.center = whole.box.center + cv::Point2f(roiOrigin);
     d.pose.size = whole.box.size;
     d.pose.angleDeg = whole.box.angle;

@@ -79,9 +79,6 @@ Disparity disparityIn(const cv::Mat& mask, const cv::Mat& reference, cv::Point2f
     if (r.empty()) {
         return d;
     }
-    const cv::Mat now = mask(r);
-    const cv::Mat ref = reference(r - s);
-    cv::Mat diff;
     const auto centre = [&](const cv::Mat& m, double& mass, cv::Point2f& c) {
         const cv::Moments mo = cv::moments(m, true);
         mass = mo.m00;
@@ -90,22 +87,28 @@ Disparity disparityIn(const cv::Mat& mask, const cv::Mat& reference, cv::Point2f
                  static_cast<float>(mo.m01 / mo.m00) + static_cast<float>(r.y)};
         }
     };
-    cv::bitwise_and(now, ~ref, diff);
-    centre(diff, d.extra, d.extraCentre);
-    cv::bitwise_and(ref, ~now, diff);
-    centre(diff, d.missing, d.missingCentre);
-    double refMass = 0.0;
-    centre(ref, refMass, d.referenceCentre);
+    centre(mask(r), d.mass, d.centre);
+    centre(reference(r - s), d.referenceMass, d.referenceCentre);
+    // The reference was placed at the rounded shift: add back the fraction.
+    d.referenceCentre += shift - cv::Point2f(s);
     return d;
+}
+
+ObstacleKind kindIn(const PatternStage& stage, cv::Rect region, cv::Point2f shift)
+{
+    const int pad = std::max(1, static_cast<int>(std::lround(stage.spotSpacing())));
+    const cv::Rect grown(region.x - pad, region.y - pad, region.width + 2 * pad,
+                         region.height + 2 * pad);
+    return kindOf(disparityIn(stage.mask(), stage.referenceMask(), shift, grown),
+                  stage.common().positiveDirection == "up");
 }
 
 ObstacleKind kindOf(const Disparity& d, bool positiveUp)
 {
-    if (d.extra <= 0.2 * d.missing) {
+    if (d.mass < 0.8 * d.referenceMass) {
         return ObstacleKind::Negative;
     }
-    const cv::Point2f from = d.missing > 0.2 * d.extra ? d.missingCentre : d.referenceCentre;
-    const float dy = d.extraCentre.y - from.y;
+    const float dy = d.centre.y - d.referenceCentre.y;
     const float towardPositive = positiveUp ? -dy : dy;
     return towardPositive >= 0.0F ? ObstacleKind::Positive : ObstacleKind::Negative;
 }
@@ -149,10 +152,7 @@ Status PatternStage::calibrate(std::span<const cv::Mat> frames)
         cv::add(votes, mask_ / 255, votes);
     }
     cv::compare(votes, static_cast<double>(frames.size()) / 2.0, reference_, cv::CMP_GT);
-    cv::Mat labels;
-    cv::Mat stats;
-    cv::Mat centroids;
-    auto spots = spotCentres(reference_, all, 2, labels, stats, centroids);
+    auto spots = separatedSpotCentres(reference_, all);
     if (spots.size() < 4) {
         return Status::error("found " + std::to_string(spots.size()) +
                              " laser spot(s) in the reference frames (need at least 4): check "

@@ -161,20 +161,23 @@ inline double relativeThreshold(double k, const Stats& s, double floor)
     return std::max(k * s.stddev, floor);
 }
 
-// Where a frame's laser mask differs from the shifted reference inside a
-// region: spots that appeared ("extra") and spots that vanished ("missing").
+// How the laser inside a region differs from the shifted reference: its
+// mass and centre now and in the reference.
 struct Disparity {
-    double extra = 0.0;    // pixels
-    double missing = 0.0;  // pixels
-    cv::Point2f extraCentre{0.0F, 0.0F};
-    cv::Point2f missingCentre{0.0F, 0.0F};
-    cv::Point2f referenceCentre{0.0F, 0.0F};
+    double mass = 0.0;           // laser pixels now
+    double referenceMass = 0.0;  // laser pixels in the reference
+    cv::Point2f centre{0.0F, 0.0F};
+    cv::Point2f referenceCentre{0.0F, 0.0F};  // in frame coordinates (shift applied)
 };
 Disparity disparityIn(const cv::Mat& mask, const cv::Mat& reference, cv::Point2f shift,
                       cv::Rect region);
 
-// Positive when spots moved the way raised ground moves them, negative when
-// they vanished or moved the other way.
+// The kind of the obstacle in `region` (frame coordinates): the region is
+// grown by a spot spacing first so spots that moved out of it still count.
+ObstacleKind kindIn(const PatternStage& stage, cv::Rect region, cv::Point2f shift);
+
+// Negative when much of the laser vanished or it moved opposite to the way
+// raised ground moves spots; positive otherwise.
 ObstacleKind kindOf(const Disparity& d, bool positiveUp);
 
 }  // namespace activelight::vision::detail

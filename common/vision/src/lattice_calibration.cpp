@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace activelight::vision {
 
@@ -87,30 +88,57 @@ void prepareSearch(LatticeModel& model, const LatticeSettings& settings, const c
     buildMotionReferences(model, frame, motion);
 }
 
-Expected<LatticeModel> initialModel(const cv::Mat& first, const LatticeSettings& settings, const RigCalibration* rig)
+Expected<LatticeIndex> indexFrame(const cv::Mat& frame, int maxRows, int maxCols, SpotScorer& scorer)
 {
-    const auto coarse = findSpots(first, defaultSpotScorer());
+    const auto coarse = findSpots(frame, defaultSpotScorer());
     std::vector<cv::Point2f> centres;
     for (const auto& s : coarse) {
         centres.push_back(s.center);
     }
-    const SpotScorer scorer = learnSpotScorer(first, centres);
-    const auto refined = findSpots(first, scorer);
+    scorer = learnSpotScorer(frame, centres);
+    const auto refined = findSpots(frame, scorer);
     if (refined.size() >= coarse.size()) {
         centres.clear();
         for (const auto& s : refined) {
             centres.push_back(s.center);
         }
     }
+    return indexLattice(centres, maxRows, maxCols);
+}
+
+// The lattice from whichever of the first few frames shows most of it, so
+// one frame with a merged far row or a missed border dot does not shrink it.
+Expected<LatticeModel> initialModel(std::span<const cv::Mat> frames, const LatticeSettings& settings,
+                                    const RigCalibration* rig, size_t& chosen)
+{
     const int maxRows = rig != nullptr ? rig->rows : settings.rows;
     const int maxCols = rig != nullptr ? rig->cols : settings.cols;
-    auto index = indexLattice(centres, maxRows, maxCols);
+    std::optional<Expected<LatticeIndex>> best;
+    SpotScorer scorer;
+    long bestScore = -1;
+    for (size_t f = 0; f < std::min<size_t>(frames.size(), 4); ++f) {
+        SpotScorer candidateScorer;
+        auto index = indexFrame(frames[f], maxRows, maxCols, candidateScorer);
+        const long score = index ? static_cast<long>(index->rows * index->cols) * 10000 +
+                                       std::count(index->found.begin(), index->found.end(), 1)
+                                 : -1;
+        if (!best || score > bestScore) {
+            best = std::move(index);
+            bestScore = score;
+            scorer = candidateScorer;
+            chosen = f;
+        }
+        if (score >= 0 && score / 10000 == static_cast<long>(maxRows * maxCols)) {
+            break;
+        }
+    }
+    auto& index = *best;
     if (!index) {
         return index.status();
     }
     if (index->rows < 3 || index->cols < 3) {
         return Status::error("lattice: only a " + std::to_string(index->rows) + "x" + std::to_string(index->cols) +
-                             " lattice of laser dots was found in the first reference frame");
+                             " lattice of laser dots was found in the reference frames");
     }
     LatticeModel model;
     model.rows = index->rows;
@@ -132,12 +160,13 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     if (auto status = checkFrames(input.frames); !status) {
         return status;
     }
-    const cv::Mat& first = input.frames.front();
-    auto initial = initialModel(first, input.settings, input.rig);
+    size_t chosen = 0;
+    auto initial = initialModel(input.frames, input.settings, input.rig, chosen);
     if (!initial) {
         return initial.status();
     }
     LatticeModel model = std::move(*initial);
+    const cv::Mat& first = input.frames[chosen];
     prepareSearch(model, input.settings, first, cv::Point2f(0.0F, 0.0F));
 
     // Every frame against the first: mean position, reliability and peak per dot.
@@ -173,7 +202,7 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     if (std::count_if(model.dots.begin(), model.dots.end(), [](const DotModel& d) { return d.valid; }) < 9) {
         return Status::error("lattice: fewer than 9 laser dots were seen reliably in the reference frames");
     }
-    prepareSearch(model, input.settings, first, motions.front());
+    prepareSearch(model, input.settings, first, motions[chosen]);
     if (input.rig != nullptr) {
         if (auto status = applyRigCalibration(model, *input.rig, first.size()); !status) {
             return status;

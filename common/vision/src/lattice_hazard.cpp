@@ -2,6 +2,8 @@
 // robust ground plane, missing-dot, height, step and max-min rules.
 #include "activelight/vision/lattice_hazard.h"
 
+#include <opencv2/core.hpp>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -250,10 +252,9 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
     if (spread <= p.rangeThreshold) {
         return;
     }
-    const float mid = 0.5F * (hi + lo);
+    // The obstacle is whatever stands out from the plane, not the plane itself.
     for (size_t i = 0; i < g.height.size(); ++i) {
-        if (g.valid[i] && g.state[i] == DotState::Found &&
-            std::abs(out.residual[i] - mid) >= 0.5F * p.rangeThreshold) {
+        if (g.valid[i] && g.state[i] == DotState::Found && std::abs(out.residual[i]) >= 0.5F * p.rangeThreshold) {
             out.hazard[i] = 1;
         }
     }

@@ -41,39 +41,63 @@ std::vector<int> nearest(std::span<const cv::Point2f> pts, size_t i, size_t k)
     return idx;
 }
 
-// The two dominant neighbour directions (folded angles) of the point set.
-bool principalAngles(std::span<const cv::Point2f> pts, float& first, float& second)
+int modeBin(const std::vector<float>& hist)
 {
-    constexpr int kBins = 90;
-    std::vector<float> hist(kBins, 0.0F);
-    const size_t step = std::max<size_t>(1, pts.size() / 120);
-    for (size_t i = 0; i < pts.size(); i += step) {
-        for (int j : nearest(pts, i, 4)) {
-            const float a = foldedAngle(pts[static_cast<size_t>(j)] - pts[i]);
-            hist[static_cast<size_t>(std::min(kBins - 1, static_cast<int>(a / kPi * kBins)))] += 1.0F;
-        }
-    }
+    const int bins = static_cast<int>(hist.size());
     auto smoothed = [&](int b) {
-        return hist[static_cast<size_t>((b + kBins - 1) % kBins)] + hist[static_cast<size_t>(b)] +
-               hist[static_cast<size_t>((b + 1) % kBins)];
+        return hist[static_cast<size_t>((b + bins - 1) % bins)] + hist[static_cast<size_t>(b)] +
+               hist[static_cast<size_t>((b + 1) % bins)];
     };
     int best = 0;
-    for (int b = 1; b < kBins; ++b) {
+    for (int b = 1; b < bins; ++b) {
         if (smoothed(b) > smoothed(best)) {
             best = b;
         }
     }
-    int runner = -1;
-    for (int b = 0; b < kBins; ++b) {
-        const int d = std::min(std::abs(b - best), kBins - std::abs(b - best));
-        if (d >= kBins / 6 && (runner < 0 || smoothed(b) > smoothed(runner))) {
-            runner = b;
+    return smoothed(best) > 0.0F ? best : -1;
+}
+
+// The two lattice directions (folded angles): each spot votes with its
+// nearest neighbour's direction, and with the nearest neighbour at least 30
+// degrees away from that one.
+bool principalAngles(std::span<const cv::Point2f> pts, float& first, float& second)
+{
+    constexpr int kBins = 90;
+    constexpr float kApart = 30.0F * kPi / 180.0F;
+    std::vector<float> histFirst(kBins, 0.0F);
+    std::vector<float> histSecond(kBins, 0.0F);
+    auto bin = [&](float a) { return static_cast<size_t>(std::min(kBins - 1, static_cast<int>(a / kPi * kBins))); };
+    auto apart = [&](float a, float b) { const float d = std::abs(a - b); return std::min(d, kPi - d); };
+    const size_t step = std::max<size_t>(1, pts.size() / 150);
+    for (size_t i = 0; i < pts.size(); i += step) {
+        const auto near = nearest(pts, i, 8);
+        if (near.empty()) {
+            continue;
+        }
+        const float a1 = foldedAngle(pts[static_cast<size_t>(near[0])] - pts[i]);
+        histFirst[bin(a1)] += 1.0F;
+        for (size_t k = 1; k < near.size(); ++k) {
+            const float a2 = foldedAngle(pts[static_cast<size_t>(near[k])] - pts[i]);
+            if (apart(a1, a2) > kApart) {
+                histSecond[bin(a2)] += 1.0F;
+                break;
+            }
         }
     }
-    if (runner < 0 || smoothed(runner) <= 0.0F) {
+    const int best = modeBin(histFirst);
+    if (best < 0) {
         return false;
     }
     first = (static_cast<float>(best) + 0.5F) * kPi / kBins;
+    for (int b = 0; b < kBins; ++b) {
+        if (apart((static_cast<float>(b) + 0.5F) * kPi / kBins, first) <= kApart) {
+            histSecond[static_cast<size_t>(b)] = 0.0F;
+        }
+    }
+    const int runner = modeBin(histSecond);
+    if (runner < 0) {
+        return false;
+    }
     second = (static_cast<float>(runner) + 0.5F) * kPi / kBins;
     return true;
 }

@@ -57,7 +57,10 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
         if (profile[s] < threshold || profile[s] < profile[s - 1] || profile[s] <= profile[s + 1]) {
             continue;
         }
-        const auto c = refineCentroid(frame, model.scorer, cv::Point2f(where[s]), model.halfWindow, 0.5F * threshold);
+        // Rows closer than a centroid window need the peak fit (see refineCentroid).
+        const CentroidMethod method =
+            dot.rowSpacing < 2.0F * static_cast<float>(model.halfWindow) + 2.5F ? CentroidMethod::GaussianPeak : CentroidMethod::Moments;
+        const auto c = refineCentroid(frame, model.scorer, cv::Point2f(where[s]), model.halfWindow, 0.5F * threshold, method);
         if (!c) {
             continue;
         }

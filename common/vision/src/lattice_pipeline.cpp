@@ -10,7 +10,7 @@ namespace activelight::vision {
 
 namespace {
 
-std::optional<cv::Point2f> refineMotion(const LatticeModel& model, const FrameMatch& match, float huberPx)
+std::optional<cv::Point2f> refineMotion(const LatticeModel& model, const FrameMatch& match, float robustScalePx)
 {
     thread_local std::vector<cv::Point2f> reference;
     thread_local std::vector<float> weights;
@@ -25,7 +25,7 @@ std::optional<cv::Point2f> refineMotion(const LatticeModel& model, const FrameMa
         const bool near = static_cast<int>(i) / model.cols < nearRows;
         weights[i] = (match.found[i] && model.dots[i].valid) ? (near ? 1.0F : 0.25F) : 0.0F;
     }
-    return robustTranslation(reference, match.measured, weights, huberPx);
+    return robustTranslation(reference, match.measured, weights, robustScalePx);
 }
 
 }  // namespace
@@ -38,7 +38,7 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
         return motion;
     }
     for (int pass = 0; pass < 2; ++pass) {
-        const auto refined = refineMotion(model, match, settings.huberPx);
+        const auto refined = refineMotion(model, match, settings.robustScalePx);
         if (!refined) {
             return motion;
         }

@@ -60,7 +60,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         choice("lattice.height_sign", L, "Raised dots move", {"toward_near", "toward_far"}, "toward_near", "Without a rig calibration: image direction of a rising surface (laser below camera: toward_near)"),
         choice("vibration.method", V, "Coarse motion", {"meanshift", "phase", "previous", "none"}, "meanshift", "Coarse common shift of the pattern before matching"),
         flag("vibration.refine", V, "Robust refinement", true, "Refine the common shift by a robust fit over the matched dots"),
-        number("vibration.huber_px", V, "Huber scale", 0.2, 10.0, 0.1, "px", 1.0, "Residual beyond which a dot's pull on the common shift is reduced"),
+        number("vibration.robust_scale_px", V, "Robust scale", 0.2, 10.0, 0.1, "px", 1.0, "Residual at which a dot's pull on the common shift is halved"),
     };
 }
 
@@ -76,7 +76,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.raisedTowardNear = asString(v.at("lattice.height_sign")) == "toward_near";
     s.confirmWeak = asBool(v.at("lattice.confirm_weak"));
     s.refine = asBool(v.at("vibration.refine"));
-    s.huberPx = d("vibration.huber_px");
+    s.robustScalePx = d("vibration.robust_scale_px");
     s.method = asString(v.at("vibration.method"));
     s.match.spotThreshold = d("lattice.spot_threshold");
     s.match.maxShiftRows = d("lattice.max_shift_rows");

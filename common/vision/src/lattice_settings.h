@@ -18,7 +18,7 @@ struct LatticeSettings {
     bool raisedTowardNear = true;
     bool confirmWeak = true;
     bool refine = true;
-    float huberPx = 1.0F;
+    float robustScalePx = 1.0F;
     std::string method = "meanshift";
     MatchParams match;
     HazardParams metric;  // thresholds in metres (calibrated rig)

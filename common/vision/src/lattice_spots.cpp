@@ -171,11 +171,57 @@ SpotScorer learnSpotScorer(const cv::Mat& frameBgr, std::span<const cv::Point2f>
     return scorer;
 }
 
+namespace {
+
+// Offset of a Gaussian's peak from the middle of three samples (a0 highest).
+float gaussianOffset(float am, float a0, float ap)
+{
+    constexpr float kTiny = 1e-3F;
+    const float lm = std::log(std::max(am, kTiny));
+    const float l0 = std::log(std::max(a0, kTiny));
+    const float lp = std::log(std::max(ap, kTiny));
+    const float denominator = lm - 2.0F * l0 + lp;
+    if (denominator >= -1e-6F) {
+        return 0.0F;  // flat top (saturated): no curvature to fit
+    }
+    return std::clamp(0.5F * (lm - lp) / denominator, -0.5F, 0.5F);
+}
+
+std::optional<Centroid> gaussianPeak(const cv::Mat& frame, const SpotScorer& scorer, cv::Point2f guess,
+                                     int halfSize, float minContrast)
+{
+    // No climbing: in a packed column the brighter pixel nearby may be the
+    // neighbouring spot; the caller passes a local maximum.
+    const int x = cvRound(guess.x);
+    const int y = cvRound(guess.y);
+    const int reach = halfSize + 1;
+    auto inside = [&](int px, int py) {
+        return px - reach >= 0 && py - reach >= 0 && px + reach < frame.cols && py + reach < frame.rows;
+    };
+    auto at = [&](int px, int py) { return scorer.score(frame.ptr<std::uint8_t>(py) + 3 * px); };
+    if (!inside(x, y)) {
+        return std::nullopt;
+    }
+    const float level = borderLevel(frame, scorer, x - reach, y - reach, 2 * reach + 1);
+    const float a0 = at(x, y) - level;
+    if (a0 < minContrast) {
+        return std::nullopt;
+    }
+    const float dx = gaussianOffset(at(x - 1, y) - level, a0, at(x + 1, y) - level);
+    const float dy = gaussianOffset(at(x, y - 1) - level, a0, at(x, y + 1) - level);
+    return Centroid{cv::Point2f(static_cast<float>(x) + dx, static_cast<float>(y) + dy), a0};
+}
+
+}  // namespace
+
 std::optional<Centroid> refineCentroid(const cv::Mat& frameBgr, const SpotScorer& scorer,
-                                       cv::Point2f guess, int halfSize, float minContrast)
+                                       cv::Point2f guess, int halfSize, float minContrast, CentroidMethod method)
 {
     if (halfSize < 1 || halfSize > 7 || frameBgr.type() != CV_8UC3) {
         return std::nullopt;
+    }
+    if (method == CentroidMethod::GaussianPeak) {
+        return gaussianPeak(frameBgr, scorer, guess, halfSize, minContrast);
     }
     const int size = 2 * halfSize + 1;
     cv::Point2f center = guess;
@@ -243,7 +289,16 @@ std::vector<Centroid> findSpots(const cv::Mat& frameBgr, const SpotScorer& score
         }
     }
     for (const auto& p : peaks) {
-        const auto c = refineCentroid(frameBgr, scorer, cv::Point2f(p), 2, 0.5F * threshold);
+        // The window must not reach the next spot: dense far rows get small windows.
+        int nearestSq = 100;
+        for (const auto& q : peaks) {
+            const int d2 = (q.x - p.x) * (q.x - p.x) + (q.y - p.y) * (q.y - p.y);
+            if (d2 > 0 && d2 < nearestSq) {
+                nearestSq = d2;
+            }
+        }
+        const int half = std::clamp(static_cast<int>(0.5 * std::sqrt(static_cast<double>(nearestSq))), 1, 3);
+        const auto c = refineCentroid(frameBgr, scorer, cv::Point2f(p), half, 0.5F * threshold);
         if (!c) {
             continue;
         }
@@ -260,7 +315,7 @@ std::vector<Centroid> findSpots(const cv::Mat& frameBgr, const SpotScorer& score
 
 std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> reference,
                                              std::span<const cv::Point2f> measured,
-                                             std::span<const float> weights, float huberPx)
+                                             std::span<const float> weights, float scalePx)
 {
     std::vector<float> dx;
     std::vector<float> dy;
@@ -280,8 +335,8 @@ std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> refere
         return v[mid];
     };
     cv::Point2f t(median(dx), median(dy));
-    const float h = std::max(huberPx, 1e-3F);
-    for (int iteration = 0; iteration < 5; ++iteration) {
+    const float h = std::max(scalePx, 1e-3F);
+    for (int iteration = 0; iteration < 6; ++iteration) {
         double sw = 0.0;
         double sx = 0.0;
         double sy = 0.0;
@@ -292,8 +347,9 @@ std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> refere
             }
             const float rx = dx[k] - t.x;
             const float ry = dy[k] - t.y;
-            const float r = std::hypot(rx, ry);
-            const double w = weights[i] * (r <= h ? 1.0 : h / r);
+            const float r = std::hypot(rx, ry) / h;
+            // Cauchy weights: a dot several scales off (an obstacle) barely pulls.
+            const double w = weights[i] / (1.0 + static_cast<double>(r) * r);
             sw += w;
             sx += w * dx[k];
             sy += w * dy[k];

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace activelight::vision {
 
@@ -29,6 +30,62 @@ std::vector<cv::Point2f> spotCentres(const cv::Mat& mask, cv::Rect roi, int minA
     return out;
 }
 
+std::vector<cv::Point2f> separatedSpotCentres(const cv::Mat& mask, cv::Rect roi)
+{
+    // Peaks of the smoothed mask: two touching spots still give two peaks,
+    // and isolated noise pixels never reach half height.
+    std::vector<cv::Point2f> out;
+    const cv::Rect r = roi & cv::Rect(0, 0, mask.cols, mask.rows);
+    if (r.empty()) {
+        return out;
+    }
+    cv::Mat smooth;
+    cv::GaussianBlur(mask(r), smooth, cv::Size(5, 5), 1.0);
+    cv::Mat peaks;
+    cv::dilate(smooth, peaks, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+    struct Peak {
+        int value;
+        cv::Point2f at;
+    };
+    std::vector<Peak> found;
+    for (int y = 1; y + 1 < smooth.rows; ++y) {
+        const std::uint8_t* s = smooth.ptr<std::uint8_t>(y);
+        const std::uint8_t* d = peaks.ptr<std::uint8_t>(y);
+        for (int x = 1; x + 1 < smooth.cols; ++x) {
+            if (s[x] < 128 || s[x] != d[x]) {
+                continue;
+            }
+            double w = 0.0;
+            double sx = 0.0;
+            double sy = 0.0;
+            for (int dy = -1; dy <= 1; ++dy) {
+                for (int dx = -1; dx <= 1; ++dx) {
+                    const double v = smooth.at<std::uint8_t>(y + dy, x + dx);
+                    w += v;
+                    sx += v * (x + dx);
+                    sy += v * (y + dy);
+                }
+            }
+            found.push_back({s[x], {static_cast<float>(sx / w) + static_cast<float>(r.x),
+                                    static_cast<float>(sy / w) + static_cast<float>(r.y)}});
+        }
+    }
+    // Plateaus give neighbouring equal peaks: keep the strongest of any pair
+    // closer than 2.5 px.
+    std::stable_sort(found.begin(), found.end(),
+                     [](const Peak& a, const Peak& b) { return a.value > b.value; });
+    for (const auto& p : found) {
+        const bool near = std::any_of(out.begin(), out.end(), [&](const cv::Point2f& q) {
+            const cv::Point2f d = q - p.at;
+            return d.dot(d) < 6.25F;
+        });
+        if (!near) {
+            out.push_back(p.at);
+        }
+    }
+    return out;
+}
+
 PatternShiftEstimator::PatternShiftEstimator(PatternShiftParams params) : params_(params) {}
 
 Status PatternShiftEstimator::setReference(const cv::Mat& referenceMask, cv::Rect window)
@@ -42,16 +99,19 @@ Status PatternShiftEstimator::setReference(const cv::Mat& referenceMask, cv::Rec
         window_ = {};
         return Status::error("pattern shift: no laser pixels in the reference window");
     }
-    spots_ = spotCentres(referenceMask, window_, 1, labels_, stats_, centroids_);
-    cellSize_ = static_cast<float>(std::max(4, params_.maxShiftPx));
-    gridCols_ = static_cast<int>(std::ceil(static_cast<float>(frameSize_.width) / cellSize_)) + 1;
-    gridRows_ = static_cast<int>(std::ceil(static_cast<float>(frameSize_.height) / cellSize_)) + 1;
-    grid_.assign(static_cast<size_t>(gridCols_ * gridRows_), {});
-    for (int i = 0; i < static_cast<int>(spots_.size()); ++i) {
-        const auto& s = spots_[static_cast<size_t>(i)];
-        const int cx = std::clamp(static_cast<int>(s.x / cellSize_), 0, gridCols_ - 1);
-        const int cy = std::clamp(static_cast<int>(s.y / cellSize_), 0, gridRows_ - 1);
-        grid_[static_cast<size_t>(cy * gridCols_ + cx)].push_back(i);
+    spots_ = separatedSpotCentres(referenceMask, window_);
+    // Each spot's window stays inside half the distance to its nearest
+    // neighbour, so it never reaches the next spot of the lattice.
+    spotRadius_.assign(spots_.size(), 1);
+    for (size_t i = 0; i < spots_.size(); ++i) {
+        float nearest = 1e9F;
+        for (size_t j = 0; j < spots_.size(); ++j) {
+            if (i != j) {
+                const cv::Point2f d = spots_[i] - spots_[j];
+                nearest = std::min(nearest, std::sqrt(d.dot(d)));
+            }
+        }
+        spotRadius_[i] = std::max(1, static_cast<int>(0.45F * std::min(nearest, 40.0F)));
     }
     return Status::ok();
 }
@@ -99,64 +159,87 @@ PatternShift PatternShiftEstimator::estimate(const cv::Mat& mask)
     }
     out.valid = true;
     out.shift = d;
-    if (params_.robust && !spots_.empty()) {
-        out.shift = robustMode(mask, d, out);
+    if (params_.robust && spots_.size() >= 3) {
+        // Spot windows start at the centroid stage's estimate; a second round
+        // starts at the first mode, which pulls the estimate off any drag an
+        // obstacle's missing or added mass put on the centroid.
+        cv::Point2f prior = d;
+        for (int round = 0; round < 2; ++round) {
+            cv::Point2f mode;
+            const int support = robustMode(mask, prior, mode, out.iterations);
+            if (support < 3) {
+                break;
+            }
+            out.shift = mode;
+            out.votes = support;
+            const cv::Point2f moved = mode - prior;
+            prior = mode;
+            if (moved.dot(moved) < 0.25F) {
+                break;
+            }
+        }
     }
     return out;
 }
 
-cv::Point2f PatternShiftEstimator::robustMode(const cv::Mat& mask, cv::Point2f start,
-                                              PatternShift& out)
+int PatternShiftEstimator::robustMode(const cv::Mat& mask, cv::Point2f prior, cv::Point2f& mode,
+                                      int& iterations)
 {
-    const int pad = params_.maxShiftPx;
-    const cv::Rect search(window_.x - pad, window_.y - pad, window_.width + 2 * pad,
-                          window_.height + 2 * pad);
-    const auto found = spotCentres(mask, search, 1, labels_, stats_, centroids_);
-    // Each spot votes for its displacement to the nearest reference spot,
-    // given the centroid stage's estimate as prior.
     votes_.clear();
-    const float reach2 = cellSize_ * cellSize_;
-    for (const auto& q : found) {
-        const cv::Point2f p = q - start;
-        const int cx = static_cast<int>(p.x / cellSize_);
-        const int cy = static_cast<int>(p.y / cellSize_);
-        float best = reach2;
-        int bestIndex = -1;
-        for (int gy = std::max(0, cy - 1); gy <= std::min(gridRows_ - 1, cy + 1); ++gy) {
-            for (int gx = std::max(0, cx - 1); gx <= std::min(gridCols_ - 1, cx + 1); ++gx) {
-                for (int i : grid_[static_cast<size_t>(gy * gridCols_ + gx)]) {
-                    const cv::Point2f diff = p - spots_[static_cast<size_t>(i)];
-                    const float d2 = diff.dot(diff);
-                    if (d2 < best) {
-                        best = d2;
-                        bestIndex = i;
+    const cv::Rect area(0, 0, mask.cols, mask.rows);
+    for (size_t i = 0; i < spots_.size(); ++i) {
+        const int r = spotRadius_[i];
+        cv::Point2f c = spots_[i] + prior;
+        bool found = false;
+        for (int it = 0; it < 5; ++it) {  // per-spot MeanShift
+            const cv::Rect w = cv::Rect(cvRound(c.x) - r, cvRound(c.y) - r, 2 * r + 1, 2 * r + 1) & area;
+            // Tiny windows: a plain loop is far cheaper than cv::moments.
+            int n = 0;
+            int sx = 0;
+            int sy = 0;
+            for (int y = w.y; y < w.y + w.height; ++y) {
+                const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
+                for (int x = w.x; x < w.x + w.width; ++x) {
+                    if (row[x] != 0) {
+                        ++n;
+                        sx += x;
+                        sy += y;
                     }
                 }
             }
+            if (n == 0) {
+                break;
+            }
+            const cv::Point2f next(static_cast<float>(sx) / static_cast<float>(n),
+                                   static_cast<float>(sy) / static_cast<float>(n));
+            found = true;
+            const bool settled = cvRound(next.x) == cvRound(c.x) && cvRound(next.y) == cvRound(c.y);
+            c = next;
+            if (settled) {
+                break;
+            }
         }
-        if (bestIndex >= 0) {
-            votes_.push_back(q - spots_[static_cast<size_t>(bestIndex)]);
+        if (found) {
+            votes_.push_back(c - spots_[i]);
         }
     }
     if (votes_.size() < 3) {
-        return start;
+        return 0;
     }
     // MeanShift in displacement space (flat kernel of radius bandwidth),
-    // started at the component-wise median vote, which lies in the main mode
-    // even when the centroid stage was dragged by an obstacle.
-    std::vector<float> xs;
-    std::vector<float> ys;
-    xs.reserve(votes_.size());
-    ys.reserve(votes_.size());
+    // started at the component-wise median vote.
+    xs_.clear();
+    ys_.clear();
     for (const auto& v : votes_) {
-        xs.push_back(v.x);
-        ys.push_back(v.y);
+        xs_.push_back(v.x);
+        ys_.push_back(v.y);
     }
     const auto mid = static_cast<long>(votes_.size() / 2);
-    std::nth_element(xs.begin(), xs.begin() + mid, xs.end());
-    std::nth_element(ys.begin(), ys.begin() + mid, ys.end());
-    cv::Point2f m{xs[static_cast<size_t>(mid)], ys[static_cast<size_t>(mid)]};
+    std::nth_element(xs_.begin(), xs_.begin() + mid, xs_.end());
+    std::nth_element(ys_.begin(), ys_.begin() + mid, ys_.end());
+    cv::Point2f m{xs_[static_cast<size_t>(mid)], ys_[static_cast<size_t>(mid)]};
     const float h2 = params_.bandwidthPx * params_.bandwidthPx;
+    int support = 0;
     for (int it = 0; it < params_.maxIterations; ++it) {
         cv::Point2f sum{0.0F, 0.0F};
         int n = 0;
@@ -167,19 +250,20 @@ cv::Point2f PatternShiftEstimator::robustMode(const cv::Mat& mask, cv::Point2f s
                 ++n;
             }
         }
-        ++out.iterations;
+        ++iterations;
         if (n == 0) {
             break;
         }
         const cv::Point2f next = sum / static_cast<float>(n);
-        out.votes = n;
+        support = n;
         const cv::Point2f step = next - m;
         m = next;
         if (step.dot(step) < 1e-4F) {
             break;
         }
     }
-    return out.votes > 0 ? m : start;
+    mode = m;
+    return support;
 }
 
 }  // namespace activelight::vision

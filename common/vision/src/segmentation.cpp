@@ -38,8 +38,9 @@ void ensureMask(cv::Mat& mask, const cv::Size& size)
     }
 }
 
-// Shared by the colour methods: saturated cores (bright in every channel) that
-// lie within `reach` px of a laser-coloured pixel are laser too.
+// Shared by the colour methods: saturated cores look white or pale pink
+// (brightest channel >= whiteMin, colour washed out); those within `reach` px
+// of a laser-coloured pixel are laser too.
 class WhiteCores {
 public:
     void apply(const SegmentationParams& p, const cv::Mat& bgr, cv::Mat& mask)
@@ -47,9 +48,19 @@ public:
         if (!p.whiteCores) {
             return;
         }
-        const double w = p.whiteMin;
-        cv::inRange(bgr, cv::Scalar(w, w, w), cv::Scalar(255, 255, 255), white_);
-        if (cv::countNonZero(white_) == 0) {
+        white_.create(bgr.size(), CV_8UC1);
+        const int level = p.whiteMin;
+        bool any = false;
+        for (int y = 0; y < bgr.rows; ++y) {
+            const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
+            std::uint8_t* o = white_.ptr<std::uint8_t>(y);
+            for (int x = 0; x < bgr.cols; ++x) {
+                const int v = std::max({px[3 * x], px[3 * x + 1], px[3 * x + 2]});
+                o[x] = v >= level ? 255 : 0;
+                any = any || v >= level;
+            }
+        }
+        if (!any) {
             return;
         }
         const int k = 2 * p.whiteReach + 1;

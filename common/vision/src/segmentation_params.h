@@ -69,7 +69,7 @@ void addSegmentationParams(ParamTable<P>& t, Access seg)
                "count saturated (white) pixels next to laser pixels as laser"),
           [seg](P& p) -> auto& { return seg(p).whiteCores; });
     t.add(integer("segment.white.min_level", g, "White level", 100, 255, "",
-                  "every channel at least this bright to be a saturated core"),
+                  "brightest channel at least this bright to be a saturated core"),
           [seg](P& p) -> auto& { return seg(p).whiteMin; });
     t.add(integer("segment.white.reach", g, "White reach", 1, 10, "px",
                   "how far from a laser-coloured pixel a white core may extend"),

@@ -22,13 +22,13 @@ struct TemplateParams {
     }();
     detail::CommonParams common;
     std::string measure = "ccoeff_normed";  // template.measure
-    double blur = 0.2;           // template.blur: Gaussian sigma, spot spacings
+    double blur = 0.3;           // template.blur: Gaussian sigma, spot spacings
     double search = 0.35;        // template.search: search radius, spot spacings
     double scoreChange = 6.0;    // template.score_change: x calibration variation
     double minScoreDrop = 0.08;  // template.min_score_drop
-    int cells = 6;               // template.cells: disparity grid per side
+    int cells = 8;               // template.cells: disparity grid per side
     double cellChange = 6.0;     // template.cell_change: x calibration variation
-    double minCellChange = 0.35; // template.min_cell_change: of the cell's reference laser
+    double minCellChange = 0.25; // template.min_cell_change: of the cell's reference laser
 };
 
 const detail::ParamTable<TemplateParams>& templateTable()
@@ -83,15 +83,19 @@ protected:
 private:
     struct Match {
         double score = 0.0;    // higher is better for every measure
-        cv::Point offset;      // template position minus reference position, pixels
+        cv::Point2f offset;    // template position minus reference position, sub-pixel
+        bool inside = false;   // the matched pattern lies inside the image
     };
     Match match(cv::Point2f shift);
     // Per-cell disparity of the aligned frame, relative to the cell's laser.
-    void cellDisparity(cv::Point offset);
+    void cellDisparity(const Match& m);
     int method() const;
 
-    cv::Mat templ_;      // blurred reference pattern (patternBox)
+    cv::Mat templ8_;     // blurred reference pattern (patternBox), 8-bit for matching
+    cv::Mat templ_;      // the same, float, for the difference image
     cv::Mat blurred_;    // blurred frame mask (search area)
+    cv::Rect search_;    // where blurred_ lies in the frame
+    cv::Mat aligned_;
     cv::Mat result_;
     cv::Mat diff_;
     cv::Mat cellRef_;    // mean reference laser per cell
@@ -121,7 +125,7 @@ TemplateDetector::Match TemplateDetector::match(cv::Point2f shift)
     search &= frameArea;
     Match m;
     m.score = method() == cv::TM_SQDIFF_NORMED ? -1.0 : 0.0;
-    if (search.width < templ_.cols || search.height < templ_.rows) {
+    if (search.width < templ8_.cols || search.height < templ8_.rows) {
         return m;  // the pattern left the image
     }
     if (sigma_ > 0.0) {
@@ -129,7 +133,7 @@ TemplateDetector::Match TemplateDetector::match(cv::Point2f shift)
     } else {
         stage_.mask()(search).copyTo(blurred_);
     }
-    cv::matchTemplate(blurred_, templ_, result_, method());
+    cv::matchTemplate(blurred_, templ8_, result_, method());
     double minV = 0.0;
     double maxV = 0.0;
     cv::Point minL;
@@ -138,29 +142,38 @@ TemplateDetector::Match TemplateDetector::match(cv::Point2f shift)
     const bool sq = method() == cv::TM_SQDIFF_NORMED;
     const cv::Point best = sq ? minL : maxL;
     m.score = sq ? -minV : maxV;
-    m.offset = search.tl() + best - box.tl();
+    // Sub-pixel peak: a parabola through the best score and its neighbours.
+    const auto refine = [&](float a, float b, float c) {
+        const float den = a - 2.0F * b + c;
+        return std::abs(den) > 1e-9F ? std::clamp(0.5F * (a - c) / den, -0.5F, 0.5F) : 0.0F;
+    };
+    cv::Point2f sub(0.0F, 0.0F);
+    const auto at = [&](int x, int y) { return result_.at<float>(y, x) * (sq ? -1.0F : 1.0F); };
+    if (best.x > 0 && best.x + 1 < result_.cols) {
+        sub.x = refine(at(best.x - 1, best.y), at(best.x, best.y), at(best.x + 1, best.y));
+    }
+    if (best.y > 0 && best.y + 1 < result_.rows) {
+        sub.y = refine(at(best.x, best.y - 1), at(best.x, best.y), at(best.x, best.y + 1));
+    }
+    search_ = search;
+    m.offset = cv::Point2f(search.tl() + best - box.tl()) + sub;
+    m.inside = true;
     return m;
 }
 
-void TemplateDetector::cellDisparity(cv::Point offset)
+void TemplateDetector::cellDisparity(const Match& m)
 {
-    const cv::Rect box = stage_.patternBox();
-    const cv::Rect searchTl(box.x + offset.x, box.y + offset.y, box.width, box.height);
-    // blurred_ covers the search area; recompute on the aligned box for clarity.
-    cv::Mat aligned;
-    const cv::Rect frameArea(0, 0, stage_.frameSize().width, stage_.frameSize().height);
-    if ((searchTl & frameArea) != searchTl) {
+    if (!m.inside) {
         cellNow_ = cv::Mat(cellRef_.size(), CV_32F, cv::Scalar(1.0));
         return;
     }
-    if (sigma_ > 0.0) {
-        cv::GaussianBlur(stage_.mask()(searchTl), aligned, cv::Size(), sigma_);
-    } else {
-        aligned = stage_.mask()(searchTl);
-    }
-    cv::absdiff(aligned, templ_, diff_);
+    // The blurred frame resampled at the sub-pixel match position.
+    const cv::Rect box = stage_.patternBox();
+    const cv::Point2f centre(static_cast<float>(box.x - search_.x) + m.offset.x + 0.5F * static_cast<float>(box.width - 1),
+                             static_cast<float>(box.y - search_.y) + m.offset.y + 0.5F * static_cast<float>(box.height - 1));
+    cv::getRectSubPix(blurred_, box.size(), centre, aligned_, CV_32F);
+    cv::absdiff(aligned_, templ_, diff_);
     cv::resize(diff_, cellNow_, cellRef_.size(), 0, 0, cv::INTER_AREA);
-    cellNow_.convertTo(cellNow_, CV_32F);
     cv::divide(cellNow_, cellRef_, cellNow_);
 }
 
@@ -171,10 +184,11 @@ Status TemplateDetector::learn(std::span<const cv::Mat> frames)
     sigma_ = params_.blur * spacing;
     searchPx_ = static_cast<int>(std::lround(params_.search * spacing));
     if (sigma_ > 0.0) {
-        cv::GaussianBlur(stage_.referenceMask()(box), templ_, cv::Size(), sigma_);
+        cv::GaussianBlur(stage_.referenceMask()(box), templ8_, cv::Size(), sigma_);
     } else {
-        templ_ = stage_.referenceMask()(box).clone();
+        templ8_ = stage_.referenceMask()(box).clone();
     }
+    templ8_.convertTo(templ_, CV_32F);
     // Mean laser per cell, with a floor so empty cells are not divided by zero:
     // a cell with no reference laser measures new laser against the average cell.
     const int n = std::min({params_.cells, box.width, box.height});
@@ -189,7 +203,7 @@ Status TemplateDetector::learn(std::span<const cv::Mat> frames)
         stage_.segment(f);
         const Match m = match(stage_.shift());
         scores.push_back(m.score);
-        cellDisparity(m.offset);
+        cellDisparity(m);
         cells.push_back(cellNow_.clone());
     }
     const auto st = detail::statsOf(scores);
@@ -231,7 +245,7 @@ Detection TemplateDetector::detect(const cv::Mat& frame)
     clock.lap(d, "shift");
     const Match m = match(s);
     clock.lap(d, "match");
-    cellDisparity(m.offset);
+    cellDisparity(m);
     const cv::Rect box = stage_.patternBox();
     const double drop = std::max(0.0, scoreRef_ - m.score);
     double worst = drop / scoreThr_;
@@ -242,8 +256,8 @@ Detection TemplateDetector::detect(const cv::Mat& frame)
             const double sc = cellNow_.at<float>(y, x) / cellThr_.at<float>(y, x);
             worst = std::max(worst, sc);
             if (sc >= 1.0) {
-                region |= cv::Rect(box.x + m.offset.x + box.width * x / cellRef_.cols,
-                                   box.y + m.offset.y + box.height * y / n,
+                region |= cv::Rect(box.x + cvRound(m.offset.x) + box.width * x / cellRef_.cols,
+                                   box.y + cvRound(m.offset.y) + box.height * y / n,
                                    box.width / cellRef_.cols + 1, box.height / n + 1);
             }
         }
@@ -256,19 +270,18 @@ Detection TemplateDetector::detect(const cv::Mat& frame)
     const cv::Rect frameArea(0, 0, frame.cols, frame.rows);
     if (d.obstacle) {
         if (region.empty()) {
-            region = box + m.offset;
+            region = box + cv::Point(cvRound(m.offset.x), cvRound(m.offset.y));
         }
         region &= frameArea;
-        const auto disparity = detail::disparityIn(stage_.mask(), stage_.referenceMask(),
-                                                   cv::Point2f(m.offset), region);
-        d.kind = detail::kindOf(disparity, params_.common.positiveDirection == "up");
+        d.kind = detail::kindIn(stage_, region, m.offset);
         d.regions.emplace_back(region);
         d.side = detail::sideOf(static_cast<float>(region.x) + 0.5F * region.width, box);
     }
-    d.pose.center = cv::Point2f(static_cast<float>(box.x + m.offset.x) + 0.5F * box.width,
-                                static_cast<float>(box.y + m.offset.y) + 0.5F * box.height);
+    d.pose.center = cv::Point2f(static_cast<float>(box.x) + 0.5F * static_cast<float>(box.width),
+                                static_cast<float>(box.y) + 0.5F * static_cast<float>(box.height)) +
+                    m.offset;
     d.pose.size = cv::Size2f(box.size());
-    d.pose.shift = cv::Point2f(m.offset);
+    d.pose.shift = m.offset;
     clock.lap(d, "decide");
     d.detectMs = clock.totalMs();
     return d;

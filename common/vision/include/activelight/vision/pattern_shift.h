@@ -15,9 +15,10 @@ namespace activelight::vision {
 struct PatternShiftParams {
     int maxShiftPx = 16;       // largest shift searched for, pixels
     int maxIterations = 12;    // per MeanShift stage
-    // Robust stage: every spot votes for the displacement to its nearest
-    // reference spot and MeanShift finds the mode of the votes, so spots moved
-    // by an obstacle do not drag the estimate (the centroid stage alone would).
+    // Robust stage: every reference spot runs its own MeanShift in a small
+    // window and votes for its displacement; the mode of the votes is the
+    // pattern's shift, so spots moved by an obstacle do not drag the estimate
+    // (the centroid stage alone would).
     bool robust = true;
     float bandwidthPx = 1.5F;  // MeanShift kernel radius in displacement space
 };
@@ -48,28 +49,32 @@ public:
 
 private:
     bool windowCentroid(const cv::Mat& mask, cv::Point offset, cv::Point2f& centroid) const;
-    cv::Point2f robustMode(const cv::Mat& mask, cv::Point2f start, PatternShift& out);
+    // Votes of every reference spot for a shift near `prior`, then their mode;
+    // returns the number of votes supporting the mode.
+    int robustMode(const cv::Mat& mask, cv::Point2f prior, cv::Point2f& mode, int& iterations);
 
     PatternShiftParams params_;
     cv::Rect window_;
     cv::Size frameSize_;
     cv::Point2f referenceCentroid_{0.0F, 0.0F};
     std::vector<cv::Point2f> spots_;
-    // Grid of reference spot indices (cells of cellSize_ px) for nearest-spot queries.
-    std::vector<std::vector<int>> grid_;
-    int gridCols_ = 0;
-    int gridRows_ = 0;
-    float cellSize_ = 1.0F;
+    std::vector<int> spotRadius_;  // per-spot MeanShift window half-size, pixels
     // Scratch reused between frames.
     cv::Mat labels_;
     cv::Mat stats_;
     cv::Mat centroids_;
     std::vector<cv::Point2f> votes_;
+    std::vector<float> xs_;
+    std::vector<float> ys_;
 };
 
 // Centres of the connected laser spots of an 8UC1 mask inside roi, pixels;
 // spots smaller than minArea pixels are ignored. Scratch mats are reused.
 std::vector<cv::Point2f> spotCentres(const cv::Mat& mask, cv::Rect roi, int minArea,
                                      cv::Mat& labels, cv::Mat& stats, cv::Mat& centroids);
+
+// Spot centres of a reference mask, where the dense far rows' spots may touch:
+// spots are the peaks of the smoothed mask, so touching spots stay apart.
+std::vector<cv::Point2f> separatedSpotCentres(const cv::Mat& mask, cv::Rect roi);
 
 }  // namespace activelight::vision

@@ -31,14 +31,14 @@ struct SegmentationParams {
     // rgb dominance: red > u*blue and red > v*green and red >= minRed.
     double rgbU = 1.5;           // segment.rgb.u
     double rgbV = 1.5;           // segment.rgb.v
-    int rgbMinRed = 60;          // segment.rgb.min_red
+    int rgbMinRed = 100;         // segment.rgb.min_red
 
     // hsv: hue in [hueLow, hueHigh] (wrapping through 0 when hueLow > hueHigh,
     // OpenCV hue 0..179), saturation >= satMin, value >= valMin.
     int hueLow = 165;            // segment.hsv.hue_low
     int hueHigh = 12;            // segment.hsv.hue_high
-    int satMin = 80;             // segment.hsv.sat_min
-    int valMin = 60;             // segment.hsv.val_min
+    int satMin = 90;             // segment.hsv.sat_min
+    int valMin = 110;            // segment.hsv.val_min
 
     // backproject: hue/saturation ratio histogram of laser pixels (found by the
     // hsv rule) over all pixels of the reference frames; probability >= threshold.
@@ -46,10 +46,11 @@ struct SegmentationParams {
     int bpSatBins = 8;           // segment.backproject.sat_bins
     int bpThreshold = 100;       // segment.backproject.threshold, 0..255
 
-    // Saturated laser cores look white: pixels with every channel >= whiteMin
-    // within whiteReach px of a laser pixel count as laser (rgb, hsv, backproject).
+    // Saturated laser cores look white or pale: pixels whose brightest channel
+    // is >= whiteMin within whiteReach px of a laser pixel count as laser
+    // (rgb, hsv, backproject).
     bool whiteCores = true;      // segment.white.enabled
-    int whiteMin = 200;          // segment.white.min_level
+    int whiteMin = 220;          // segment.white.min_level
     int whiteReach = 3;          // segment.white.reach, px
 };
 

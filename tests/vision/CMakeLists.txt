@@ -1,0 +1,8 @@
+# Tests of activelight_vision's segmentation, MeanShift, profiles and the
+# thesis' four detectors (the lattice detector has its own folder).
+file(GLOB ACTIVELIGHT_VISION_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(activelight_vision_tests ${ACTIVELIGHT_VISION_TEST_SOURCES})
+activelight_target_defaults(activelight_vision_tests)
+target_link_libraries(activelight_vision_tests PRIVATE activelight_vision opencv_imgproc
+  GTest::gtest_main)
+gtest_discover_tests(activelight_vision_tests DISCOVERY_TIMEOUT 60)

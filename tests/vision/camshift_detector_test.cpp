@@ -1,0 +1,59 @@
+// Tests of the CamShift detector on synthetic dot-matrix scenes.
+#include "detector_scenarios.h"
+
+namespace activelight::vision {
+namespace {
+
+using namespace activelight::vision::testing;
+
+TEST(CamShiftDetector, FlagsBoxAndTrenchQuietOnFlat)
+{
+    expectThesisScenarios("camshift", false);
+}
+
+TEST(CamShiftDetector, FlagsBoxAndTrenchQuietOnFlatUnderVibration)
+{
+    expectThesisScenarios("camshift", true);
+}
+
+TEST(CamShiftDetector, NotReadyBeforeCalibration)
+{
+    auto d = createDetector("camshift");
+    ASSERT_TRUE(d);
+    EXPECT_FALSE((*d)->calibrated());
+    EXPECT_FALSE((*d)->detect(render(flat())).ready);
+}
+
+TEST(CamShiftDetector, ReportsPoseAndTimings)
+{
+    auto d = calibratedDetector("camshift");
+    const Detection det = d->detect(render(flat()));
+    EXPECT_NEAR(det.pose.center.x, 160.0F, 10.0F);
+    EXPECT_GT(det.pose.size.area(), 1000.0F);
+    EXPECT_FALSE(det.stages.empty());
+    EXPECT_GT(det.detectMs, 0.0);
+    EXPECT_EQ(d->lastSegmented().size(), cv::Size(320, 240));
+}
+
+TEST(CamShiftDetector, VibrationOffMissesShiftsAsDeformation)
+{
+    // Without MeanShift compensation a shifted pattern reads as a moved
+    // centre: the thesis' failure mode, kept selectable.
+    auto d = calibratedDetector("camshift", {{"vibration.meanshift", false}});
+    const Detection det = d->detect(render(shifted(flat(), {0.0F, 8.0F})));
+    EXPECT_TRUE(det.obstacle);
+}
+
+TEST(CamShiftDetector, RejectsBadParameters)
+{
+    auto d = createDetector("camshift");
+    ASSERT_TRUE(d);
+    const auto errors = (*d)->setParams({{"camshift.tiles", std::int64_t{9}}, {"camshift.size_change", 3.0}});
+    ASSERT_EQ(errors.size(), 1U);
+    EXPECT_EQ(errors[0].name, "camshift.tiles");
+    EXPECT_NE(errors[0].message.find("[1, 6]"), std::string::npos);
+    EXPECT_DOUBLE_EQ(asDouble((*d)->params().at("camshift.size_change")), 5.0);
+}
+
+}  // namespace
+}  // namespace activelight::vision
