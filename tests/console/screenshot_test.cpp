@@ -31,7 +31,10 @@ quint16 waitForPort(QProcess& agent, QString& log)
 
 TEST(ConsoleScreenshot, RealConsoleOnRealAgentWithSimScene)
 {
-    const QString agentBin = QStringLiteral(ACTIVELIGHT_AGENT_BIN);
+    // The build tree's agent, or another one (e.g. a separate build) named by the environment.
+    const QString agentBin = qEnvironmentVariableIsSet("ACTIVELIGHT_AGENT_BIN")
+                                 ? qEnvironmentVariable("ACTIVELIGHT_AGENT_BIN")
+                                 : QStringLiteral(ACTIVELIGHT_AGENT_BIN);
     const QString consoleBin = QStringLiteral(ACTIVELIGHT_CONSOLE_BIN);
     if (!QFileInfo(agentBin).isExecutable()) {
         GTEST_SKIP() << "activelight-agent is not built (" << agentBin.toStdString() << ")";

@@ -64,10 +64,11 @@ int main(int argc, char** argv)
     const QCommandLineOption keyFile({QStringLiteral("key-file")}, QStringLiteral("File holding the operator key as hex digits, as in the agent's server.operators[].key (whitespace ignored)."), QStringLiteral("F"));
     const QCommandLineOption connectNow({QStringLiteral("connect")}, QStringLiteral("Connect at once instead of showing the connect dialog."));
     const QCommandLineOption takeControl({QStringLiteral("take-control")}, QStringLiteral("Ask for control as soon as connected (otherwise the console starts watching)."));
+    const QCommandLineOption showTab({QStringLiteral("show-tab")}, QStringLiteral("Tab shown at start: telemetry, tuning or recording."), QStringLiteral("NAME"), QStringLiteral("telemetry"));
     const QCommandLineOption screenshot({QStringLiteral("screenshot")}, QStringLiteral("Save a PNG of the window to OUT.png and exit (see --screenshot-after)."), QStringLiteral("OUT.png"));
     const QCommandLineOption after({QStringLiteral("screenshot-after")}, QStringLiteral("Seconds to run before the screenshot, 0.1-3600 (default 5)."), QStringLiteral("SECONDS"), QStringLiteral("5"));
     const QCommandLineOption settingsFile({QStringLiteral("settings")}, QStringLiteral("Keep settings (recent agents, overlays, tuning) in this INI file instead of the user's."), QStringLiteral("FILE"));
-    parser.addOptions({host, port, op, keyFile, connectNow, takeControl, screenshot, after, settingsFile});
+    parser.addOptions({host, port, op, keyFile, connectNow, takeControl, showTab, screenshot, after, settingsFile});
     // Parsed before the QApplication exists so --help works without a display.
     QStringList args;
     for (int i = 0; i < argc; ++i) {
@@ -128,10 +129,17 @@ int main(int argc, char** argv)
         return fail(QStringLiteral("--screenshot-after: '%1' is not a number of seconds in [0.1, 3600]").arg(parser.value(after)));
     }
 
+    const QStringList tabs{QStringLiteral("telemetry"), QStringLiteral("tuning"), QStringLiteral("recording")};
+    const int tab = static_cast<int>(tabs.indexOf(parser.value(showTab)));
+    if (tab < 0) {
+        return fail(QStringLiteral("--show-tab: '%1' is not one of telemetry, tuning, recording").arg(parser.value(showTab)));
+    }
+
     QApplication app(argc, argv);
     applyDarkPalette(app);
     activelight::console::MainWindow window(settings.get());
     window.setTakeControlOnConnect(parser.isSet(takeControl));
+    window.showTab(tab);
     window.show();
     if (parser.isSet(connectNow) || parser.isSet(screenshot)) {
         window.connectToAgent(target);

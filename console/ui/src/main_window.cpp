@@ -100,6 +100,7 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     splitter->setStretchFactor(1, 1);
     setCentralWidget(splitter);
     resize(1440, 900);
+    splitter->setSizes({1000, 440});
 
     wireConnection();
     connect(alert_, &ObstacleAlert::changed, this, &MainWindow::refreshWarning);
@@ -546,6 +547,11 @@ void MainWindow::showConnectDialog()
     if (dialog.exec() == QDialog::Accepted) {
         connectToAgent(dialog.connectionSettings());
     }
+}
+
+void MainWindow::showTab(int index)
+{
+    tabs_->setCurrentIndex(index);
 }
 
 bool MainWindow::saveScreenshot(const QString& path)

@@ -119,6 +119,8 @@ TuningPanel::TuningPanel(AgentConnection* connection, QSettings* settings, QWidg
     auto* scroll = new QScrollArea(this);
     scroll->setWidgetResizable(true);
     scroll->setFrameShape(QFrame::NoFrame);
+    // Controls shrink to the panel's width instead of hiding behind a scroll bar.
+    scroll->setHorizontalScrollBarPolicy(Qt::ScrollBarAlwaysOff);
     groupsHost_ = new QWidget(scroll);
     groupsLayout_ = new QVBoxLayout(groupsHost_);
     groupsLayout_->addStretch(1);
@@ -231,6 +233,8 @@ void TuningPanel::rebuild(const proto::ConfigState& state)
         const int row = grid->rowCount();
         auto* label = new QLabel(d.label().empty() ? name : keyOf(d.label()), group.first);
         label->setToolTip(QStringLiteral("%1\n%2").arg(name, keyOf(d.help())));
+        label->setWordWrap(true);
+        label->setMinimumWidth(90);
         grid->addWidget(label, row, 0);
         grid->addWidget(buildControl(*control), row, 1);
         grid->addWidget(new QLabel(keyOf(d.unit()), group.first), row, 2);
@@ -291,7 +295,7 @@ QWidget* TuningPanel::buildNumber(ParamControl& control)
     row->setContentsMargins(0, 0, 0, 0);
     control.slider = new QSlider(Qt::Horizontal, box);
     control.slider->setRange(0, static_cast<int>(ticks));
-    control.slider->setMinimumWidth(120);
+    control.slider->setMinimumWidth(70);
     row->addWidget(control.slider, 1);
     control.input = control.slider;
     auto fromTick = [lo, s = control.sliderStep](int t) { return lo + t * s; };

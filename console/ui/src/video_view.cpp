@@ -137,12 +137,15 @@ void VideoView::paintDots(QPainter& painter, const QTransform& toWidget)
 {
     const proto::DotGrid& dots = detection_->dots();
     const int n = static_cast<int>(dots.rows() * dots.cols());
-    const double radius = std::clamp(toWidget.m11() * 3.0, 2.0, 6.0);
+    // Small marks: a 20 x 20 lattice must stay readable over the image.
+    const double radius = std::clamp(toWidget.m11() * 1.5, 1.5, 4.0);
     if (options_.referenceDots && dots.ref_x_size() >= n && dots.ref_y_size() >= n) {
-        painter.setPen(QPen(kReferenceColor, 1.2));
+        QColor ring = kReferenceColor;
+        ring.setAlpha(170);
+        painter.setPen(QPen(ring, 1.0));
         painter.setBrush(Qt::NoBrush);
         for (int i = 0; i < n; ++i) {
-            painter.drawEllipse(toWidget.map(QPointF(dots.ref_x(i), dots.ref_y(i))), radius + 1.5, radius + 1.5);
+            painter.drawEllipse(toWidget.map(QPointF(dots.ref_x(i), dots.ref_y(i))), radius + 1.0, radius + 1.0);
             ++stats_.referenceDots;
         }
     }
@@ -219,6 +222,10 @@ void VideoView::paintPoseAndRegions(QPainter& painter, const QTransform& toWidge
     const QPointF at = labelAnchor.isNull() ? QPointF(12, painter.window().height() - 40.0)
                                             : labelAnchor.topLeft() - QPointF(0, box.height() + 4);
     box.moveTopLeft(at);
+    // Keep the label inside the image even for regions at its edge.
+    const QRectF bounds = toWidget.mapRect(QRectF(QPointF(0, 0), QSizeF(sourceSize_)));
+    box.moveLeft(std::clamp(box.left(), bounds.left(), std::max(bounds.left(), bounds.right() - box.width())));
+    box.moveTop(std::clamp(box.top(), bounds.top(), std::max(bounds.top(), bounds.bottom() - box.height())));
     painter.fillRect(box, QColor(160, 0, 0, 220));
     painter.setPen(Qt::white);
     painter.drawText(box, Qt::AlignCenter, text);

@@ -50,6 +50,8 @@ public:
     // Shows the connect dialog; connects when accepted.
     void showConnectDialog();
     bool saveScreenshot(const QString& path);
+    // 0 telemetry, 1 tuning, 2 recording.
+    void showTab(int index);
 
     // Parts, for tests and the application.
     AgentConnection* connection() const { return connection_; }
