@@ -60,7 +60,9 @@ TEST_F(Teleop, SteeringKeysAndLimitsShapeTheCommand)
     EXPECT_DOUBLE_EQ(last.speed_mps(), -0.3);
     EXPECT_DOUBLE_EQ(last.steering_rad(), 0.2);
     QTest::keyPress(window_.get(), Qt::Key_Space);  // stop while keys are still down
-    ASSERT_TRUE(QTest::qWaitFor([&] { return !window_->teleop()->isDriving(); }, kWaitMs));
+    EXPECT_FALSE(window_->teleop()->isDriving());
+    // Drives sent before the Stop arrive before it (one TCP stream).
+    ASSERT_TRUE(QTest::qWaitFor([&] { return stops() >= 1; }, kWaitMs));
     EXPECT_TRUE(drivesStayAt(*agent_, drives(), 4 * TeleopController::kDriveIntervalMs));
 }
 
@@ -158,6 +160,7 @@ TEST_F(Teleop, GamepadDrivesOnlyWithDeadmanHeld)
     pad.deadman = false;
     window_->teleop()->setGamepad(pad);
     EXPECT_FALSE(window_->teleop()->isDriving());
+    ASSERT_TRUE(QTest::qWaitFor([&] { return stops() >= 1; }, kWaitMs));
     EXPECT_TRUE(drivesStayAt(*agent_, drives(), 4 * TeleopController::kDriveIntervalMs));
 }
 
