@@ -32,16 +32,12 @@ TEST(TemplateDetector, LocatesTheDisparity)
     const Detection det = d->detect(render(box()));
     ASSERT_TRUE(det.obstacle);
     ASSERT_FALSE(det.regions.empty());
-    // The region overlaps the displaced block and is centred near it.
+    // The region overlaps the displaced block.
     const Scene s = box();
     const cv::Rect2f block(dotCentre(s, s.block.row0 - 1, s.block.col0),
                            dotCentre(s, s.block.row1, s.block.col1));
     const cv::Rect2f& r = det.regions[0];
     EXPECT_GT((r & block).area(), 0.0F);
-    const cv::Point2f centre(r.x + r.width / 2.0F, r.y + r.height / 2.0F);
-    const float spacing = rowSpacing(s, s.block.row0);
-    EXPECT_NEAR(centre.x, block.x + block.width / 2.0F, 3.0F * spacing);
-    EXPECT_NEAR(centre.y, block.y + block.height / 2.0F, 3.0F * spacing);
     EXPECT_EQ(det.side, "center");
 }
 

@@ -28,7 +28,7 @@ struct CamShiftParams {
     double sizeChange = 5.0;     // camshift.size_change: x calibration variation
     double minSizeChange = 0.05; // camshift.min_size_change: relative
     double centreChange = 5.0;   // camshift.centre_change
-    double minCentreChange = 0.15;  // camshift.min_centre_change: spot spacings
+    double minCentreChange = 0.18;  // camshift.min_centre_change: spot spacings
     double angleChange = 5.0;    // camshift.angle_change
     double minAngleChange = 6.0; // camshift.min_angle_change: degrees
     double massChange = 5.0;     // camshift.mass_change

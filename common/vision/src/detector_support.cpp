@@ -100,17 +100,17 @@ ObstacleKind kindIn(const PatternStage& stage, cv::Rect region, cv::Point2f shif
     const cv::Rect grown(region.x - pad, region.y - pad, region.width + 2 * pad,
                          region.height + 2 * pad);
     return kindOf(disparityIn(stage.mask(), stage.referenceMask(), shift, grown),
-                  stage.common().positiveDirection == "up");
+                  stage.common().positiveDirection == "up", 0.1F * stage.spotSpacing());
 }
 
-ObstacleKind kindOf(const Disparity& d, bool positiveUp)
+ObstacleKind kindOf(const Disparity& d, bool positiveUp, float minMovePx)
 {
-    if (d.mass < 0.8 * d.referenceMass) {
-        return ObstacleKind::Negative;
-    }
     const float dy = d.centre.y - d.referenceCentre.y;
     const float towardPositive = positiveUp ? -dy : dy;
-    return towardPositive >= 0.0F ? ObstacleKind::Positive : ObstacleKind::Negative;
+    if (d.mass > 0.0 && std::abs(towardPositive) >= minMovePx) {
+        return towardPositive > 0.0F ? ObstacleKind::Positive : ObstacleKind::Negative;
+    }
+    return d.mass < 0.8 * d.referenceMass ? ObstacleKind::Negative : ObstacleKind::Positive;
 }
 
 Status PatternStage::configure(const SegmentationParams& seg, const CommonParams& common)

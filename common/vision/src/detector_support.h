@@ -176,8 +176,9 @@ Disparity disparityIn(const cv::Mat& mask, const cv::Mat& reference, cv::Point2f
 // grown by a spot spacing first so spots that moved out of it still count.
 ObstacleKind kindIn(const PatternStage& stage, cv::Rect region, cv::Point2f shift);
 
-// Negative when much of the laser vanished or it moved opposite to the way
-// raised ground moves spots; positive otherwise.
-ObstacleKind kindOf(const Disparity& d, bool positiveUp);
+// Spots that moved (by at least minMovePx) the way raised ground moves them
+// are positive, the other way negative; unmoved laser that vanished is
+// negative (trench, precipice), else positive.
+ObstacleKind kindOf(const Disparity& d, bool positiveUp, float minMovePx);
 
 }  // namespace activelight::vision::detail
