@@ -19,65 +19,91 @@ struct Peak {
     float strength = 0.0F;
 };
 
-// Local maxima of the path's profile (max score across the band), refined to
-// sub-pixel centroids.
+// Offset of a Gaussian's peak from the middle of three samples (a0 highest);
+// a two-sample plateau (saturated core) gives its middle.
+float peakOffset(float am, float a0, float ap)
+{
+    constexpr float kTiny = 1e-3F;
+    const float lm = std::log(std::max(am, kTiny));
+    const float l0 = std::log(std::max(a0, kTiny));
+    const float lp = std::log(std::max(ap, kTiny));
+    const float denominator = lm - 2.0F * l0 + lp;
+    if (denominator >= -1e-6F) {
+        return 0.0F;
+    }
+    return std::clamp(0.5F * (lm - lp) / denominator, -0.5F, 0.5F);
+}
+
+// Local maxima along the path of the brightest score across the band (one
+// sample per image row): sub-pixel y from a three-point Gaussian fit, which
+// neighbouring dots of a packed column do not pull, sub-pixel x from the
+// centroid across the band.
 void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const ColumnPath& path,
                    int column, cv::Point2f motion, const MatchParams& params, std::vector<Peak>& peaks)
 {
-    const size_t n = path.pos.size();
+    const int n = static_cast<int>(path.x.size());
     const int band = static_cast<int>(std::ceil(model.bandHalf));
+    const int dy = cvRound(motion.y);
     thread_local std::vector<float> profile;
-    thread_local std::vector<cv::Point> where;
-    profile.assign(n, -std::numeric_limits<float>::max());
-    where.assign(n, cv::Point(-1, -1));
-    for (size_t s = 0; s < n; ++s) {
-        const cv::Point2f p = path.pos[s] + motion;
-        for (int k = -band; k <= band; ++k) {
-            const int x = cvRound(p.x + path.normal[s].x * static_cast<float>(k));
-            const int y = cvRound(p.y + path.normal[s].y * static_cast<float>(k));
-            if (x < 0 || y < 0 || x >= frame.cols || y >= frame.rows) {
-                continue;
-            }
-            const float v = model.scorer.score(frame.ptr<std::uint8_t>(y) + 3 * x);
-            if (v > profile[s]) {
-                profile[s] = v;
-                where[s] = cv::Point(x, y);
-            }
+    thread_local std::vector<float> floor;
+    thread_local std::vector<int> where;
+    profile.assign(static_cast<size_t>(n), 0.0F);
+    floor.assign(static_cast<size_t>(n), 0.0F);
+    where.assign(static_cast<size_t>(n), -1);
+    for (int s = 0; s < n; ++s) {
+        const int y = path.yStart + s + dy;
+        const int xc = cvRound(path.x[static_cast<size_t>(s)] + motion.x);
+        if (y < 0 || y >= frame.rows || xc - band < 0 || xc + band >= frame.cols) {
+            continue;
         }
+        const std::uint8_t* row = frame.ptr<std::uint8_t>(y);
+        float best = -std::numeric_limits<float>::max();
+        float worst = std::numeric_limits<float>::max();
+        for (int x = xc - band; x <= xc + band; ++x) {
+            const float v = model.scorer.score(row + 3 * x);
+            if (v > best) {
+                best = v;
+                where[static_cast<size_t>(s)] = x;
+            }
+            worst = std::min(worst, v);
+        }
+        profile[static_cast<size_t>(s)] = best;
+        floor[static_cast<size_t>(s)] = worst;
     }
     peaks.clear();
     size_t row = 0;
-    for (size_t s = 1; s + 1 < n; ++s) {
-        const auto t = static_cast<float>(s);
-        while (row + 1 < path.rows.size() && std::abs(path.rowT[row + 1] - t) < std::abs(path.rowT[row] - t)) {
+    for (int s = 1; s + 1 < n; ++s) {
+        const auto us = static_cast<size_t>(s);
+        if (where[us] < 0 || profile[us] < profile[us - 1] || profile[us] <= profile[us + 1]) {
+            continue;
+        }
+        const float yRef = static_cast<float>(path.yStart + s);
+        while (row + 1 < path.rows.size() && std::abs(path.rowT[row + 1] - yRef) < std::abs(path.rowT[row] - yRef)) {
             ++row;
         }
         const DotModel& dot = model.dots[static_cast<size_t>(path.rows[row] * model.cols + column)];
-        const float threshold = params.spotThreshold * dot.peak;
-        if (profile[s] < threshold || profile[s] < profile[s - 1] || profile[s] <= profile[s + 1]) {
+        const float level = std::min({floor[us - 1], floor[us], floor[us + 1]});
+        const float strength = profile[us] - level;
+        if (strength < params.spotThreshold * dot.peak) {
             continue;
         }
-        // Rows closer than a centroid window need the peak fit (see refineCentroid).
-        const CentroidMethod method =
-            dot.rowSpacing < 2.0F * static_cast<float>(model.halfWindow) + 2.5F ? CentroidMethod::GaussianPeak : CentroidMethod::Moments;
-        const auto c = refineCentroid(frame, model.scorer, cv::Point2f(where[s]), model.halfWindow, 0.5F * threshold, method);
-        if (!c) {
-            continue;
-        }
-        const cv::Point2f d = c->center - (path.pos[s] + motion);
-        if (std::abs(d.dot(path.normal[s])) > model.bandHalf + 1.0F) {
-            continue;
-        }
-        const Peak peak{t + d.dot(path.tangent[s]), c->center, c->peak};
-        if (!peaks.empty() && std::abs(peaks.back().t - peak.t) < 0.6F) {
-            if (peak.strength > peaks.back().strength) {
-                peaks.back() = peak;
+        const float offset = peakOffset(profile[us - 1] - level, strength, profile[us + 1] - level);
+        const int y = path.yStart + s + dy;
+        const int xPeak = where[us];
+        const std::uint8_t* pixels = frame.ptr<std::uint8_t>(y);
+        double sw = 0.0;
+        double sx = 0.0;
+        for (int x = std::max(0, xPeak - 2); x <= std::min(frame.cols - 1, xPeak + 2); ++x) {
+            const float w = model.scorer.score(pixels + 3 * x) - level - 0.3F * strength;
+            if (w > 0.0F) {
+                sw += w;
+                sx += w * x;
             }
-            continue;
         }
-        peaks.push_back(peak);
+        const float xSub = sw > 0.0 ? static_cast<float>(sx / sw) : static_cast<float>(xPeak);
+        const float ySub = static_cast<float>(y) + offset;
+        peaks.push_back(Peak{ySub - motion.y, cv::Point2f(xSub, ySub), strength});
     }
-    std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.t < b.t; });
 }
 
 // Ordered assignment of peaks to the path's rows: every row may be skipped
@@ -89,6 +115,9 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
 {
     const size_t m = path.rows.size();
     const size_t k = peaks.size();
+    if (m == 0) {
+        return;
+    }
     const size_t w = k + 1;
     thread_local std::vector<float> cost;
     thread_local std::vector<std::uint8_t> move;  // 0 skip row, 1 skip peak, 2 match
@@ -122,8 +151,7 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
                 }
             }
             if (i < m && j < k) {
-                const DotModel& dot = model.dots[static_cast<size_t>(path.rows[i] * model.cols + column)];
-                const float shift = std::abs(peaks[j].t - path.rowT[i]) / dot.rowSpacing;
+                const float shift = std::abs(peaks[j].t - path.rowT[i]) / path.rowGap[i];
                 if (shift <= params.maxShiftRows) {
                     const float c = here + params.shiftCost * shift;
                     if (c < cost[(i + 1) * w + j + 1]) {

@@ -277,39 +277,47 @@ void buildColumnPaths(LatticeModel& model, float marginPx)
     model.columns.assign(static_cast<size_t>(model.cols), ColumnPath{});
     for (int c = 0; c < model.cols; ++c) {
         ColumnPath& path = model.columns[static_cast<size_t>(c)];
-        std::vector<cv::Point2f> nodes;
+        std::vector<std::pair<float, int>> byY;
         for (int r = 0; r < model.rows; ++r) {
             const DotModel& dot = model.dots[static_cast<size_t>(r * model.cols + c)];
             if (dot.valid) {
-                path.rows.push_back(r);
-                nodes.push_back(dot.ref);
+                byY.emplace_back(dot.ref.y, r);
             }
         }
-        if (nodes.size() < 2) {
-            path.rows.clear();
+        std::sort(byY.begin(), byY.end());
+        if (byY.size() < 2) {
             continue;
         }
-        const cv::Point2f head = nodes.front() - unit(nodes[1] - nodes[0]) * marginPx;
-        const cv::Point2f tail = nodes.back() + unit(nodes.back() - nodes[nodes.size() - 2]) * marginPx;
+        std::vector<cv::Point2f> nodes;
+        for (const auto& [y, r] : byY) {
+            path.rows.push_back(r);
+            path.rowT.push_back(y);
+            nodes.push_back(model.dots[static_cast<size_t>(r * model.cols + c)].ref);
+        }
+        for (size_t k = 0; k < nodes.size(); ++k) {
+            const size_t lo = k == 0 ? 0 : k - 1;
+            const size_t hi = std::min(nodes.size() - 1, k + 1);
+            path.rowGap.push_back(std::max(0.5F, (nodes[hi].y - nodes[lo].y) / static_cast<float>(hi - lo)));
+        }
+        // Straight extensions beyond both ends, along the end segments.
+        const cv::Point2f headDir = unit(nodes[0] - nodes[1]);
+        const cv::Point2f tailDir = unit(nodes.back() - nodes[nodes.size() - 2]);
+        const cv::Point2f head = nodes.front() + headDir * (marginPx / std::max(0.3F, std::abs(headDir.y)));
+        const cv::Point2f tail = nodes.back() + tailDir * (marginPx / std::max(0.3F, std::abs(tailDir.y)));
         std::vector<cv::Point2f> poly{head};
         poly.insert(poly.end(), nodes.begin(), nodes.end());
         poly.push_back(tail);
-        float arc = 0.0F;
-        float next = 0.0F;
-        for (size_t k = 0; k + 1 < poly.size(); ++k) {
-            const cv::Point2f d = poly[k + 1] - poly[k];
-            const float len = length(d);
-            const cv::Point2f t = unit(d);
-            if (k >= 1) {
-                path.rowT.push_back(arc);
+        path.yStart = cvCeil(poly.front().y);
+        const int yEnd = cvFloor(poly.back().y);
+        size_t seg = 0;
+        for (int y = path.yStart; y <= yEnd; ++y) {
+            while (seg + 2 < poly.size() && poly[seg + 1].y < static_cast<float>(y)) {
+                ++seg;
             }
-            while (next <= arc + len) {
-                path.pos.push_back(poly[k] + t * (next - arc));
-                path.tangent.push_back(t);
-                path.normal.emplace_back(-t.y, t.x);
-                next += 1.0F;
-            }
-            arc += len;
+            const cv::Point2f a = poly[seg];
+            const cv::Point2f b = poly[seg + 1];
+            const float f = std::abs(b.y - a.y) > 1e-4F ? (static_cast<float>(y) - a.y) / (b.y - a.y) : 0.0F;
+            path.x.push_back(a.x + std::clamp(f, 0.0F, 1.0F) * (b.x - a.x));
         }
     }
 }

@@ -31,14 +31,16 @@ struct DotModel {
     float groundY = 0.0F;             // rover-frame metres, or row index
 };
 
-// A column's search path: the polyline through its reference dots, extended
-// at both ends, sampled every pixel of arc length.
+// A column's search path: for every image row the column spans (extended at
+// both ends by the largest shift), the x position of the polyline through the
+// column's reference dots. The lattice indexing makes columns the more
+// vertical direction, so one sample per image row covers the path.
 struct ColumnPath {
-    std::vector<int> rows;            // dot rows on this path, nearest first
-    std::vector<float> rowT;          // arc position of each of those rows
-    std::vector<cv::Point2f> pos;     // sample positions (reference, unshifted)
-    std::vector<cv::Point2f> tangent;
-    std::vector<cv::Point2f> normal;
+    std::vector<int> rows;            // dot rows on this path, in image-y order
+    std::vector<float> rowT;          // reference y of each of those rows
+    std::vector<float> rowGap;        // y distance to the neighbouring rows (mean)
+    int yStart = 0;                   // image row of x[0]
+    std::vector<float> x;             // path x for image rows yStart, yStart+1, ...
 };
 
 struct LatticeModel {

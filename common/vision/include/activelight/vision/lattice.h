@@ -8,6 +8,7 @@
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -18,15 +19,26 @@ namespace activelight::vision {
 // Linear colour score of a pixel: weights . (B, G, R) + offset. Learned from
 // calibration frames (Fisher discriminant of spot against background pixels),
 // so it follows the camera's colour level, the surface and the renderer; the
-// weights are constrained so a saturated white core still scores high.
+// weights are constrained and clipped red handled so a saturated white core
+// scores at least as high as the red halo around it.
 struct SpotScorer {
     cv::Vec3f weights{0.0F, 0.0F, 1.0F};  // B, G, R
     float offset = 0.0F;
 
     float score(const std::uint8_t* bgr) const
     {
-        return weights[0] * bgr[0] + weights[1] * bgr[1] + weights[2] * bgr[2] + offset;
+        const float linear = weights[0] * bgr[0] + weights[1] * bgr[1] + weights[2] * bgr[2] + offset;
+        if (bgr[2] < kSaturated) {
+            return linear;
+        }
+        // Red is clipped: green and blue rising further mean a brighter spot
+        // (white core), never a less laser-like pixel, so they may only add.
+        const float core = weights[2] * 255.0F + std::max(weights[1], 0.0F) * bgr[1] +
+                           std::max(weights[0], 0.0F) * bgr[0] + offset;
+        return std::max(linear, core);
     }
+
+    static constexpr std::uint8_t kSaturated = 250;
 };
 
 // The score of every pixel of `bgr` (CV_32F, same size).
@@ -42,16 +54,23 @@ SpotScorer defaultSpotScorer();
 // there are too few samples.
 SpotScorer learnSpotScorer(const cv::Mat& frameBgr, std::span<const cv::Point2f> spots);
 
-// Sub-pixel centre of the spot near `guess`: score-weighted centroid in a
-// (2*halfSize+1)^2 window after subtracting the window border's mean level,
-// re-centred until it settles. Returns nothing when the window holds no
-// spot (peak not above `minContrast` in score units) or leaves the image.
+// Sub-pixel centre of the spot near `guess`, after subtracting the local
+// background (the lower half of the window border). Moments: score-weighted
+// centroid in a (2*halfSize+1)^2 window, re-centred until it settles; right
+// for isolated and saturated (flat-topped) spots. GaussianPeak: a three-point
+// Gaussian fit in x and y around `guess`, which must be the spot's brightest
+// pixel; right for spots packed closer than a window, whose neighbours would
+// pull a centroid.
+// Returns nothing when there is no spot (peak not above `minContrast` in
+// score units) or the window leaves the image.
+enum class CentroidMethod { Moments, GaussianPeak };
 struct Centroid {
     cv::Point2f center;
     float peak = 0.0F;  // background-subtracted peak score
 };
 std::optional<Centroid> refineCentroid(const cv::Mat& frameBgr, const SpotScorer& scorer,
-                                       cv::Point2f guess, int halfSize, float minContrast);
+                                       cv::Point2f guess, int halfSize, float minContrast,
+                                       CentroidMethod method = CentroidMethod::Moments);
 
 // Candidate laser spots over the whole frame (calibration only, not per
 // frame): local maxima of the top-hat of the score, above a threshold set
@@ -70,11 +89,11 @@ struct LatticeIndex {
 };
 Expected<LatticeIndex> indexLattice(std::span<const cv::Point2f> spots, int maxRows, int maxCols);
 
-// Robust 2D translation (Huber IRLS seeded by the component-wise median) of
-// `measured` against `reference`; entries with weight 0 are ignored.
-// Obstacle dots are outliers and do not drag the estimate.
+// Robust 2D translation (Cauchy-weighted IRLS with scale `scalePx`, seeded
+// by the component-wise median) of `measured` against `reference`; entries
+// with weight 0 are ignored. Obstacle dots are outliers and do not drag it.
 std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> reference,
                                              std::span<const cv::Point2f> measured,
-                                             std::span<const float> weights, float huberPx);
+                                             std::span<const float> weights, float scalePx);
 
 }  // namespace activelight::vision

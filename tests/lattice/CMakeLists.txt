@@ -1,0 +1,13 @@
+# Tests of the lattice detector: spot centroids, lattice indexing, hazard
+# rules and detection on ray-cast synthetic scenes (and rendered clips when
+# the simulator library is available).
+add_executable(lattice_tests
+  synthetic_scene.cpp
+  lattice_spots_test.cpp
+  lattice_index_test.cpp
+  lattice_hazard_test.cpp
+  lattice_detector_test.cpp)
+activelight_target_defaults(lattice_tests)
+target_link_libraries(lattice_tests PRIVATE activelight_vision opencv_imgcodecs opencv_imgproc GTest::gtest_main)
+include(GoogleTest)
+gtest_discover_tests(lattice_tests DISCOVERY_TIMEOUT 60)

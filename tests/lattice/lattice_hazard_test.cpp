@@ -1,0 +1,165 @@
+// Hazard rules on hand-made height grids.
+#include "activelight/vision/lattice_hazard.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace activelight::vision {
+namespace {
+
+// A 20x20 metric grid: rows 0..19 at x = 2..3 m, columns at y = 0.5..-0.5 m.
+HazardGrid flatGrid(float noise = 0.0F, unsigned seed = 1)
+{
+    HazardGrid g;
+    g.rows = 20;
+    g.cols = 20;
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> n(0.0F, noise > 0.0F ? noise : 1.0F);
+    for (int r = 0; r < 20; ++r) {
+        for (int c = 0; c < 20; ++c) {
+            g.u.push_back(2.0F + static_cast<float>(r) / 19.0F);
+            g.v.push_back(0.5F - static_cast<float>(c) / 19.0F);
+            g.height.push_back(noise > 0.0F ? n(rng) : 0.0F);
+            g.state.push_back(DotState::Found);
+            g.valid.push_back(1);
+        }
+    }
+    return g;
+}
+
+size_t at(int r, int c)
+{
+    return static_cast<size_t>(r * 20 + c);
+}
+
+TEST(LatticeHazard, FlatNoisyGroundIsQuiet)
+{
+    for (unsigned seed = 1; seed <= 20; ++seed) {
+        const auto result = evaluateHazards(flatGrid(0.01F, seed), HazardParams{});
+        EXPECT_FALSE(result.obstacle) << "seed " << seed << " rule " << result.rule;
+    }
+}
+
+TEST(LatticeHazard, SlopeDoesNotAlarm)
+{
+    HazardGrid g = flatGrid(0.005F);
+    for (size_t i = 0; i < g.height.size(); ++i) {
+        g.height[i] += 0.25F * (g.u[i] - 2.0F) + 0.1F * g.v[i];  // 14 degrees up, 6 across
+    }
+    const auto result = evaluateHazards(g, HazardParams{});
+    EXPECT_FALSE(result.obstacle) << result.rule;
+    EXPECT_NEAR(result.planeB, 0.25F, 0.02F);
+}
+
+TEST(LatticeHazard, SlopeAlarmsWithoutPlaneFit)
+{
+    HazardGrid g = flatGrid();
+    for (size_t i = 0; i < g.height.size(); ++i) {
+        g.height[i] += 0.25F * (g.u[i] - 2.0F);
+    }
+    HazardParams p;
+    p.fitPlane = false;
+    EXPECT_TRUE(evaluateHazards(g, p).obstacle);
+}
+
+TEST(LatticeHazard, StepAlarmsAsPositive)
+{
+    HazardGrid g = flatGrid(0.005F);
+    for (int r = 14; r < 20; ++r) {
+        for (int c = 8; c < 12; ++c) {
+            g.height[at(r, c)] = 0.12F;
+        }
+    }
+    const auto result = evaluateHazards(g, HazardParams{});
+    EXPECT_TRUE(result.obstacle);
+    EXPECT_EQ(result.kind, ObstacleKind::Positive);
+    EXPECT_TRUE(result.hazard[at(15, 9)]);
+    EXPECT_FALSE(result.hazard[at(2, 2)]);
+}
+
+TEST(LatticeHazard, SingleOutlierDotIsNotAnObstacle)
+{
+    HazardGrid g = flatGrid(0.005F);
+    g.height[at(10, 10)] = 0.3F;
+    EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);
+}
+
+TEST(LatticeHazard, MissingNearDotsAlarmAsNegative)
+{
+    HazardGrid g = flatGrid(0.005F);
+    g.state[at(0, 5)] = DotState::Missing;
+    g.state[at(0, 6)] = DotState::Missing;
+    const auto result = evaluateHazards(g, HazardParams{});
+    EXPECT_TRUE(result.obstacle);
+    EXPECT_EQ(result.kind, ObstacleKind::Negative);
+    EXPECT_EQ(result.rule, "missing_near");
+}
+
+TEST(LatticeHazard, MissingFarRowsAlarm)
+{
+    HazardGrid g = flatGrid(0.005F);
+    for (int r = 16; r < 20; ++r) {
+        for (int c = 0; c < 20; ++c) {
+            g.state[at(r, c)] = DotState::Missing;
+        }
+    }
+    const auto result = evaluateHazards(g, HazardParams{});
+    EXPECT_TRUE(result.obstacle);
+    EXPECT_EQ(result.kind, ObstacleKind::Negative);
+}
+
+TEST(LatticeHazard, IsolatedMissingDotIsInterpolated)
+{
+    HazardGrid g = flatGrid(0.005F);
+    g.state[at(8, 8)] = DotState::Missing;
+    g.state[at(0, 3)] = DotState::Missing;
+    interpolateMissing(g, 0.065F);
+    EXPECT_EQ(g.state[at(8, 8)], DotState::Interpolated);
+    EXPECT_NEAR(g.height[at(8, 8)], 0.0F, 0.01F);
+    EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);
+}
+
+TEST(LatticeHazard, MissingDotBesideAStepStaysEvidence)
+{
+    HazardGrid g = flatGrid();
+    for (int c = 0; c < 20; ++c) {
+        g.height[at(9, c)] = 0.2F;
+    }
+    g.state[at(8, 8)] = DotState::Missing;
+    interpolateMissing(g, 0.065F);
+    EXPECT_EQ(g.state[at(8, 8)], DotState::Missing);
+}
+
+TEST(LatticeHazard, InvalidDotsAreNeverEvidence)
+{
+    HazardGrid g = flatGrid(0.005F);
+    for (int c = 0; c < 20; ++c) {
+        g.state[at(0, c)] = DotState::Missing;
+        g.valid[at(0, c)] = 0;
+    }
+    EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);
+}
+
+TEST(LatticeHazard, NoisyDotsGetHigherThresholds)
+{
+    HazardGrid g = flatGrid(0.005F);
+    g.height[at(12, 4)] = 0.08F;
+    g.height[at(12, 5)] = 0.08F;
+    EXPECT_TRUE(evaluateHazards(g, HazardParams{}).obstacle);
+    g.noise.assign(g.height.size(), 0.03F);  // 5 x 3 cm = 15 cm per-dot thresholds
+    HazardParams p;
+    p.rangeThreshold = 0.2F;
+    EXPECT_FALSE(evaluateHazards(g, p).obstacle);
+}
+
+TEST(LatticeHazard, MalformedGridIsQuiet)
+{
+    HazardGrid g = flatGrid();
+    g.height.pop_back();
+    EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);
+}
+
+}  // namespace
+}  // namespace activelight::vision
