@@ -23,7 +23,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // Such inputs are skipped until readMeta catches json::exception; remove
     // this block when it does.
     try {
-        (void)nlohmann::json::parse(text);
+        const nlohmann::json parsed = nlohmann::json::parse(text);
+        (void)parsed;
     } catch (const nlohmann::json::parse_error&) {
         // readMeta reports these properly: keep the input.
     } catch (const nlohmann::json::exception&) {
