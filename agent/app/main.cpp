@@ -93,7 +93,7 @@ int main(int argc, char** argv)
 
     activelight::agent::AgentConfig config;
     if (!o.config.empty()) {
-        auto loaded = activelight::agent::loadConfig(o.config);
+        auto loaded = activelight::agent::loadConfig(o.config, false);
         if (!loaded) {
             std::fprintf(stderr, "activelight-agent: %s\n", loaded.error().c_str());
             return 2;
@@ -106,7 +106,7 @@ int main(int argc, char** argv)
     applyOverrides(o, config, error);
     if (error.empty()) {
         if (auto s = config.validate(); !s) {
-            error = s.message();
+            error = (o.config.empty() ? std::string() : o.config + " (with command-line overrides): ") + s.message();
         }
     }
     if (!error.empty()) {

@@ -96,6 +96,23 @@ TEST(AgentConfig, ListenParsing)
     EXPECT_FALSE(parseListen("h:12a", host, port));
 }
 
+TEST(AgentConfig, ShippedDefaultFileIsValid)
+{
+    auto config = loadConfig(std::string(ACTIVELIGHT_SOURCE_DIR) + "/resources/config/agent.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_EQ(config->camera.source, "sim://demo");
+    EXPECT_EQ(config->server.listenPort, 7400);
+    EXPECT_FALSE(config->server.authRequired);
+    EXPECT_EQ(config->safety.deadmanMs, 300);
+}
+
+TEST(AgentConfig, MissingFileIsAnError)
+{
+    auto config = loadConfig("/nonexistent/agent.yaml");
+    ASSERT_FALSE(config);
+    EXPECT_NE(config.error().find("/nonexistent/agent.yaml"), std::string::npos);
+}
+
 TEST(AgentConfig, NotYaml)
 {
     expectError("camera: [unclosed", "not valid YAML");

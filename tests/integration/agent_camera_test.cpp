@@ -78,8 +78,9 @@ TEST(AgentCamera, HttpMjpegBundlesReachTheConsole)
     auto st = client.receiveKind(M::kStatus, 3s);
     ASSERT_TRUE(st.has_value());
     EXPECT_EQ(st->status().camera().state(), proto::LINK_STATE_UP);
-    EXPECT_EQ(st->status().camera().source(), cameraUrl(port).substr(0, cameraUrl(port).size()) +
-                                                  "?resolution=320x240&fps=5&compression=30&color=1&colorlevel=100");
+    // The VAPIX query an Axis 212 needs is added from the camera settings.
+    EXPECT_EQ(st->status().camera().source(),
+              cameraUrl(port) + "?resolution=320x240&fps=5&compression=30&color=1&colorlevel=100");
 }
 
 TEST(AgentCamera, CameraLossZeroesDriveAndFramesReturnAfterRestart)

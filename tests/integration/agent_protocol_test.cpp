@@ -79,14 +79,17 @@ TEST_F(AgentProtocol, OversizeFrameClosesTheConnection)
 TEST_F(AgentProtocol, OutOfOrderMessagesAreRejected)
 {
     start();
-    // Before Hello.
+    ASSERT_TRUE(client_.receiveKind(M::kHello, 5s).has_value());
+    // Before the console's Hello.
     proto::Envelope control;
     control.mutable_control_request()->set_take(true);
     client_.send(control);
     auto reject = client_.receiveKind(M::kReject, 5s);
     ASSERT_TRUE(reject.has_value());
     EXPECT_NE(reject->reject().reason().find("Hello"), std::string::npos);
-    ASSERT_TRUE(client_.handshake().has_value());
+    proto::Envelope hello;
+    hello.mutable_hello()->set_protocol_version(proto::PROTOCOL_VERSION_CURRENT);
+    client_.send(hello);
     // A sequence number going backwards.
     client_.setSequence(1);
     proto::Envelope ping;

@@ -327,7 +327,7 @@ Status AgentConfig::validate() const
     return Status::ok();
 }
 
-Expected<AgentConfig> parseConfig(const std::string& text, const std::string& origin)
+Expected<AgentConfig> parseConfig(const std::string& text, const std::string& origin, bool crossCheck)
 {
     YAML::Node root;
     try {
@@ -353,13 +353,13 @@ Expected<AgentConfig> parseConfig(const std::string& text, const std::string& or
     if (!error.empty()) {
         return Status::error(origin + ": " + error);
     }
-    if (Status s = config.validate(); !s) {
+    if (Status s = crossCheck ? config.validate() : config.safety.validate(); !s) {
         return Status::error(origin + ": " + s.message());
     }
     return config;
 }
 
-Expected<AgentConfig> loadConfig(const std::string& path)
+Expected<AgentConfig> loadConfig(const std::string& path, bool crossCheck)
 {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
@@ -372,7 +372,7 @@ Expected<AgentConfig> loadConfig(const std::string& path)
         return Status::error("config file '" + path + "' is larger than 1 MiB");
     }
     text.resize(static_cast<std::size_t>(in.gcount()));
-    return parseConfig(text, path);
+    return parseConfig(text, path, crossCheck);
 }
 
 }  // namespace activelight::agent

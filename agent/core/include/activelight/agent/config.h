@@ -81,10 +81,13 @@ struct AgentConfig {
 };
 
 // Reads a YAML or JSON file (JSON is read as YAML). Unknown keys are errors
-// so that typos do not silently fall back to defaults.
-Expected<AgentConfig> loadConfig(const std::string& path);
+// so that typos do not silently fall back to defaults. With `crossCheck`
+// false only each key's own type and range are checked, so that command-line
+// overrides can complete the file before AgentConfig::validate().
+Expected<AgentConfig> loadConfig(const std::string& path, bool crossCheck = true);
 // Same from text; `origin` names the source in error messages.
-Expected<AgentConfig> parseConfig(const std::string& text, const std::string& origin);
+Expected<AgentConfig> parseConfig(const std::string& text, const std::string& origin,
+                                  bool crossCheck = true);
 
 // "HOST:PORT" (IPv6 as "[::1]:PORT").
 Status parseListen(const std::string& text, std::string& host, std::uint16_t& port);
