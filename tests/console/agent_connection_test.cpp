@@ -63,7 +63,7 @@ TEST(AgentConnection, WrongKeyFailsWithoutRetrying)
     c.setReconnectDelays(20, 50);
     c.connectToAgent(to(agent, QByteArray("wrong")));
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.state() == ConnectionState::Failed; }, kWaitMs));
-    EXPECT_TRUE(c.lastError().contains(QStringLiteral("authentication failed")));
+    EXPECT_TRUE(c.lastError().contains(QStringLiteral("refused operator 'ada'"))) << c.lastError().toStdString();
     QTest::qWait(200);
     EXPECT_EQ(agent.count(proto::Envelope::kAuth), 1);  // no retry with a bad key
 }

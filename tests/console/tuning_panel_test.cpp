@@ -98,3 +98,19 @@ TEST_F(Tuning, ProfilesSaveAndLoad)
 
 }  // namespace
 }  // namespace activelight::console::test
+
+namespace activelight::console {
+namespace {
+
+TEST(HueRange, WrapsThroughZeroForRed)
+{
+    EXPECT_TRUE(hueInRange(170, 10, 175));
+    EXPECT_TRUE(hueInRange(170, 10, 0));
+    EXPECT_TRUE(hueInRange(170, 10, 10));
+    EXPECT_FALSE(hueInRange(170, 10, 90));
+    EXPECT_TRUE(hueInRange(20, 40, 30));
+    EXPECT_FALSE(hueInRange(20, 40, 10));
+}
+
+}  // namespace
+}  // namespace activelight::console

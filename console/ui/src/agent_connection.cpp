@@ -303,8 +303,9 @@ void AgentConnection::dispatch(proto::Envelope& envelope)
             becomeReady();
         } else {
             wanted_ = false;
-            endSession(QStringLiteral("authentication failed: %1")
-                           .arg(QString::fromStdString(envelope.auth_result().reason())),
+            const QString reason = QString::fromStdString(envelope.auth_result().reason());
+            endSession(QStringLiteral("the agent refused operator '%1' (%2)")
+                           .arg(settings_.operatorName, reason.isEmpty() ? QStringLiteral("authentication failed") : reason),
                        false);
         }
         return;

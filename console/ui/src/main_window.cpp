@@ -267,6 +267,7 @@ void MainWindow::wireConnection()
         framesShown_ = 0;
         connection_->requestConfig();
         controlLabel_->setText(tr("<b style='color:#f0c040'>Watching</b>"));
+        takeControl_->setEnabled(true);
         teleopPanel_->clearDriveState(tr("Waiting for the agent's status…"));
         live_->clearFrame(tr("Waiting for frames…"));
         subtracted_->clearFrame(tr("Waiting for frames…"));
@@ -394,6 +395,7 @@ void MainWindow::onSessionLost()
     teleopPanel_->clearDriveState(why);
     controlLabel_->setText(tr("<b>No session</b>"));
     takeControl_->setText(tr("Take control"));
+    takeControl_->setEnabled(false);
     refreshEstop();
     refreshConnectionBadge();
 }

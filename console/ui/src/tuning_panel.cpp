@@ -16,6 +16,7 @@
 #include <QInputDialog>
 #include <QLabel>
 #include <QLineEdit>
+#include <QPainter>
 #include <QPushButton>
 #include <QSaveFile>
 #include <QScrollArea>
@@ -41,6 +42,46 @@ struct ParamControl {
     QLabel* error = nullptr;
     double sliderStep = 1.0;  // value per slider tick (numbers)
     QVariant value;
+};
+
+bool hueInRange(int low, int high, int hue)
+{
+    return low <= high ? (hue >= low && hue <= high) : (hue >= low || hue <= high);
+}
+
+// The OpenCV hue circle (0..179) with the selected range bright and the rest
+// dimmed, so a wrap-around range for red reads at a glance.
+class HueRangeBar final : public QWidget {
+public:
+    explicit HueRangeBar(QWidget* parent) : QWidget(parent)
+    {
+        setMinimumHeight(14);
+        setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Fixed);
+    }
+    void setRange(int low, int high)
+    {
+        low_ = low;
+        high_ = high;
+        update();
+    }
+    QSize sizeHint() const override { return {180, 14}; }
+
+protected:
+    void paintEvent(QPaintEvent*) override
+    {
+        QPainter p(this);
+        const int w = std::max(1, width());
+        for (int x = 0; x < w; ++x) {
+            const int hue = x * 180 / w;
+            const bool in = hueInRange(low_, high_, hue);
+            p.setPen(QColor::fromHsv(hue * 2, in ? 255 : 90, in ? 255 : 70));
+            p.drawLine(x, 0, x, height());
+        }
+    }
+
+private:
+    int low_ = 0;
+    int high_ = 179;
 };
 
 namespace {
@@ -191,6 +232,7 @@ void TuningPanel::applyConfigState(const proto::ConfigState& state)
         }
         setControlValue(*it->second, paramToVariant(v));
     }
+    refreshHueBars();
     updateEnabled();
 }
 
@@ -198,6 +240,7 @@ void TuningPanel::rebuild(const proto::ConfigState& state)
 {
     controls_.clear();
     order_.clear();
+    hueBars_.clear();
     methodName_.clear();
     method_->clear();
     while (groupsLayout_->count() > 1) {
@@ -244,6 +287,24 @@ void TuningPanel::rebuild(const proto::ConfigState& state)
         control->error->hide();
         grid->addWidget(control->error, row + 1, 0, 1, 3);
         controls_[name] = std::move(control);
+        if (name.endsWith(QLatin1String(".hue_high")) &&
+            controls_.count(name.chopped(4) + QStringLiteral("low")) != 0) {
+            auto* bar = new HueRangeBar(group.first);
+            bar->setToolTip(tr("Selected hue range (wraps through 0 for red)"));
+            grid->addWidget(bar, row + 2, 1, 1, 2);
+            hueBars_[name.chopped(9)] = bar;
+        }
+    }
+}
+
+void TuningPanel::refreshHueBars()
+{
+    for (auto& [prefix, bar] : hueBars_) {
+        const QVariant lo = valueFor(prefix + QStringLiteral(".hue_low"));
+        const QVariant hi = valueFor(prefix + QStringLiteral(".hue_high"));
+        if (lo.isValid() && hi.isValid()) {
+            bar->setRange(lo.toInt(), hi.toInt());
+        }
     }
 }
 
@@ -377,6 +438,7 @@ void TuningPanel::userChanged(const QString& name, const QVariant& value)
     }
     it->second->value = value;
     pending_[name] = value;
+    refreshHueBars();
     if (!flushTimer_.isActive()) {
         flushTimer_.start(kCoalesceMs);
     }

@@ -31,6 +31,11 @@ namespace activelight::console {
 
 class AgentConnection;
 struct ParamControl;
+class HueRangeBar;
+
+// True when OpenCV hue `hue` (0..179) lies in [low, high]; when low > high the
+// range wraps through 0, as red does (e.g. 170..10).
+bool hueInRange(int low, int high, int hue);
 
 class TuningPanel final : public QWidget {
     Q_OBJECT
@@ -72,6 +77,7 @@ private:
     void restoreLastValues();
     std::vector<proto::ParamValue> currentValues() const;
     void updateEnabled();
+    void refreshHueBars();
 
     AgentConnection* connection_;
     QSettings* settings_;  // not owned
@@ -87,6 +93,8 @@ private:
     QString methodName_;  // descriptor name of the method selector, "" if none
     std::map<QString, std::unique_ptr<ParamControl>> controls_;
     std::vector<QString> order_;  // descriptor order
+    // "<prefix>" -> bar drawn under the prefix.hue_low / prefix.hue_high pair.
+    std::map<QString, HueRangeBar*> hueBars_;
     std::map<QString, QVariant> pending_;  // changed, not yet sent
     std::map<std::uint64_t, std::vector<QString>> inFlight_;  // request id -> names
     QTimer flushTimer_;
