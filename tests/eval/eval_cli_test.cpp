@@ -247,6 +247,39 @@ TEST(EvalCli, AllMethodsWriteOneFramesCsvEachAndJson)
     EXPECT_FALSE(fs::exists(tmp.sub("out/frames.csv")));
 }
 
+TEST(EvalCli, CalibrationFailureScoresAsNoDetection)
+{
+    TempDir tmp;
+    // A black clip: no laser spots to calibrate on.
+    ClipMeta meta;
+    meta.calibrationFrames = 3;
+    auto writer = ClipWriter::create(tmp.sub("dark"), meta);
+    ASSERT_TRUE(writer.hasValue()) << writer.error();
+    for (int i = 0; i < 8; ++i) {
+        ASSERT_TRUE((*writer)->write(cv::Mat(240, 320, CV_8UC3, cv::Scalar::all(0))).isOk());
+        LabelRow row;
+        row.frame = i;
+        row.tS = i / meta.fps;
+        row.obstacle = i >= 6;
+        row.kind = row.obstacle ? "negative" : "none";
+        (*writer)->addLabel(row);
+    }
+    ASSERT_TRUE((*writer)->close().isOk());
+    const Result result = runEval(tmp, "--quiet --method template --frames-csv " + tmp.sub("f.csv") + " --json " +
+                                           tmp.sub("r.json") + " " + tmp.sub("dark"));
+    ASSERT_EQ(result.exitCode, 0) << result.err;
+    EXPECT_NE(result.err.find("template calibration failed"), std::string::npos) << result.err;
+    const auto report = nlohmann::json::parse(readFile(tmp.sub("r.json")));
+    EXPECT_EQ(report["overall"]["methods"]["template"]["attempts"], 1);
+    EXPECT_EQ(report["overall"]["methods"]["template"]["hits"], 0);
+    EXPECT_EQ(report["overall"]["methods"]["template"]["calibration_failures"], 1);
+    const auto csv = lines(readFile(tmp.sub("f.csv")));
+    ASSERT_EQ(csv.size(), 9U);
+    for (std::size_t i = 1; i < csv.size(); ++i) {
+        EXPECT_EQ(csv[i].rfind("dark," + std::to_string(i - 1) + ",0,none,", 0), 0U) << csv[i];
+    }
+}
+
 TEST(EvalCli, SingleMethodWritesTheNamedFile)
 {
     TempDir tmp;

@@ -203,6 +203,29 @@ TEST(Report, JsonCarriesTablesAndClipScores)
     EXPECT_TRUE(json["detection_tables"].is_array());
 }
 
+TEST(Report, UncalibratedMethodsCountAsNoDetectionAndNoLatency)
+{
+    auto runs = sampleRuns();
+    // Method b could not calibrate on the box clip: nothing flagged, not ready.
+    runs[0].calibrationErrors = {"", "too few laser spots"};
+    for (FrameOutcome& frame : runs[0].outcomes[1]) {
+        frame.ready = false;
+        frame.ms = 100.0;
+    }
+    auto report = buildReport({"a", "b"}, runs);
+    ASSERT_TRUE(report.hasValue()) << report.error();
+    EXPECT_EQ(report->overall.methods[1].calibrationFailures, 1);
+    EXPECT_EQ(report->overall.methods[0].calibrationFailures, 0);
+    EXPECT_EQ(report->overall.methods[1].attempts, 3);
+    EXPECT_EQ(report->overallLatency[1].frames, 30);
+    EXPECT_LT(report->overallLatency[1].maxMs, 100.0);
+    EXPECT_FALSE(report->scores[0][1].calibrated);
+    const auto json = nlohmann::json::parse(reportJson(*report, runs));
+    EXPECT_EQ(json["clips"][0]["methods"]["b"]["calibration_error"], "too few laser spots");
+    EXPECT_TRUE(json["clips"][0]["methods"]["a"]["calibration_error"].is_null());
+    EXPECT_NE(formatReport(*report).find("calibration failed"), std::string::npos);
+}
+
 TEST(Report, MismatchedResultsAreAnError)
 {
     auto runs = sampleRuns();

@@ -23,6 +23,7 @@ struct MethodState {
     std::string method;
     std::unique_ptr<vision::Detector> detector;
     std::vector<eval::FrameOutcome> frames;
+    std::string calibrationError;
 };
 
 // The rig for a clip: --rig, else the file meta.json's "rig_calibration"
@@ -70,7 +71,7 @@ Expected<std::vector<MethodState>> makeDetectors(const media::ClipReader& reader
             // without it; that is not an error for scoring.
             (void)(*detector)->setRigCalibration(**rig);
         }
-        states.push_back({method, std::move(*detector), {}});
+        states.push_back({method, std::move(*detector), {}, {}});
     }
     return states;
 }
@@ -81,6 +82,7 @@ eval::FrameOutcome timedDetect(vision::Detector& detector, const cv::Mat& frame)
     const vision::Detection detection = detector.detect(frame);
     const auto end = std::chrono::steady_clock::now();
     eval::FrameOutcome outcome;
+    outcome.ready = detection.ready;
     outcome.obstacle = detection.ready && detection.obstacle;
     outcome.kind = outcome.obstacle ? vision::toString(detection.kind) : "none";
     outcome.ms = std::chrono::duration<double, std::milli>(end - start).count();
@@ -137,8 +139,11 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
         calibration.push_back(frame.clone());
     }
     for (MethodState& state : *states) {
+        // A detector that cannot calibrate stays on the clip and answers
+        // "not ready": that scores as no detection rather than hiding the
+        // clip from its figures.
         if (Status status = state.detector->calibrate(calibration); !status) {
-            return Status::error(reader.dir() + ": " + state.method + " calibration failed: " + status.message());
+            state.calibrationError = status.message();
         }
     }
     for (const cv::Mat& reference : calibration) {
@@ -166,6 +171,7 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
     run.labels = *reader.labels();
     for (MethodState& state : *states) {
         run.outcomes.push_back(std::move(state.frames));
+        run.calibrationErrors.push_back(std::move(state.calibrationError));
     }
     return run;
 }

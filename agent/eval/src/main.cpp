@@ -183,6 +183,13 @@ int run(const CliOptions& cli)
     std::vector<eval::ClipRun> runs;
     std::vector<std::string> errors;
     for (ClipOutcome& outcome : runClips(*clips, options)) {
+        for (std::size_t m = 0; outcome.run && m < outcome.run->calibrationErrors.size(); ++m) {
+            if (!outcome.run->calibrationErrors[m].empty()) {
+                std::fprintf(stderr, "activelight-eval: %s: %s calibration failed (%s); scored as no detection\n",
+                             outcome.clipDir.c_str(), (*methods)[m].c_str(),
+                             outcome.run->calibrationErrors[m].c_str());
+            }
+        }
         if (outcome.run) {
             runs.push_back(std::move(*outcome.run));
         } else {

@@ -21,6 +21,7 @@ void addScore(GroupCell& cell, const ClipScore& score)
     cell.hits += score.hit ? 1 : 0;
     cell.scoredClearFrames += score.scoredClearFrames;
     cell.falseAlarmFrames += score.falseAlarmFrames;
+    cell.calibrationFailures += score.calibrated ? 0 : 1;
 }
 
 std::vector<double> latencySamples(const std::vector<ClipRun>& runs, const std::vector<std::size_t>& clips,
@@ -29,7 +30,9 @@ std::vector<double> latencySamples(const std::vector<ClipRun>& runs, const std::
     std::vector<double> ms;
     for (const std::size_t clip : clips) {
         for (const FrameOutcome& frame : runs[clip].outcomes[method]) {
-            ms.push_back(frame.ms);
+            if (frame.ready) {
+                ms.push_back(frame.ms);
+            }
         }
     }
     return ms;
@@ -71,6 +74,7 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
             if (!score) {
                 return Status::error(run.path + " (" + methods[m] + "): " + score.error());
             }
+            score->calibrated = m >= run.calibrationErrors.size() || run.calibrationErrors[m].empty();
             scores.push_back(*score);
         }
         report.scores.push_back(std::move(scores));
@@ -167,6 +171,11 @@ std::string formatReport(const Report& report)
         line += "| " + pad(detectionCell(cell), kCellWidth);
     }
     out += line + "\n";
+    line = pad("calibration failed", kLabelWidth) + pad("", 6);
+    for (const GroupCell& cell : report.overall.methods) {
+        line += "| " + pad(std::to_string(cell.calibrationFailures) + " clip(s)", kCellWidth);
+    }
+    out += line + "\n";
     line = pad("latency ms median / p99", kLabelWidth) + pad("", 6);
     for (const LatencyStats& stats : report.overallLatency) {
         line += "| " + pad(latencyCell(stats), kCellWidth);
@@ -174,6 +183,9 @@ std::string formatReport(const Report& report)
     out += line + "\n";
     for (const DetectionTable& table : report.detection) {
         out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
+        if (table.rows.empty()) {
+            out += "(no clips)\n";
+        }
         for (const GroupRow& row : table.rows) {
             line = pad(row.value, kLabelWidth) + pad(std::to_string(row.clips), 6);
             for (const GroupCell& cell : row.methods) {
@@ -184,6 +196,9 @@ std::string formatReport(const Report& report)
     }
     for (const LatencyTable& table : report.latency) {
         out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
+        if (table.rows.empty()) {
+            out += "(no clips)\n";
+        }
         for (const LatencyRow& row : table.rows) {
             line = pad(row.value, kLabelWidth) + pad(std::to_string(row.clips), 6);
             for (const LatencyStats& stats : row.methods) {
@@ -204,7 +219,8 @@ json cellJson(const GroupCell& cell)
             {"detection_ratio", cell.attempts > 0 ? json(cell.detectionRatio()) : json(nullptr)},
             {"scored_clear_frames", cell.scoredClearFrames},
             {"false_alarm_frames", cell.falseAlarmFrames},
-            {"false_alarm_rate", cell.scoredClearFrames > 0 ? json(cell.falseAlarmRate()) : json(nullptr)}};
+            {"false_alarm_rate", cell.scoredClearFrames > 0 ? json(cell.falseAlarmRate()) : json(nullptr)},
+            {"calibration_failures", cell.calibrationFailures}};
 }
 
 json latencyJson(const LatencyStats& stats)
@@ -223,7 +239,8 @@ json scoreJson(const ClipScore& score)
             {"obstacle_frames", score.obstacleFrames},
             {"detected_obstacle_frames", score.detectedObstacleFrames},
             {"scored_clear_frames", score.scoredClearFrames},
-            {"false_alarm_frames", score.falseAlarmFrames}};
+            {"false_alarm_frames", score.falseAlarmFrames},
+            {"calibrated", score.calibrated}};
 }
 
 json methodsJson(const std::vector<std::string>& methods, const auto& values, const auto& toJson)
@@ -273,9 +290,14 @@ std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
         for (std::size_t m = 0; m < report.methods.size(); ++m) {
             std::vector<double> ms;
             for (const FrameOutcome& frame : run.outcomes[m]) {
-                ms.push_back(frame.ms);
+                if (frame.ready) {
+                    ms.push_back(frame.ms);
+                }
             }
-            methods[report.methods[m]]["latency"] = latencyJson(summarizeLatency(std::move(ms)));
+            json& entry = methods[report.methods[m]];
+            entry["latency"] = latencyJson(summarizeLatency(std::move(ms)));
+            const bool failed = m < run.calibrationErrors.size() && !run.calibrationErrors[m].empty();
+            entry["calibration_error"] = failed ? json(run.calibrationErrors[m]) : json(nullptr);
         }
         clips.push_back({{"name", run.name},
                          {"path", run.path},

@@ -20,6 +20,9 @@ struct ClipRun {
     media::ClipMeta meta;
     std::vector<media::LabelRow> labels;
     std::vector<std::vector<FrameOutcome>> outcomes;  // one per method, in the report's method order
+    // Per method (same order, or empty): why calibration failed, "" when it
+    // succeeded. A method that could not calibrate flags nothing on the clip.
+    std::vector<std::string> calibrationErrors;
 };
 
 // Detection counts of one method over a group of clips.
@@ -28,6 +31,7 @@ struct GroupCell {
     int hits = 0;
     int scoredClearFrames = 0;
     int falseAlarmFrames = 0;
+    int calibrationFailures = 0;  // clips the method could not calibrate on
     double detectionRatio() const { return attempts > 0 ? static_cast<double>(hits) / attempts : 0.0; }
     double falseAlarmRate() const
     {

@@ -17,6 +17,9 @@ struct FrameOutcome {
     bool obstacle = false;
     std::string kind = "none";  // none | positive | negative
     double ms = 0.0;            // decoded image -> Detection, milliseconds
+    // False when the detector was not calibrated (it answered "not ready"):
+    // the frame counts as not flagged and is left out of latency figures.
+    bool ready = true;
 };
 
 // How one detector did on one clip.
@@ -38,6 +41,7 @@ struct ClipScore {
     // not the grace frame.
     int scoredClearFrames = 0;
     int falseAlarmFrames = 0;     // flagged among scoredClearFrames
+    bool calibrated = true;       // the detector accepted the clip's calibration frames
 };
 
 // Scores one clip. Calibration frames (the first `calibrationFrames`) are
