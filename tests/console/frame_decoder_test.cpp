@@ -56,5 +56,27 @@ TEST(LatestFrameDecoder, CountsUndecodableJpegs)
     EXPECT_EQ(decoder.decodeErrors(), 1u);
 }
 
+TEST(LatestFrameDecoder, RefusesJpegsAnnouncingHugeImages)
+{
+    // Patch the start-of-frame header of a small JPEG to announce 60000 x 60000.
+    std::string jpeg = test::makeJpeg(16, 16, QColor(200, 0, 0));
+    const auto sof = jpeg.find("\xFF\xC0");
+    ASSERT_NE(sof, std::string::npos);
+    for (std::size_t i : {sof + 5, sof + 7}) {
+        jpeg[i] = static_cast<char>(0xEA);
+        jpeg[i + 1] = static_cast<char>(0x60);
+    }
+    proto::FrameBundle bundle = test::makeBundle(1, false);
+    bundle.set_live_jpeg(jpeg);
+    LatestFrameDecoder decoder;
+    QSignalSpy ready(&decoder, &LatestFrameDecoder::frameReady);
+    decoder.submit(std::make_shared<const proto::FrameBundle>(bundle), 0);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return ready.count() >= 1; }, 10000));
+    auto frame = decoder.take();
+    ASSERT_TRUE(frame.has_value());
+    EXPECT_TRUE(frame->live.isNull());
+    EXPECT_EQ(decoder.decodeErrors(), 1u);
+}
+
 }  // namespace
 }  // namespace activelight::console

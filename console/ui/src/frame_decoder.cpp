@@ -3,6 +3,8 @@
 
 #include "activelight.pb.h"
 
+#include <QBuffer>
+#include <QImageReader>
 #include <QMetaObject>
 #include <QMutexLocker>
 
@@ -21,13 +23,22 @@ private:
 
 namespace {
 
+// Larger than any camera the agent supports (Axis 212: 1024x768) by far, yet
+// bounds what a hostile JPEG header can make us allocate.
+constexpr qint64 kMaxPixels = 4096LL * 4096LL;
+
 QImage decodeJpeg(const std::string& bytes, bool& failed)
 {
     if (bytes.empty()) {
         return {};
     }
+    QByteArray data = QByteArray::fromRawData(bytes.data(), static_cast<qsizetype>(bytes.size()));
+    QBuffer buffer(&data);
+    buffer.open(QIODevice::ReadOnly);
+    QImageReader reader(&buffer, "jpg");
+    const QSize size = reader.size();
     QImage image;
-    if (!image.loadFromData(reinterpret_cast<const uchar*>(bytes.data()), static_cast<int>(bytes.size()), "JPG")) {
+    if (!size.isValid() || qint64(size.width()) * size.height() > kMaxPixels || !reader.read(&image)) {
         failed = true;
         return {};
     }

@@ -19,6 +19,8 @@ const QColor kHazardColor(255, 40, 40);
 const QColor kMissingColor(200, 200, 200);
 const QColor kPoseColor(255, 220, 0);
 const QColor kWarningColor(255, 30, 30);
+constexpr std::uint64_t kMaxDots = 10000;  // far above the 20 x 20 lattice; bounds paint time
+constexpr int kMaxRegions = 64;
 
 }  // namespace
 
@@ -136,7 +138,9 @@ void VideoView::paintOverlays(QPainter& painter, const QRect& target)
 void VideoView::paintDots(QPainter& painter, const QTransform& toWidget)
 {
     const proto::DotGrid& dots = detection_->dots();
-    const int n = static_cast<int>(dots.rows() * dots.cols());
+    // rows * cols comes from the network: compute it wide and never trust it past the arrays.
+    const std::uint64_t declared = std::uint64_t(dots.rows()) * std::uint64_t(dots.cols());
+    const int n = static_cast<int>(std::min<std::uint64_t>(declared, kMaxDots));
     // Small marks: a 20 x 20 lattice must stay readable over the image.
     const double radius = std::clamp(toWidget.m11() * 1.5, 1.5, 4.0);
     if (options_.referenceDots && dots.ref_x_size() >= n && dots.ref_y_size() >= n) {
@@ -195,6 +199,9 @@ void VideoView::paintPoseAndRegions(QPainter& painter, const QTransform& toWidge
     QRectF labelAnchor;
     if (options_.regions) {
         for (const auto& r : detection_->regions()) {
+            if (stats_.regions >= kMaxRegions) {
+                break;
+            }
             const QRectF wr = toWidget.mapRect(QRectF(r.x(), r.y(), r.width(), r.height()));
             painter.setPen(QPen(kHazardColor, 3));
             painter.setBrush(QColor(255, 0, 0, 60));
