@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <vector>
 
 namespace activelight::sim {
 
@@ -15,36 +16,30 @@ Expected<cv::Mat> renderContactSheet(const Scenario& scenario, int cols, int row
     if (cols < 1 || rows < 1 || cols * rows > 64) {
         return Status::error("contact sheet: 1-64 tiles");
     }
-    Renderer renderer(scenario);
-    const int frames = renderer.layout().frames;
-    const int tiles = std::min(cols * rows, frames);
+    FrameSequence seq(scenario);
+    std::vector<RenderedFrame> frames;
+    RenderedFrame rf;
+    while (seq.next(rf)) {
+        frames.push_back(std::move(rf));
+    }
+    const int n = static_cast<int>(frames.size());
+    const int tiles = std::min(cols * rows, n);
     const int w = scenario.camera.width, h = scenario.camera.height;
     cv::Mat sheet(rows * (h + 4) + 4, cols * (w + 4) + 4, CV_8UC3, cv::Scalar(40, 40, 40));
-    const double dt = 1.0 / scenario.camera.fps;
-    int next = 0;
-    for (int f = 0; f < frames && next < tiles; ++f) {
-        if (f > 0) {
-            renderer.advance(dt);
-        }
-        const int wanted = tiles == 1 ? 0 : static_cast<int>(std::lround(static_cast<double>(next) * (frames - 1) / (tiles - 1)));
-        if (f != wanted) {
-            (void)renderer.render();  // keep the auto-gain history as in the clip
-            continue;
-        }
-        RenderedFrame rf = renderer.render();
+    for (int k = 0; k < tiles; ++k) {
+        const int f = tiles == 1 ? 0 : static_cast<int>(std::lround(static_cast<double>(k) * (n - 1) / (tiles - 1)));
+        RenderedFrame& fr = frames[static_cast<size_t>(f)];
         char text[96];
-        if (rf.truth.obstacle) {
-            std::snprintf(text, sizeof text, "#%d %.1fs %s %.2fm", f, rf.timeS, rf.truth.kind.c_str(),
-                          rf.truth.distanceM.value_or(0.0));
+        if (fr.truth.obstacle) {
+            std::snprintf(text, sizeof text, "#%d %.1fs %s %.2fm", f, fr.timeS, fr.truth.kind.c_str(),
+                          fr.truth.distanceM.value_or(0.0));
         } else {
-            std::snprintf(text, sizeof text, "#%d %.1fs clear", f, rf.timeS);
+            std::snprintf(text, sizeof text, "#%d %.1fs clear", f, fr.timeS);
         }
         const double fontScale = 0.4 * w / 320.0;
-        cv::putText(rf.bgr, text, {4, static_cast<int>(14 * w / 320.0)}, cv::FONT_HERSHEY_SIMPLEX, fontScale,
-                    rf.truth.obstacle ? cv::Scalar(60, 220, 255) : cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
-        const int r = next / cols, c = next % cols;
-        rf.bgr.copyTo(sheet(cv::Rect(4 + c * (w + 4), 4 + r * (h + 4), w, h)));
-        ++next;
+        cv::putText(fr.bgr, text, {4, static_cast<int>(14 * w / 320.0)}, cv::FONT_HERSHEY_SIMPLEX, fontScale,
+                    fr.truth.obstacle ? cv::Scalar(60, 220, 255) : cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+        fr.bgr.copyTo(sheet(cv::Rect(4 + (k % cols) * (w + 4), 4 + (k / cols) * (h + 4), w, h)));
     }
     return sheet;
 }

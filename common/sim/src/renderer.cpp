@@ -19,7 +19,7 @@ constexpr double kGainMax = 6.0;
 constexpr double kTargetMean = 0.12;       // auto-gain target, linear mean of the image
 constexpr double kRefPeak = 0.6;           // pre-gain peak of a reference spot (see docs/sim.md)
 constexpr double kFootprintClipM = 8.0;    // ground farther than this is drawn as haze
-const cv::Vec3f kLaserBgr(0.05F, 0.14F, 1.0F);  // 630 nm on a Bayer CMOS: mostly red, some crosstalk
+const cv::Vec3f kLaserBgr(0.03F, 0.06F, 1.0F);  // 630 nm on a Bayer CMOS: mostly red, some crosstalk
 const cv::Vec3d kPivot(-0.3, 0.0, 0.15);        // rover frame point the rig shakes about
 
 cv::Matx33d rotX(double a)
@@ -178,12 +178,20 @@ bool Renderer::project(const RigPose& rp, const cv::Vec3d& world, cv::Point2d& p
 cv::Rect Renderer::imageBounds(const RigPose& rp, const std::vector<cv::Vec3d>& corners) const
 {
     const cv::Rect full(0, 0, rig_.width, rig_.height);
+    int behind = 0;
+    for (const auto& c : corners) {
+        behind += (rp.worldFromCamera.t() * (c - rp.camera))[2] <= 1e-6 ? 1 : 0;
+    }
+    if (behind == static_cast<int>(corners.size())) {
+        return {};  // entirely behind the camera
+    }
+    if (behind > 0) {
+        return full;  // straddles the image plane: no safe hull from projections
+    }
     double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
     for (const auto& c : corners) {
         cv::Point2d p;
-        if (!project(rp, c, p)) {
-            return full;
-        }
+        (void)project(rp, c, p);
         x0 = std::min(x0, p.x);
         y0 = std::min(y0, p.y);
         x1 = std::max(x1, p.x);
@@ -267,7 +275,6 @@ void Renderer::ensureTerrain(const RigPose& rp)
         }
         add(o + t * d);
     };
-    add(rp.camera);
     const int w = rig_.width - 1, h = rig_.height - 1;
     const cv::Point pts[] = {{0, 0}, {w / 2, 0}, {w, 0}, {0, h / 2}, {w, h / 2}, {0, h}, {w / 2, h}, {w, h}};
     for (const auto& p : pts) {
@@ -278,7 +285,8 @@ void Renderer::ensureTerrain(const RigPose& rp)
     for (int i : {0, rig_.cols - 1, n - rig_.cols, n - 1}) {
         addRay(rp.laser, rp.beamRotation * rig_.beamDirections[static_cast<size_t>(i)]);
     }
-    scene_->terrain().ensure(x0, x1, y0, y1);
+    const double dir = speed_ < 0.0 ? -1.0 : 1.0;
+    scene_->terrain().ensure(x0, x1, y0, y1, dir * std::cos(pose_.yaw), dir * std::sin(pose_.yaw));
 }
 
 void Renderer::renderBackground(const RigPose& rp, cv::Mat& bg)
@@ -478,13 +486,15 @@ void Renderer::composite(const cv::Vec3f& ambient, cv::RNG& rng, cv::Mat& out)
             bgLut[c][v] = static_cast<float>(v / Terrain::kAlbedoScale * ambient[c] * gain_);
         }
     }
-    // Sensor noise: read noise amplified by the gain plus shot noise, in linear units.
-    std::vector<float> sigmaLut(kLutSize);
+    // Sensor noise: read noise amplified by the gain plus shot noise of the
+    // ambient signal, in linear units (the spots carry their own speckle).
+    float sigmaLut[3][256];
     const double ns = scenario_.camera.noise;
-    for (int i = 0; i < kLutSize; ++i) {
-        const double v = static_cast<double>(i) / (kLutSize - 1);
-        const double read = 0.0015 * gain_;
-        sigmaLut[static_cast<size_t>(i)] = static_cast<float>(ns * std::sqrt(read * read + v * gain_ * 0.0008));
+    const double read = 0.0015 * gain_;
+    for (int c = 0; c < 3; ++c) {
+        for (int v = 0; v < 256; ++v) {
+            sigmaLut[c][v] = static_cast<float>(ns * std::sqrt(read * read + bgLut[c][v] * gain_ * 0.0008));
+        }
     }
     const int offs[3][2] = {{rng.uniform(0, 64), rng.uniform(0, 64)},
                             {rng.uniform(0, 64), rng.uniform(0, 64)},
@@ -494,7 +504,11 @@ void Renderer::composite(const cv::Vec3f& ambient, cv::RNG& rng, cv::Mat& out)
     const float top = static_cast<float>(kLutSize - 1);
     const int level = scenario_.camera.colourLevel;
     const float sat = level / 100.0F;
-    out.create(rig_.height, rig_.width, CV_8UC3);
+    // Reuse the last output buffer once the caller has let go of it.
+    if (out_.empty() || out_.size() != cv::Size(rig_.width, rig_.height) || (out_.u && out_.u->refcount > 1)) {
+        out_ = cv::Mat(rig_.height, rig_.width, CV_8UC3);
+    }
+    out = out_;
     for (int y = 0; y < rig_.height; ++y) {
         const auto* bg = bg_.ptr<cv::Vec3b>(y);
         const auto* sp = spots_.ptr<cv::Vec3f>(y);
@@ -504,11 +518,10 @@ void Renderer::composite(const cv::Vec3f& ambient, cv::RNG& rng, cv::Mat& out)
                              noise.ptr<float>(y + offs[2][1]) + offs[2][0]};
         for (int x = 0; x < rig_.width; ++x) {
             for (int c = 0; c < 3; ++c) {
-                float v = bgLut[c][bg[x][c]] + sp[x][c];
-                const int i0 = static_cast<int>(std::min(v, 1.0F) * top);
-                v += n[c][x] * sigmaLut[static_cast<size_t>(i0)];
-                const int i1 = static_cast<int>(std::clamp(v, 0.0F, 1.0F) * top);
-                o[x][c] = gammaLut_[static_cast<size_t>(i1)];
+                const uchar b = bg[x][c];
+                const float v = bgLut[c][b] + sp[x][c] + n[c][x] * sigmaLut[c][b];
+                const int i = static_cast<int>(std::clamp(v, 0.0F, 1.0F) * top);
+                o[x][c] = gammaLut_[static_cast<size_t>(i)];
             }
             if (level < 100) {
                 const float luma = 0.114F * o[x][0] + 0.587F * o[x][1] + 0.299F * o[x][2];
@@ -537,6 +550,25 @@ void Renderer::updateGain(const cv::Mat& out)
     const double mean = sum / std::max(1L, count);
     const double ratio = kTargetMean / std::max(mean, 1e-4);
     gain_ = std::clamp(gain_ * std::pow(ratio, 0.6), kGainMin, kGainMax);
+}
+
+bool FrameSequence::next(RenderedFrame& frame)
+{
+    if (index_ >= renderer_.layout().frames) {
+        return false;
+    }
+    if (index_ > 0) {
+        renderer_.advance(1.0 / renderer_.scenario().camera.fps);
+    }
+    RenderedFrame f = renderer_.render();
+    if (struck_ && !f.truth.obstacle && !renderer_.scenario().durationS) {
+        index_ = renderer_.layout().frames;
+        return false;
+    }
+    struck_ = struck_ || f.truth.obstacle;
+    ++index_;
+    frame = std::move(f);
+    return true;
 }
 
 RenderedFrame Renderer::render()

@@ -179,7 +179,7 @@ bool hitCone(double r, double h, const cv::Vec3d& o, const cv::Vec3d& d, double 
 bool intersectPrimitive(const Primitive& p, const cv::Vec3d& o, const cv::Vec3d& d, double tMin, double tMax,
                         double& t, cv::Vec3d& normal)
 {
-    const double c = std::cos(p.yaw), s = std::sin(p.yaw);
+    const double c = p.cosYaw, s = p.sinYaw;
     const cv::Vec3d rel = o - cv::Vec3d(p.centre[0], p.centre[1], 0.0);
     const cv::Vec3d ol(c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], rel[2]);
     const cv::Vec3d dl(c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]);
@@ -287,6 +287,8 @@ Scene::Scene(const Scenario& s, const Layout& layout, double texelM)
     const double fwd = dx + size[0] / 2;  // near side at the given distance
     p.centre = cv::Vec2d(at.x + ch * fwd - sh * dy, at.y + sh * fwd + ch * dy);
     p.yaw = at.yaw + o.yawDeg * M_PI / 180.0;
+    p.cosYaw = std::cos(p.yaw);
+    p.sinYaw = std::sin(p.yaw);
     p.albedoBgr = o.colour ? cv::Vec3f(static_cast<float>((*o.colour)[2]), static_cast<float>((*o.colour)[1]),
                                        static_cast<float>((*o.colour)[0]))
                            : defaultColourBgr(o.type);

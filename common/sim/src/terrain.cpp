@@ -22,57 +22,37 @@ std::uint64_t mix64(std::uint64_t z)
     return z ^ (z >> 31);
 }
 
+// Cheap 32-bit integer hash (lowbias32) for per-texel values.
+std::uint32_t hash32(std::uint32_t x)
+{
+    x ^= x >> 16;
+    x *= 0x7feb352dU;
+    x ^= x >> 15;
+    x *= 0x846ca68bU;
+    x ^= x >> 16;
+    return x;
+}
+
 // Per-sample white noise in [-1, 1], aligned to the world sample grid.
 void addWhiteNoise(cv::Mat& dst, double x0, double y0, double step, std::uint32_t seed, float amplitude)
 {
-    const auto i0 = static_cast<std::int64_t>(std::llround(x0 / step));
-    const auto j0 = static_cast<std::int64_t>(std::llround(y0 / step));
+    const auto i0 = static_cast<std::uint32_t>(std::llround(x0 / step));
+    const auto j0 = static_cast<std::uint32_t>(std::llround(y0 / step));
+    const float k = 2.0F * amplitude / 4294967296.0F;
     for (int j = 0; j < dst.rows; ++j) {
         float* row = dst.ptr<float>(j);
+        const std::uint32_t rowKey = hash32(seed ^ hash32(j0 + static_cast<std::uint32_t>(j)));
         for (int i = 0; i < dst.cols; ++i) {
-            row[i] += amplitude * static_cast<float>(2.0 * hashUnit(seed, i0 + i, j0 + j) - 1.0);
+            row[i] += static_cast<float>(hash32(rowKey + (i0 + static_cast<std::uint32_t>(i)) * 0x9E3779B9U)) * k -
+                      amplitude;
         }
     }
 }
-
-cv::Mat zeros(const cv::Mat& like) { return cv::Mat::zeros(like.size(), CV_32F); }
 
 float smoothstep(float a, float b, float x)
 {
     const float t = std::clamp((x - a) / (b - a), 0.0F, 1.0F);
     return t * t * (3.0F - 2.0F * t);
-}
-
-// Rock coverage in [0, 1] for mud_rock (same function at every sampling step).
-cv::Mat rockMask(const cv::Mat& like, double x0, double y0, double step, std::uint32_t seed)
-{
-    cv::Mat r = zeros(like);
-    addNoiseOctave(r, x0, y0, step, 0.11, seed + 71, 1.0F);
-    addNoiseOctave(r, x0, y0, step, 0.045, seed + 72, 0.5F);
-    cv::Mat m(r.size(), CV_32F);
-    for (int j = 0; j < r.rows; ++j) {
-        for (int i = 0; i < r.cols; ++i) {
-            m.at<float>(j, i) = smoothstep(0.30F, 0.50F, r.at<float>(j, i));
-        }
-    }
-    return m;
-}
-
-// Sand ripple phase field (same function at every sampling step).
-cv::Mat rippleField(const cv::Mat& like, double x0, double y0, double step, std::uint32_t seed)
-{
-    cv::Mat warp = zeros(like);
-    addNoiseOctave(warp, x0, y0, step, 0.4, seed + 81, 4.0F);
-    cv::Mat out(like.size(), CV_32F);
-    for (int j = 0; j < out.rows; ++j) {
-        const double y = y0 + (j + 0.5) * step;
-        for (int i = 0; i < out.cols; ++i) {
-            const double x = x0 + (i + 0.5) * step;
-            out.at<float>(j, i) = static_cast<float>(
-                std::sin(2.0 * M_PI * (0.94 * x + 0.34 * y) / 0.07 + warp.at<float>(j, i)));
-        }
-    }
-    return out;
 }
 
 }  // namespace
@@ -86,7 +66,7 @@ double hashUnit(std::uint32_t seed, std::int64_t a, std::int64_t b)
 }
 
 void addNoiseOctave(cv::Mat& dst, double x0, double y0, double step, double cellM, std::uint32_t seed,
-                    float amplitude)
+                    float amplitude, cv::Mat& scratch)
 {
     if (cellM < 2.0 * step) {
         addWhiteNoise(dst, x0, y0, step, seed, amplitude);
@@ -105,9 +85,8 @@ void addNoiseOctave(cv::Mat& dst, double x0, double y0, double step, double cell
     const double k = step / cellM;
     const cv::Matx23d m(k, 0.0, (x0 + 0.5 * step) / cellM - static_cast<double>(ix0), 0.0, k,
                         (y0 + 0.5 * step) / cellM - static_cast<double>(iy0));
-    cv::Mat sampled;
-    cv::warpAffine(lattice, sampled, m, dst.size(), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
-    cv::scaleAdd(sampled, amplitude, dst, dst);
+    cv::warpAffine(lattice, scratch, m, dst.size(), cv::INTER_CUBIC | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    cv::scaleAdd(scratch, amplitude, dst, dst);
 }
 
 SurfaceModel surfaceModel(Surface s)
@@ -133,47 +112,97 @@ Terrain::Terrain(Surface surface, std::uint32_t seed, double distractorsPer10m2,
 {
 }
 
-void Terrain::ensure(double x0, double x1, double y0, double y1)
+void Terrain::ensure(double x0, double x1, double y0, double y1, double headingX, double headingY)
 {
     if (!heights_.empty() && x0 >= x0_ && x1 <= x1_ && y0 >= y0_ && y1 <= y1_) {
         return;
     }
-    constexpr double kMargin = 1.5;
+    // Extra room in the direction of travel: fewer regenerations while driving.
+    constexpr double kMargin = 0.4;
+    constexpr double kAhead = 2.0;
     constexpr double kSnap = 0.5;
-    generate(std::floor((x0 - kMargin) / kSnap) * kSnap, std::ceil((x1 + kMargin) / kSnap) * kSnap,
-             std::floor((y0 - kMargin) / kSnap) * kSnap, std::ceil((y1 + kMargin) / kSnap) * kSnap);
+    x0 -= kMargin - std::min(0.0, kAhead * headingX);
+    x1 += kMargin + std::max(0.0, kAhead * headingX);
+    y0 -= kMargin - std::min(0.0, kAhead * headingY);
+    y1 += kMargin + std::max(0.0, kAhead * headingY);
+    generate(std::floor(x0 / kSnap) * kSnap, std::ceil(x1 / kSnap) * kSnap, std::floor(y0 / kSnap) * kSnap,
+             std::ceil(y1 / kSnap) * kSnap);
 }
 
-void Terrain::generateHeights(cv::Mat& h, double x0, double y0, double step) const
+cv::Mat Terrain::buffer(int slot, cv::Size size, int type)
 {
-    h = cv::Mat::zeros(h.size(), CV_32F);
+    cv::Mat& back = backing_[static_cast<size_t>(slot)];
+    if (back.type() != type || back.cols < size.width || back.rows < size.height) {
+        back.create(std::max(size.height, back.rows), std::max(size.width, back.cols), type);
+    }
+    return back(cv::Rect(cv::Point(0, 0), size));
+}
+
+void Terrain::octave(cv::Mat& dst, double x0, double y0, double step, double cellM, std::uint32_t seed,
+                     float amplitude)
+{
+    cv::Mat scratch = buffer(kScratch, dst.size(), CV_32F);
+    addNoiseOctave(dst, x0, y0, step, cellM, seed, amplitude, scratch);
+}
+
+void Terrain::generateHeights(cv::Mat& h, double x0, double y0)
+{
+    const double step = kHeightStep;
+    h.setTo(0.0);
     const std::uint32_t s = seed_ * 7919U + 11U;
+    // Fields the texture reuses (coarse features computed once, at height resolution).
+    feature_ = buffer(kFeature, h.size(), CV_32F);
+    feature_.setTo(0.0);
     switch (surface_) {
     case Surface::Indoor:
-        addNoiseOctave(h, x0, y0, step, 0.5, s + 1, 0.0005F);
+        octave(h, x0, y0, step, 0.5, s + 1, 0.0005F);
         break;
     case Surface::Road:
-        addNoiseOctave(h, x0, y0, step, 0.05, s + 1, 0.0015F);
-        addNoiseOctave(h, x0, y0, step, 0.4, s + 2, 0.0025F);
+        octave(h, x0, y0, step, 0.05, s + 1, 0.0015F);
+        octave(h, x0, y0, step, 0.4, s + 2, 0.0025F);
         break;
     case Surface::Grass:
-        addNoiseOctave(h, x0, y0, step, 0.03, s + 1, 0.006F);
-        addNoiseOctave(h, x0, y0, step, 0.12, s + 2, 0.007F);
-        addNoiseOctave(h, x0, y0, step, 0.8, s + 3, 0.012F);
+        octave(h, x0, y0, step, 0.03, s + 1, 0.006F);
+        octave(h, x0, y0, step, 0.12, s + 2, 0.007F);
+        octave(h, x0, y0, step, 0.8, s + 3, 0.012F);
         break;
     case Surface::Sand: {
-        addNoiseOctave(h, x0, y0, step, 0.3, s + 1, 0.006F);
-        addNoiseOctave(h, x0, y0, step, 1.2, s + 2, 0.012F);
-        cv::scaleAdd(rippleField(h, x0, y0, step, seed_), 0.003, h, h);
+        octave(h, x0, y0, step, 0.3, s + 1, 0.006F);
+        octave(h, x0, y0, step, 1.2, s + 2, 0.012F);
+        // Wind ripples: 7 cm crests, bent by a slow warp field.
+        cv::Mat warp = buffer(kWork, h.size(), CV_32F);
+        warp.setTo(0.0);
+        octave(warp, x0, y0, step, 0.4, seed_ + 81, 4.0F);
+        for (int j = 0; j < h.rows; ++j) {
+            const double y = y0 + (j + 0.5) * step;
+            float* f = feature_.ptr<float>(j);
+            const float* w = warp.ptr<float>(j);
+            for (int i = 0; i < h.cols; ++i) {
+                const double x = x0 + (i + 0.5) * step;
+                f[i] = static_cast<float>(std::sin(2.0 * M_PI * (0.94 * x + 0.34 * y) / 0.07 + w[i]));
+            }
+        }
+        cv::scaleAdd(feature_, 0.003, h, h);
         break;
     }
     case Surface::MudRock: {
-        addNoiseOctave(h, x0, y0, step, 0.4, s + 1, 0.010F);
-        addNoiseOctave(h, x0, y0, step, 1.5, s + 2, 0.014F);
-        cv::Mat bumps = zeros(h);
-        addNoiseOctave(bumps, x0, y0, step, 0.05, s + 3, 0.3F);
-        bumps += 0.7;
-        cv::Mat rocks = rockMask(h, x0, y0, step, seed_).mul(bumps);
+        octave(h, x0, y0, step, 0.4, s + 1, 0.010F);
+        octave(h, x0, y0, step, 1.5, s + 2, 0.014F);
+        // Stones: a thresholded noise field gives their outline, a finer one their relief.
+        cv::Mat r = buffer(kWork, h.size(), CV_32F);
+        r.setTo(0.0);
+        octave(r, x0, y0, step, 0.11, seed_ + 71, 1.0F);
+        octave(r, x0, y0, step, 0.045, seed_ + 72, 0.5F);
+        for (int j = 0; j < h.rows; ++j) {
+            const float* rr = r.ptr<float>(j);
+            float* f = feature_.ptr<float>(j);
+            for (int i = 0; i < h.cols; ++i) {
+                f[i] = smoothstep(0.30F, 0.50F, rr[i]);
+            }
+        }
+        r.setTo(0.7);
+        octave(r, x0, y0, step, 0.05, s + 3, 0.3F);
+        cv::Mat rocks = r.mul(feature_);
         cv::scaleAdd(rocks, 0.035, h, h);
         break;
     }
@@ -189,93 +218,129 @@ void Terrain::generate(double x0, double x1, double y0, double y1)
     y0_ = y0;
     y1_ = y1;
     ++regenerations_;
-    heights_.create(static_cast<int>(std::lround((y1 - y0) / kHeightStep)),
-                    static_cast<int>(std::lround((x1 - x0) / kHeightStep)), CV_32F);
-    generateHeights(heights_, x0, y0, kHeightStep);
-    // Relief shading from the height gradient (light from the front left, above).
-    cv::Mat gx, gy;
+    const cv::Size hs(static_cast<int>(std::lround((x1 - x0) / kHeightStep)),
+                      static_cast<int>(std::lround((y1 - y0) / kHeightStep)));
+    heights_ = buffer(kHeights, hs, CV_32F);
+    generateHeights(heights_, x0, y0);
+    // Relief shading from the height gradient (light from the front left, above),
+    // plus the coarse tone octaves, all at height resolution, upsampled once.
+    cv::Mat gx = buffer(kGradX, hs, CV_32F), gy = buffer(kGradY, hs, CV_32F);
     cv::Sobel(heights_, gx, CV_32F, 1, 0, 3, 1.0 / (8.0 * kHeightStep));
     cv::Sobel(heights_, gy, CV_32F, 0, 1, 3, 1.0 / (8.0 * kHeightStep));
-    cv::Mat shade = 1.0 - 0.9 * (0.5 * gx + 0.6 * gy);
-    cv::min(shade, 1.5, shade);
-    cv::max(shade, 0.45, shade);
-    cv::Mat shadeTex;
-    const cv::Size texSize(static_cast<int>(std::lround((x1 - x0) / texel_)),
-                           static_cast<int>(std::lround((y1 - y0) / texel_)));
-    cv::resize(shade, shadeTex, texSize, 0, 0, cv::INTER_LINEAR);
-    generateTexture(shadeTex, x0, y0);
+    cv::Mat coarse = buffer(kCoarse, hs, CV_32F);
+    cv::addWeighted(gx, -0.45, gy, -0.54, 1.0, coarse);
+    cv::min(coarse, 1.5, coarse);
+    cv::max(coarse, 0.45, coarse);
+    generateTexture(coarse, x0, y0);
     paintDistractors(x0, y0);
 }
 
-void Terrain::generateTexture(const cv::Mat& shade, double x0, double y0)
+void Terrain::generateTexture(cv::Mat& shade, double x0, double y0)
 {
     const double st = texel_;
+    const double hst = kHeightStep;
     const std::uint32_t s = seed_ * 104729U + 5U;
-    cv::Mat tone = cv::Mat::zeros(shade.size(), CV_32F);   // multiplicative brightness variation
-    cv::Mat mix = cv::Mat::zeros(shade.size(), CV_32F);    // weight of the secondary colour
+    const cv::Size hs = shade.size();
+    const cv::Size ts(static_cast<int>(std::lround((x1_ - x0_) / st)), static_cast<int>(std::lround((y1_ - y0_) / st)));
+    // Coarse tone (multiplicative, at height resolution) and fine tone (texel resolution).
+    cv::Mat coarseTone = buffer(kWork, hs, CV_32F);
+    coarseTone.setTo(1.0);
+    cv::Mat fine = buffer(kFine, ts, CV_32F);
+    fine.setTo(0.0);
+    cv::Mat mixCoarse = buffer(kGradX, hs, CV_32F);
+    mixCoarse.setTo(0.0);
     cv::Vec3f second = model_.baseBgr;
     switch (surface_) {
     case Surface::Indoor:
-        addNoiseOctave(tone, x0, y0, st, 0.03, s + 1, 0.04F);
-        addNoiseOctave(tone, x0, y0, st, 0.15, s + 2, 0.05F);
-        addNoiseOctave(tone, x0, y0, st, 0.0, s + 3, 0.03F);
+        octave(fine, x0, y0, st, 0.03, s + 1, 0.04F);
+        octave(coarseTone, x0, y0, hst, 0.15, s + 2, 0.05F);
+        octave(fine, x0, y0, st, 0.0, s + 3, 0.03F);
         break;
     case Surface::Road:
-        addNoiseOctave(tone, x0, y0, st, 0.0, s + 1, 0.30F);
-        addNoiseOctave(tone, x0, y0, st, 0.012, s + 2, 0.15F);
-        addNoiseOctave(tone, x0, y0, st, 0.25, s + 3, 0.08F);
-        addNoiseOctave(tone, x0, y0, st, 1.0, s + 4, 0.06F);
+        octave(fine, x0, y0, st, 0.0, s + 1, 0.30F);
+        octave(fine, x0, y0, st, 0.012, s + 2, 0.15F);
+        octave(coarseTone, x0, y0, hst, 0.25, s + 3, 0.08F);
+        octave(coarseTone, x0, y0, hst, 1.0, s + 4, 0.06F);
         break;
     case Surface::Grass:
-        addNoiseOctave(tone, x0, y0, st, 0.0, s + 1, 0.35F);
-        addNoiseOctave(tone, x0, y0, st, 0.012, s + 2, 0.30F);
-        addNoiseOctave(tone, x0, y0, st, 0.06, s + 3, 0.20F);
-        addNoiseOctave(mix, x0, y0, st, 0.3, s + 4, 1.0F);
-        addNoiseOctave(mix, x0, y0, st, 0.1, s + 5, 0.5F);
+        octave(fine, x0, y0, st, 0.0, s + 1, 0.35F);
+        octave(fine, x0, y0, st, 0.012, s + 2, 0.30F);
+        octave(coarseTone, x0, y0, hst, 0.06, s + 3, 0.20F);
+        octave(mixCoarse, x0, y0, hst, 0.3, s + 4, 1.0F);
+        octave(mixCoarse, x0, y0, hst, 0.1, s + 5, 0.5F);
+        for (int j = 0; j < hs.height; ++j) {
+            float* m = mixCoarse.ptr<float>(j);
+            for (int i = 0; i < hs.width; ++i) {
+                m[i] = smoothstep(0.45F, 0.65F, m[i]);
+            }
+        }
         second = {0.10F, 0.16F, 0.22F};  // bare soil
         break;
     case Surface::Sand:
-        addNoiseOctave(tone, x0, y0, st, 0.0, s + 1, 0.10F);
-        addNoiseOctave(tone, x0, y0, st, 0.02, s + 2, 0.06F);
-        addNoiseOctave(tone, x0, y0, st, 0.6, s + 3, 0.08F);
-        cv::scaleAdd(rippleField(tone, x0, y0, st, seed_), 0.06, tone, tone);
+        octave(fine, x0, y0, st, 0.0, s + 1, 0.10F);
+        octave(fine, x0, y0, st, 0.02, s + 2, 0.06F);
+        octave(coarseTone, x0, y0, hst, 0.6, s + 3, 0.08F);
+        cv::scaleAdd(feature_, 0.06, coarseTone, coarseTone);
         break;
     case Surface::MudRock:
-        addNoiseOctave(tone, x0, y0, st, 0.0, s + 1, 0.10F);
-        addNoiseOctave(tone, x0, y0, st, 0.02, s + 2, 0.15F);
-        addNoiseOctave(tone, x0, y0, st, 0.3, s + 3, 0.12F);
-        mix = rockMask(tone, x0, y0, st, seed_);
+        octave(fine, x0, y0, st, 0.0, s + 1, 0.10F);
+        octave(fine, x0, y0, st, 0.02, s + 2, 0.15F);
+        octave(coarseTone, x0, y0, hst, 0.3, s + 3, 0.12F);
+        feature_.copyTo(mixCoarse);
         second = {0.30F, 0.31F, 0.33F};  // stones
         break;
     }
-    const bool grass = surface_ == Surface::Grass;
+    shade = shade.mul(coarseTone);
+    cv::Mat k = buffer(kScratch, ts, CV_32F), mix = buffer(kCoarseUp, ts, CV_32F);
+    cv::resize(shade, k, ts, 0, 0, cv::INTER_LINEAR);
+    cv::resize(mixCoarse, mix, ts, 0, 0, cv::INTER_LINEAR);
+    composeTexture(k, fine, mix, second, x0, y0);
+}
+
+void Terrain::composeTexture(const cv::Mat& k, const cv::Mat& fine, const cv::Mat& mix, const cv::Vec3f& second,
+                             double x0, double y0)
+{
     const bool indoor = surface_ == Surface::Indoor;
-    texture_.create(shade.size(), CV_8UC3);
+    const double st = texel_;
+    texture_ = buffer8(k.size());
+    const cv::Vec3f a0 = model_.baseBgr * kAlbedoScale, a1 = second * kAlbedoScale;
     for (int j = 0; j < texture_.rows; ++j) {
         const double y = y0 + (j + 0.5) * st;
         auto* out = texture_.ptr<cv::Vec3b>(j);
+        const float* kk = k.ptr<float>(j);
+        const float* ff = fine.ptr<float>(j);
+        const float* mm = mix.ptr<float>(j);
+        const double ty = std::floor(y / 0.3);
+        const bool groutY = y / 0.3 - ty < 0.012;
         for (int i = 0; i < texture_.cols; ++i) {
-            const double x = x0 + (i + 0.5) * st;
-            float m = mix.at<float>(j, i);
-            if (grass) {
-                m = smoothstep(0.45F, 0.65F, m);
-            }
-            cv::Vec3f a = (1.0F - m) * model_.baseBgr + m * second;
-            float k = (1.0F + tone.at<float>(j, i)) * shade.at<float>(j, i);
+            float gain = std::max(0.0F, kk[i] * (1.0F + ff[i]));
             if (indoor) {
                 // 30 cm linoleum tiles with their own tone and dark grout.
-                const double tx = std::floor(x / 0.3), ty = std::floor(y / 0.3);
-                k *= static_cast<float>(0.94 + 0.12 * hashUnit(seed_ + 3, static_cast<std::int64_t>(tx),
-                                                               static_cast<std::int64_t>(ty)));
-                if (x / 0.3 - tx < 0.012 || y / 0.3 - ty < 0.012) {
-                    k *= 0.55F;
+                const double x = x0 + (i + 0.5) * st;
+                const double tx = std::floor(x / 0.3);
+                const std::uint32_t key = hash32(seed_ * 31U + hash32(static_cast<std::uint32_t>(
+                                                     static_cast<std::int32_t>(tx)) ^ hash32(static_cast<std::uint32_t>(
+                                                     static_cast<std::int32_t>(ty)) + 0x51ED27U)));
+                gain *= 0.94F + 0.12F * static_cast<float>(key) / 4294967296.0F;
+                if (groutY || x / 0.3 - tx < 0.012) {
+                    gain *= 0.55F;
                 }
             }
+            const float m = mm[i];
             for (int c = 0; c < 3; ++c) {
-                out[i][c] = cv::saturate_cast<uchar>(a[c] * std::max(0.0F, k) * kAlbedoScale);
+                out[i][c] = cv::saturate_cast<uchar>(((1.0F - m) * a0[c] + m * a1[c]) * gain);
             }
         }
     }
+}
+
+cv::Mat Terrain::buffer8(cv::Size size)
+{
+    if (textureBacking_.cols < size.width || textureBacking_.rows < size.height) {
+        textureBacking_.create(std::max(size.height, textureBacking_.rows), std::max(size.width, textureBacking_.cols),
+                               CV_8UC3);
+    }
+    return textureBacking_(cv::Rect(cv::Point(0, 0), size));
 }
 
 void Terrain::paintDistractors(double x0, double y0)

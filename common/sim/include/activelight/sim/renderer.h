@@ -100,11 +100,30 @@ private:
     cv::Mat rayX_, rayY_;        // undistorted normalised coordinates per pixel, CV_32F
     cv::Mat mapX_, mapY_;        // texture lookup for this frame, CV_32F
     cv::Mat bg_, bgBlur_;        // ground/obstacle albedo as seen, CV_8UC3
+    cv::Mat out_;                // last output image, reused when no longer referenced
     cv::Mat spots_;              // laser light after gain, linear, CV_32FC3
     cv::Rect spotsDirty_;        // region of spots_ that holds non-zero values
     std::vector<cv::Mat> noiseBank_;  // N(0,1) fields, CV_32F, larger than the image
     std::vector<uchar> gammaLut_;     // linear [0,1] -> 8 bit, kLutSize entries
     std::vector<float> linearLut_;    // 8 bit -> linear
+};
+
+// The frames of a scenario run, in order: frame k at t = k / fps. The run
+// lasts Layout::frames; with an automatic duration it also ends at the first
+// clear frame after the obstacle has left the pattern (a rover would not drive
+// on over it, and a detector's clear frames should all lie before it).
+class FrameSequence {
+public:
+    explicit FrameSequence(const Scenario& scenario) : renderer_(scenario) {}
+    // Renders the next frame; false when the run is over.
+    bool next(RenderedFrame& frame);
+    int index() const { return index_; }
+    Renderer& renderer() { return renderer_; }
+
+private:
+    Renderer renderer_;
+    int index_ = 0;
+    bool struck_ = false;
 };
 
 // Ground texture spacing used for an image width (metres).

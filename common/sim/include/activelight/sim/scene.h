@@ -18,6 +18,8 @@ struct Primitive {
     cv::Vec2d centre;         // world x, y of the footprint centre
     cv::Vec3d size;           // x extent, y extent, height (metres); diameters for round shapes
     double yaw = 0.0;         // radians
+    double cosYaw = 1.0;      // cached cos/sin of yaw
+    double sinYaw = 0.0;
     cv::Vec3f albedoBgr;      // linear
     double appearS = 0.0;     // present from this simulated time on
 };

@@ -8,6 +8,7 @@
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -39,8 +40,9 @@ public:
     const std::vector<GroundCell>& cells() const { return cells_; }
     const SurfaceModel& model() const { return model_; }
 
-    // Makes the window cover [x0,x1]x[y0,y1] (world metres), regenerating if needed.
-    void ensure(double x0, double x1, double y0, double y1);
+    // Makes the window cover [x0,x1]x[y0,y1] (world metres), regenerating if
+    // needed with extra room along the unit heading the rover drives.
+    void ensure(double x0, double x1, double y0, double y1, double headingX = 1.0, double headingY = 0.0);
 
     // Ground height at (x, y): roughness + cell level. Outside the window the
     // roughness is 0.
@@ -60,9 +62,17 @@ public:
     int regenerations() const { return regenerations_; }
 
 private:
+    // Reusable buffers (views of growing backing stores): regenerating a window
+    // must not allocate and fault in tens of megabytes each time.
+    enum Slot { kHeights, kScratch, kFeature, kWork, kGradX, kGradY, kCoarse, kFine, kCoarseUp, kSlots };
+    cv::Mat buffer(int slot, cv::Size size, int type);
+    cv::Mat buffer8(cv::Size size);
+    void octave(cv::Mat& dst, double x0, double y0, double step, double cellM, std::uint32_t seed, float amplitude);
     void generate(double x0, double x1, double y0, double y1);
-    void generateHeights(cv::Mat& h, double x0, double y0, double step) const;
-    void generateTexture(const cv::Mat& heightsAtTexel, double x0, double y0);
+    void generateHeights(cv::Mat& h, double x0, double y0);
+    void generateTexture(cv::Mat& shade, double x0, double y0);
+    void composeTexture(const cv::Mat& k, const cv::Mat& fine, const cv::Mat& mix, const cv::Vec3f& second,
+                        double x0, double y0);
     void paintDistractors(double x0, double y0);
 
     Surface surface_;
@@ -72,15 +82,19 @@ private:
     double texel_;
     std::vector<GroundCell> cells_;
     double x0_ = 0, y0_ = 0, x1_ = 0, y1_ = 0;
-    cv::Mat heights_;   // CV_32F, 1 cm samples, rows along +y
-    cv::Mat texture_;   // CV_8UC3
+    cv::Mat heights_;   // CV_32F, 1 cm samples, rows along +y (view of a backing store)
+    cv::Mat texture_;   // CV_8UC3 (view of textureBacking_)
+    cv::Mat feature_;   // surface feature field at height resolution (ripples, stone mask)
+    std::array<cv::Mat, kSlots> backing_;
+    cv::Mat textureBacking_;
     int regenerations_ = 0;
 };
 
 // Hashed lattice noise octave added to `dst` (CV_32F): sample (i, j) is at
 // world (x0 + (i + 0.5) * step, y0 + (j + 0.5) * step); lattice spacing cellM.
+// `scratch` is working memory (reallocated only if its size differs).
 void addNoiseOctave(cv::Mat& dst, double x0, double y0, double step, double cellM, std::uint32_t seed,
-                    float amplitude);
+                    float amplitude, cv::Mat& scratch);
 // Deterministic hash of integers to [0, 1).
 double hashUnit(std::uint32_t seed, std::int64_t a, std::int64_t b);
 
