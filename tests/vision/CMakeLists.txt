@@ -3,6 +3,8 @@
 file(GLOB ACTIVELIGHT_VISION_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(activelight_vision_tests ${ACTIVELIGHT_VISION_TEST_SOURCES})
 activelight_target_defaults(activelight_vision_tests)
+target_compile_definitions(activelight_vision_tests PRIVATE
+  ACTIVELIGHT_PROFILES_DIR="${PROJECT_SOURCE_DIR}/resources/profiles")
 target_link_libraries(activelight_vision_tests PRIVATE activelight_vision opencv_imgproc
   GTest::gtest_main)
 gtest_discover_tests(activelight_vision_tests DISCOVERY_TIMEOUT 60)

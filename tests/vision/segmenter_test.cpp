@@ -1,0 +1,186 @@
+// Tests of the segmentation methods on hand-made images with known laser pixels.
+#include "activelight/vision/segmentation.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+namespace activelight::vision {
+namespace {
+
+// Dark ground with: a red pixel of hue ~2, one of hue ~177 (both ends of the
+// wrap), a saturated white core inside a red ring, a lone white pixel far
+// from any red, a green pixel and a dim red one.
+struct Handmade {
+    cv::Mat image{40, 40, CV_8UC3, cv::Scalar(30, 35, 40)};
+    cv::Mat laser{40, 40, CV_8UC1, cv::Scalar(0)};
+    Handmade()
+    {
+        const auto set = [&](int x, int y, cv::Scalar bgr, bool isLaser) {
+            image.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(bgr[0]),
+                                                  static_cast<uchar>(bgr[1]),
+                                                  static_cast<uchar>(bgr[2]));
+            laser.at<uchar>(y, x) = isLaser ? 255 : 0;
+        };
+        set(5, 5, {20, 30, 230}, true);    // hue ~2
+        set(8, 5, {45, 20, 230}, true);    // hue ~177 (a touch of blue)
+        for (int y = 19; y <= 23; ++y) {   // red ring around a white core
+            for (int x = 19; x <= 23; ++x) {
+                set(x, y, {40, 40, 235}, true);
+            }
+        }
+        set(21, 21, {255, 255, 255}, true);
+        set(20, 21, {235, 240, 255}, true);
+        set(35, 35, {250, 250, 250}, false);  // white, far from red
+        set(30, 5, {40, 200, 40}, false);     // green
+        set(5, 30, {10, 10, 50}, false);      // dim red
+    }
+};
+
+cv::Mat run(const SegmentationParams& p, const cv::Mat& image)
+{
+    auto s = createSegmenter(p);
+    EXPECT_TRUE(s) << s.error();
+    cv::Mat mask;
+    (*s)->segment(image, cv::Rect(0, 0, image.cols, image.rows), mask);
+    return mask;
+}
+
+int mismatches(const cv::Mat& a, const cv::Mat& b)
+{
+    cv::Mat diff;
+    cv::compare(a, b, diff, cv::CMP_NE);
+    return cv::countNonZero(diff);
+}
+
+TEST(Segmenter, HsvFindsRedAcrossTheWrapAndWhiteCores)
+{
+    Handmade h;
+    EXPECT_EQ(mismatches(run(SegmentationParams{}, h.image), h.laser), 0);
+}
+
+TEST(Segmenter, HsvWithoutWhiteCoresLeavesHoles)
+{
+    Handmade h;
+    SegmentationParams p;
+    p.whiteCores = false;
+    const cv::Mat m = run(p, h.image);
+    EXPECT_EQ(m.at<uchar>(21, 21), 0);
+    EXPECT_EQ(m.at<uchar>(5, 5), 255);
+}
+
+TEST(Segmenter, HsvRangeWithoutWrapExcludesTheOtherEnd)
+{
+    Handmade h;
+    SegmentationParams p;
+    p.hueLow = 0;
+    p.hueHigh = 10;
+    p.whiteCores = false;  // the bright pixel next to red would count as a core
+    const cv::Mat m = run(p, h.image);
+    EXPECT_EQ(m.at<uchar>(5, 5), 255);
+    EXPECT_EQ(m.at<uchar>(5, 8), 0);
+}
+
+TEST(Segmenter, RgbDominance)
+{
+    Handmade h;
+    SegmentationParams p;
+    p.method = "rgb";
+    EXPECT_EQ(mismatches(run(p, h.image), h.laser), 0);
+}
+
+TEST(Segmenter, GlobalThresholdOnRed)
+{
+    Handmade h;
+    SegmentationParams p;
+    p.method = "threshold";
+    p.thresholdAuto = false;
+    p.thresholdLevel = 200;
+    const cv::Mat m = run(p, h.image);
+    EXPECT_EQ(m.at<uchar>(5, 5), 255);
+    EXPECT_EQ(m.at<uchar>(35, 35), 255);  // brightness alone cannot tell white from laser
+    EXPECT_EQ(m.at<uchar>(5, 30), 0);
+}
+
+TEST(Segmenter, ThresholdLearnsItsLevel)
+{
+    Handmade h;
+    SegmentationParams p;
+    p.method = "threshold";
+    auto s = createSegmenter(p);
+    ASSERT_TRUE(s);
+    const std::vector<cv::Mat> refs{h.image};
+    ASSERT_TRUE((*s)->learn(refs));
+    cv::Mat m;
+    (*s)->segment(h.image, cv::Rect(0, 0, 40, 40), m);
+    EXPECT_EQ(m.at<uchar>(5, 5), 255);
+    EXPECT_EQ(m.at<uchar>(0, 0), 0);
+}
+
+TEST(Segmenter, AdaptiveThreshold)
+{
+    Handmade h;
+    SegmentationParams p;
+    p.method = "adaptive";
+    const cv::Mat m = run(p, h.image);
+    EXPECT_EQ(m.at<uchar>(5, 5), 255);
+    EXPECT_EQ(m.at<uchar>(0, 0), 0);
+    EXPECT_EQ(m.at<uchar>(5, 30), 0);
+}
+
+TEST(Segmenter, BackProjectionLearnsLaserColour)
+{
+    Handmade h;
+    SegmentationParams p;
+    p.method = "backproject";
+    auto s = createSegmenter(p);
+    ASSERT_TRUE(s);
+    const std::vector<cv::Mat> refs{h.image};
+    ASSERT_TRUE((*s)->learn(refs));
+    cv::Mat m;
+    (*s)->segment(h.image, cv::Rect(0, 0, 40, 40), m);
+    EXPECT_EQ(mismatches(m, h.laser), 0);
+    EXPECT_FALSE((*s)->lastHsv().empty());
+}
+
+TEST(Segmenter, BackProjectionNeedsLaserInTheReference)
+{
+    auto s = createSegmenter(SegmentationParams{.method = "backproject"});
+    ASSERT_TRUE(s);
+    const std::vector<cv::Mat> refs{cv::Mat(20, 20, CV_8UC3, cv::Scalar(30, 30, 30))};
+    EXPECT_FALSE((*s)->learn(refs));
+}
+
+TEST(Segmenter, WritesOnlyInsideTheRoi)
+{
+    Handmade h;
+    cv::Mat mask(40, 40, CV_8UC1, cv::Scalar(7));
+    auto s = createSegmenter(SegmentationParams{});
+    ASSERT_TRUE(s);
+    (*s)->segment(h.image, cv::Rect(0, 0, 10, 10), mask);
+    EXPECT_EQ(mask.at<uchar>(5, 5), 255);
+    EXPECT_EQ(mask.at<uchar>(21, 21), 7);
+    (*s)->segment(h.image, cv::Rect(-5, -5, 100, 100), mask);  // clipped, no crash
+    EXPECT_EQ(mask.at<uchar>(21, 21), 255);
+}
+
+TEST(Segmenter, ParametersValidateAndNameTheirRange)
+{
+    SegmentationParams p;
+    auto errors = applySegmentationValues(p, {{"segment.hsv.hue_low", std::int64_t{180}}});
+    ASSERT_EQ(errors.size(), 1U);
+    EXPECT_NE(errors[0].message.find("[0, 179]"), std::string::npos);
+    errors = applySegmentationValues(p, {{"segment.adaptive.block_size", std::int64_t{8}}});
+    ASSERT_EQ(errors.size(), 1U);
+    EXPECT_NE(errors[0].message.find("odd"), std::string::npos);
+    errors = applySegmentationValues(p, {{"segment.method", std::string("magic")}});
+    ASSERT_EQ(errors.size(), 1U);
+    EXPECT_NE(errors[0].message.find("backproject"), std::string::npos);
+    EXPECT_TRUE(applySegmentationValues(p, {{"segment.rgb.u", 2.0}}).empty());
+    EXPECT_DOUBLE_EQ(p.rgbU, 2.0);
+    EXPECT_FALSE(createSegmenter(SegmentationParams{.method = "magic"}));
+    EXPECT_EQ(describeSegmentationParams().size(), segmentationValues(p).size());
+}
+
+}  // namespace
+}  // namespace activelight::vision
