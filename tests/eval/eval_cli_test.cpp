@@ -208,9 +208,10 @@ TEST(EvalCli, AllMethodsWriteOneFramesCsvEachAndJson)
     writeClip(tmp.sub("set/b/clear_run"), 10, 100);
     const Result result = runEval(tmp, "--method all --jobs 2 --frames-csv " + tmp.sub("out/frames.csv") +
                                            " --json " + tmp.sub("out/report.json") + " " + tmp.sub("set") + "/");
-    // The output folder does not exist: writing fails with a clear error.
+    // The output folder does not exist: refused before any clip is replayed.
     EXPECT_EQ(result.exitCode, 1);
-    EXPECT_NE(result.err.find("out/frames_"), std::string::npos) << result.err;
+    EXPECT_NE(result.err.find("out/frames.csv: folder " + tmp.sub("out") + " does not exist"), std::string::npos)
+        << result.err;
 
     fs::create_directories(tmp.sub("out"));
     const Result ok = runEval(tmp, "--method all --jobs 2 --frames-csv " + tmp.sub("out/frames.csv") + " --json " +

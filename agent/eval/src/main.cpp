@@ -128,6 +128,22 @@ Status writeOutputs(const CliOptions& cli, const eval::Report& report, const std
     return Status::ok();
 }
 
+// Checked before the (possibly long) run: the folders receiving the outputs exist.
+Status checkOutputFolders(const CliOptions& cli)
+{
+    for (const std::string& path : {cli.framesCsv, cli.json}) {
+        if (path.empty()) {
+            continue;
+        }
+        const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+        std::error_code ec;
+        if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
+            return Status::error(path + ": folder " + parent.string() + " does not exist");
+        }
+    }
+    return Status::ok();
+}
+
 void addOptions(CLI::App& app, CliOptions& cli)
 {
     app.add_option("--method,-m", cli.method,
@@ -152,6 +168,9 @@ int run(const CliOptions& cli)
     auto methods = resolveMethods(cli.method);
     if (!methods) {
         return fail(methods.error());
+    }
+    if (Status status = checkOutputFolders(cli); !status) {
+        return fail(status.message());
     }
     auto clips = collectClips(cli.inputs);
     if (!clips) {
