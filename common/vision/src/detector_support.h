@@ -24,7 +24,7 @@ struct CommonParams {
     bool meanshift = true;         // vibration.meanshift
     bool robustShift = true;       // vibration.robust
     double maxShift = 0.12;        // vibration.max_shift, fraction of the pattern's larger side
-    double roiMargin = 0.25;       // detector.roi_margin, fraction of the pattern's size
+    double roiMargin = 0.15;       // detector.roi_margin, fraction of the pattern's size
     int persistence = 1;           // detector.persistence, frames in a row before flagging
     std::string positiveDirection = "up";  // detector.positive_direction: where raised spots move
 };
