@@ -1,0 +1,4 @@
+server:
+  auth: none
+  operators:
+    - {name: bob, ke}: x

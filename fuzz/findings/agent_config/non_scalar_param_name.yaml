@@ -1,0 +1,2 @@
+detector:
+  params: {[x]: 1}
