@@ -225,8 +225,12 @@ void TuningPanel::applyConfigState(const proto::ConfigState& state)
     for (const auto& v : state.values()) {
         const QString name = keyOf(v.name());
         auto it = controls_.find(name);
-        // A value the operator is still dragging or that is not yet sent wins.
-        if (it == controls_.end() || pending_.count(name) != 0 ||
+        // A value the operator is still dragging, not yet sent, or sent and not
+        // yet answered wins over an older state.
+        const bool inFlight = std::any_of(inFlight_.begin(), inFlight_.end(), [&](const auto& entry) {
+            return std::find(entry.second.begin(), entry.second.end(), name) != entry.second.end();
+        });
+        if (it == controls_.end() || pending_.count(name) != 0 || inFlight ||
             (it->second->slider != nullptr && it->second->slider->isSliderDown())) {
             continue;
         }
