@@ -6,14 +6,27 @@ namespace {
 
 using namespace activelight::vision::testing;
 
+// Every single frame is judged here (persistence 1); the default of two
+// frames in a row is checked below.
 TEST(CamShiftDetector, FlagsBoxAndTrenchQuietOnFlat)
 {
-    expectThesisScenarios("camshift", false);
+    expectThesisScenarios("camshift", false, {{"detector.persistence", std::int64_t{1}}});
 }
 
 TEST(CamShiftDetector, FlagsBoxAndTrenchQuietOnFlatUnderVibration)
 {
-    expectThesisScenarios("camshift", true);
+    expectThesisScenarios("camshift", true, {{"detector.persistence", std::int64_t{1}}});
+}
+
+TEST(CamShiftDetector, NeedsTwoDeformedFramesInARowByDefault)
+{
+    auto d = calibratedDetector("camshift");
+    EXPECT_FALSE(d->detect(render(trench())).obstacle);
+    EXPECT_FALSE(d->detect(render(flat())).obstacle);
+    EXPECT_FALSE(d->detect(render(trench())).obstacle);
+    const Detection second = d->detect(render(trench()));
+    EXPECT_TRUE(second.obstacle);
+    EXPECT_EQ(second.kind, ObstacleKind::Negative);
 }
 
 TEST(CamShiftDetector, NotReadyBeforeCalibration)
@@ -39,7 +52,8 @@ TEST(CamShiftDetector, VibrationOffMissesShiftsAsDeformation)
 {
     // Without MeanShift compensation a shifted pattern reads as a moved
     // centre: the thesis' failure mode, kept selectable.
-    auto d = calibratedDetector("camshift", {{"vibration.meanshift", false}});
+    auto d = calibratedDetector("camshift", {{"vibration.meanshift", false},
+                                             {"detector.persistence", std::int64_t{1}}});
     const Detection det = d->detect(render(shifted(flat(), {0.0F, 8.0F})));
     EXPECT_TRUE(det.obstacle);
 }

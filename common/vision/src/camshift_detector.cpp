@@ -21,7 +21,13 @@ namespace {
 
 struct CamShiftParams {
     SegmentationParams segment;  // hsv by default
-    detail::CommonParams common;
+    // Two frames in a row: single-frame outliers of the moments (speckle, a
+    // JPEG block over a tile) must not stop the rover.
+    detail::CommonParams common = [] {
+        detail::CommonParams c;
+        c.persistence = 2;
+        return c;
+    }();
     int histBins = 16;           // camshift.hist_bins
     int tiles = 5;               // camshift.tiles: tiles x tiles windows besides the whole pattern
     int maxIterations = 10;      // camshift.max_iterations
@@ -54,7 +60,8 @@ const detail::ParamTable<CamShiftParams>& camShiftTable()
                       "bins of the laser hue histogram used for the back-projection"),
               [](CamShiftParams& p) -> auto& { return p.histBins; });
         t.add(integer("camshift.tiles", g, "Tiles", 1, 6, "per side",
-                      "besides the whole pattern, CamShift tracks tiles x tiles parts of it"),
+                      "besides the whole pattern (CamShift), the same moment features are "
+                      "measured over tiles x tiles soft tiles of it"),
               [](CamShiftParams& p) -> auto& { return p.tiles; });
         t.add(integer("camshift.max_iterations", g, "Iterations", 1, 50, "",
                       "MeanShift iterations per CamShift call"),

@@ -70,7 +70,7 @@ const detail::ParamTable<FlowParams>& flowTable()
                      "smallest flow deviation that counts"),
               [](FlowParams& p) -> auto& { return p.minResidual; });
         t.add(integer("flow.min_points", g, "Min features", 1, 100, "",
-                      "deviating or lost features that flag an obstacle"),
+                      "deviating or lost features beyond the calibration frames' own count that flag an obstacle"),
               [](FlowParams& p) -> auto& { return p.minPoints; });
         t.add(number("flow.growth_change", g, "Ellipse growth", 1.0, 50.0, 0.5, "x calib",
                      "flag when the fitted ellipse's area changes by this many times its "
@@ -212,7 +212,18 @@ Status FlowDetector::learn(std::span<const cv::Mat> frames)
     }
     const double mad = 1.4826 * median(dev);
     residualThr_ = std::max(med + params_.residualChange * mad, params_.minResidual * spacing);
-    deviantThr_ = params_.minPoints;
+    // How many reliable features deviate on flat ground anyway (speckle, JPEG):
+    // the count that flags an obstacle is relative to that.
+    std::vector<double> deviating;
+    for (const auto& flow : flows) {
+        double n = 0.0;
+        for (size_t i = 0; i < features_.size(); ++i) {
+            n += reliable_[i] != 0 && cv::norm(flow[i] - expected_[i]) > residualThr_ ? 1.0 : 0.0;
+        }
+        deviating.push_back(n);
+    }
+    const auto ds = detail::statsOf(deviating);
+    deviantThr_ = ds.mean + detail::relativeThreshold(params_.residualChange, ds, params_.minPoints);
     const auto as = detail::statsOf(areas);
     refArea_ = std::max(1.0, as.mean);
     std::vector<double> growth;
