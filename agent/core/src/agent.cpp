@@ -131,6 +131,7 @@ Status Agent::start()
         QMetaObject::invokeMethod(this, [this] { onPipelineResult(); }, Qt::QueuedConnection);
     });
     pipeline_->setRecorder(recorder_.get());
+    pipeline_->setLossless(config_.camera.asFastAsPossible);
     link_ = std::make_unique<merlin::MerlinLink>(config_.merlin, clock_);
     connect(link_.get(), &merlin::MerlinLink::telemetryReceived, this, &Agent::onTelemetry);
     connect(link_.get(), &merlin::MerlinLink::stateChanged, this, [this] { evaluateAndSend(true); });
@@ -170,6 +171,7 @@ void Agent::shutdown()
     }
     frames_.close();
     if (pipeline_) {
+        pipeline_->results().close();
         pipeline_->stop();
         pipeline_->setRecorder(nullptr);
     }
@@ -184,9 +186,12 @@ void Agent::tick()
     supervisor_.onFrame(capture_->stats().lastFrameSteadyUs.load());
     supervisor_.setLinkUp(link_->state() == merlin::LinkState::Up);
     evaluateAndSend(false);
-    if (capture_->finished() && frames_.tryTake() == std::nullopt && !frames_.closed()) {
-        frames_.close();
-        QTimer::singleShot(200, this, [this] { emit sourceFinished(); });
+    // A finite source ended: finish once every frame was processed and handled.
+    if (capture_->finished() && !finishing_ && frames_.waitEmpty(std::chrono::milliseconds(0)) &&
+        pipeline_->framesProcessed() + frames_.dropped() >= frames_.puts() &&
+        pipeline_->results().waitEmpty(std::chrono::milliseconds(0))) {
+        finishing_ = true;
+        QTimer::singleShot(0, this, [this] { emit sourceFinished(); });
     }
 }
 

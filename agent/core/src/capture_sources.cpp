@@ -7,7 +7,10 @@
 #include "activelight/sim/live_simulation.h"
 #endif
 
+#include <nlohmann/json.hpp>
+
 #include <atomic>
+#include <filesystem>
 #include <chrono>
 #include <thread>
 
@@ -45,6 +48,7 @@ public:
             return reader.status();
         }
         reader_ = std::move(*reader);
+        loadRig();
         periodUs_ = static_cast<std::int64_t>(1e6 / reader_->meta().fps);
         nextDueUs_ = steadyNowUs();
         return Status::ok();
@@ -67,6 +71,7 @@ public:
         }
         frame.width = reader_->meta().width;
         frame.height = reader_->meta().height;
+        frame.rig = rig_;
         const int index = reader_->position() - 1;
         if (const auto* labels = reader_->labels(); labels != nullptr && index >= 0 &&
                                                      index < static_cast<int>(labels->size())) {
@@ -86,6 +91,22 @@ public:
     void close() override { reader_.reset(); }
 
 private:
+    // Clips written by activelight-sim name their rig file in meta.json.
+    void loadRig()
+    {
+        if (rig_) {
+            return;
+        }
+        const auto extra = nlohmann::json::parse(reader_->meta().extraJson, nullptr, false);
+        if (extra.is_object() && extra.contains("rig_calibration") && extra["rig_calibration"].is_string()) {
+            const auto path = std::filesystem::path(config_.source) / extra["rig_calibration"].get<std::string>();
+            if (auto rig = vision::loadRigCalibration(path.string())) {
+                rig_ = std::make_shared<const vision::RigCalibration>(std::move(*rig));
+            }
+        }
+    }
+
+    std::shared_ptr<const vision::RigCalibration> rig_;
     CameraConfig config_;
     std::unique_ptr<media::ClipReader> reader_;
     std::atomic<bool> interrupted_{false};

@@ -287,6 +287,10 @@ void Pipeline::process(CapturedFrame& frame)
     }
     bundle.set_live_jpeg(std::move(frame.jpeg));
     result.arrivalSteadyUs = frame.arrivalSteadyUs;
+    if (lossless_) {
+        while (!stop_ && !results_.waitEmpty(std::chrono::milliseconds(100))) {
+        }
+    }
     results_.put(std::move(result));
 }
 

@@ -76,6 +76,7 @@ private:
     std::uint64_t configRevision_ = 1;
     CameraSettings camera_;
     bool shutDown_ = false;
+    bool finishing_ = false;
     // CPU accounting between two status messages.
     double lastCpuS_ = 0.0;
     std::int64_t lastCpuWallUs_ = 0;

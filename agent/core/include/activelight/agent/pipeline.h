@@ -60,6 +60,9 @@ public:
     void recalibrate();
     // The recorder the pipeline feeds (null = none); owned by the caller.
     void setRecorder(Recorder* recorder);
+    // Offline runs (--as-fast-as-possible): wait for the consumer instead of
+    // overwriting an untaken result. Call before start().
+    void setLossless(bool lossless) { lossless_ = lossless; }
     std::uint64_t framesProcessed() const { return processed_.load(); }
 
 private:
@@ -76,6 +79,7 @@ private:
     LatestSlot<PipelineResult> results_;
     std::atomic<bool> notifyPending_{false};
     std::atomic<bool> stop_{false};
+    bool lossless_ = false;
     std::atomic<std::uint64_t> processed_{0};
     std::thread thread_;
 
