@@ -179,6 +179,22 @@ TEST(EvalCli, BadProfileIsAnError)
     EXPECT_NE(result.err.find(tmp.sub("missing.yaml")), std::string::npos) << result.err;
 }
 
+TEST(EvalCli, ProfileValuesAreValidatedAndApplied)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("clip"), 8, 6);
+    const std::string head = "format: activelight-profile\nversion: 1\nname: test\ndetectors:\n  camshift:\n";
+    std::ofstream(tmp.sub("range.yaml")) << head << "    segment.hsv.hue_low: 999\n";
+    Result result = runEval(tmp, "--quiet --method camshift --profile " + tmp.sub("range.yaml") + " " + tmp.sub("clip"));
+    EXPECT_EQ(result.exitCode, 1);
+    EXPECT_NE(result.err.find(tmp.sub("range.yaml")), std::string::npos) << result.err;
+    EXPECT_NE(result.err.find("segment.hsv.hue_low"), std::string::npos) << result.err;
+    std::ofstream(tmp.sub("good.yaml")) << head << "    segment.hsv.hue_low: 170\n";
+    result = runEval(tmp, "--quiet --method camshift --profile " + tmp.sub("good.yaml") + " " + tmp.sub("clip"));
+    EXPECT_EQ(result.exitCode, 0) << result.err;
+    EXPECT_NE(result.out.find("all clips"), std::string::npos);
+}
+
 TEST(EvalCli, BadRigIsAnError)
 {
     TempDir tmp;
