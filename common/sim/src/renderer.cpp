@@ -15,7 +15,7 @@ namespace {
 
 constexpr int kLutSize = 1 << 14;
 constexpr double kGainMin = 0.05;
-constexpr double kGainMax = 6.0;
+constexpr double kGainMax = 4.5;
 constexpr double kTargetMean = 0.12;       // auto-gain target, linear mean of the image
 constexpr double kRefPeak = 0.6;           // pre-gain peak of a reference spot (see docs/sim.md)
 constexpr double kFootprintClipM = 8.0;    // ground farther than this is drawn as haze
@@ -436,8 +436,8 @@ void Renderer::splatSpots(const RigPose& rp, const std::vector<BeamSample>& beam
         // Footprint: 2 mm aperture plus 2 mrad divergence (FWHM), stretched by oblique incidence.
         const double footprint = (0.002 + 0.002 * rl) / 2.355 * fxRef / rc *
                                  std::sqrt(std::clamp(cosV / cosI, 0.5, 4.0));
-        const double sigmaRef = std::sqrt(0.55 * 0.55 + footprint * footprint);
-        const double speckle = std::exp(0.25 * rng.gaussian(1.0));
+        const double sigmaRef = std::sqrt(0.45 * 0.45 + footprint * footprint);
+        const double speckle = std::exp(0.2 * rng.gaussian(1.0));
         const double peak = kRefPeak * power * h.laserReflectance * (cosV / 0.5) * (9.0 / (rc * rc)) /
                             (sigmaRef * sigmaRef) * speckle * gain_ * weight;
         const double sigma = sigmaRef * scale;

@@ -33,7 +33,7 @@ struct RigParams {
     double patternWidth = 1.0;    // m, width across the pattern centre on flat ground
     int rows = 20;
     int cols = 20;
-    double cameraX = -0.25;       // m
+    double cameraX = 0.0;         // m (mast right above the laser: 0.4 m vertical baseline)
     double cameraY = 0.0;         // m
     double cameraHeight = 1.4;    // m
     std::optional<double> cameraPitchDeg;  // down positive; default: aims at the pattern centre
