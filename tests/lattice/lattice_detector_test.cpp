@@ -6,7 +6,9 @@
 #include "synthetic_scene.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -84,7 +86,185 @@ TEST(LatticeDetector, FlagsBoxAsPositive)
         EXPECT_EQ(d.kind, ObstacleKind::Positive) << "metric " << metric;
         EXPECT_EQ(d.side, "center");
         EXPECT_FALSE(d.regions.empty());
+        if (metric) {
+            ASSERT_TRUE(d.distanceM.has_value());
+            EXPECT_NEAR(*d.distanceM, 2.6F, 0.15F);
+        } else {
+            EXPECT_FALSE(d.distanceM.has_value());
+        }
     }
+}
+
+TEST(LatticeDetector, FlagsBoxOnTheLeft)
+{
+    Rig rig = calibratedRig(320, true);
+    const Detection d = detectScene(rig, test::withBox(test::flatGround(), 2.4, 2.7, 0.25, 0.6, 0.12));
+    EXPECT_TRUE(d.obstacle);
+    EXPECT_EQ(d.kind, ObstacleKind::Positive);
+    EXPECT_EQ(d.side, "left");
+}
+
+TEST(LatticeDetector, FlagsTrenchAsNegative)
+{
+    for (bool metric : {false, true}) {
+        Rig rig = calibratedRig(320, metric);
+        const Detection d = detectScene(rig, test::withTrench(test::flatGround(), 2.5, 2.8, 0.2));
+        EXPECT_TRUE(d.obstacle) << "metric " << metric;
+        EXPECT_EQ(d.kind, ObstacleKind::Negative) << "metric " << metric;
+        if (metric) {
+            // The trench's near edge is at 2.5 m; dots beside it may be marked too.
+            ASSERT_TRUE(d.distanceM.has_value());
+            EXPECT_GT(*d.distanceM, 2.0F);
+            EXPECT_LT(*d.distanceM, 2.65F);
+        }
+    }
+}
+
+TEST(LatticeDetector, FlagsPrecipiceAsNegative)
+{
+    for (bool metric : {false, true}) {
+        Rig rig = calibratedRig(320, metric);
+        const Detection d = detectScene(rig, test::withPrecipice(test::flatGround(), 2.6));
+        EXPECT_TRUE(d.obstacle) << "metric " << metric;
+        EXPECT_EQ(d.kind, ObstacleKind::Negative) << "metric " << metric;
+        if (metric) {
+            ASSERT_TRUE(d.distanceM.has_value());
+            EXPECT_NEAR(*d.distanceM, 2.6F, 0.15F);
+        }
+    }
+}
+
+TEST(LatticeDetector, QuietOnRoughClearTerrainAndGentleSlope)
+{
+    Rig rig = calibratedRig(320, true);
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+        const Detection d = detectScene(rig, test::withRoughness(test::flatGround(), 0.02, seed),
+                                        RenderOptions{.seed = 40U + seed});
+        EXPECT_FALSE(d.obstacle) << "seed " << seed;
+    }
+    EXPECT_FALSE(detectScene(rig, test::withSlope(test::flatGround(), 0.1, 0.05)).obstacle);
+}
+
+TEST(LatticeDetector, RemovesKnownVibrationShifts)
+{
+    Rig rig = calibratedRig(320, true);
+    const cv::Point2f zero = detectScene(rig, test::flatGround()).pose.shift;
+    for (const cv::Point2f shift : {cv::Point2f(3.0F, 0.0F), cv::Point2f(-2.0F, 2.5F), cv::Point2f(1.2F, -3.3F)}) {
+        const Detection d = detectScene(rig, test::flatGround(), RenderOptions{.shift = shift, .seed = 9});
+        EXPECT_FALSE(d.obstacle) << shift;
+        EXPECT_NEAR(d.pose.shift.x - zero.x, shift.x, 0.2F) << shift;
+        EXPECT_NEAR(d.pose.shift.y - zero.y, shift.y, 0.2F) << shift;
+    }
+    // A shaken frame with an obstacle is still an obstacle.
+    const Detection d = detectScene(rig, test::withBox(test::flatGround(), 2.6, 2.9, -0.15, 0.15, 0.15),
+                                    RenderOptions{.shift = cv::Point2f(2.0F, -2.0F)});
+    EXPECT_TRUE(d.obstacle);
+}
+
+TEST(LatticeDetector, CalibratedFlatHeightsAreAccurate)
+{
+    Rig rig = calibratedRig(320, true);
+    double sum = 0.0;
+    int count = 0;
+    for (unsigned seed = 1; seed <= 3; ++seed) {
+        const Detection d = detectScene(rig, test::flatGround(), RenderOptions{.seed = 60U + seed});
+        ASSERT_TRUE(d.dots.metric);
+        for (size_t i = 0; i < d.dots.height.size(); ++i) {
+            if (d.dots.state[i] == DotState::Found) {
+                sum += static_cast<double>(d.dots.height[i]) * d.dots.height[i];
+                ++count;
+            }
+        }
+    }
+    ASSERT_GT(count, 1000);
+    EXPECT_LE(std::sqrt(sum / count), 0.02);
+}
+
+TEST(LatticeDetector, CalibratedBoxHeightMatchesTruth)
+{
+    Rig rig = calibratedRig(320, true);
+    std::vector<double> truth;
+    const cv::Mat frame = test::renderScene(rig.rig, test::withBox(test::flatGround(), 2.3, 3.2, -0.3, 0.3, 0.05),
+                                            RenderOptions{}, &truth);
+    const Detection d = rig.detector->detect(frame);
+    double worst = 0.0;
+    int compared = 0;
+    for (size_t i = 0; i < truth.size(); ++i) {
+        if (std::isfinite(truth[i]) && truth[i] > 0.04 && d.dots.state[i] == DotState::Found) {
+            // Heights are above the fitted ground plane, which the box top does not move.
+            worst = std::max(worst, std::abs(d.dots.height[i] - truth[i]));
+            ++compared;
+        }
+    }
+    EXPECT_GT(compared, 20);
+    EXPECT_LE(worst, 0.03);
+}
+
+TEST(LatticeDetector, WorksAt640x480)
+{
+    Rig rig = calibratedRig(640, true);
+    EXPECT_FALSE(detectScene(rig, test::flatGround()).obstacle);
+    const Detection d = detectScene(rig, test::withBox(test::flatGround(), 2.6, 2.9, -0.15, 0.15, 0.15));
+    EXPECT_TRUE(d.obstacle);
+    EXPECT_EQ(d.kind, ObstacleKind::Positive);
+}
+
+TEST(LatticeDetector, ToleratesJpegAndLowColourLevel)
+{
+    for (const RenderOptions harsh : {RenderOptions{.jpegQuality = 70}, RenderOptions{.colourLevel = 10}}) {
+        Rig rig = calibratedRig(320, true, harsh);
+        RenderOptions o = harsh;
+        o.seed = 77;
+        EXPECT_FALSE(detectScene(rig, test::flatGround(), o).obstacle) << harsh.jpegQuality << " " << harsh.colourLevel;
+        EXPECT_TRUE(detectScene(rig, test::withBox(test::flatGround(), 2.6, 2.9, -0.15, 0.15, 0.15), o).obstacle)
+            << harsh.jpegQuality << " " << harsh.colourLevel;
+    }
+}
+
+TEST(LatticeDetector, ParamsAreValidatedAndApplied)
+{
+    auto detector = createDetector("lattice").value();
+    const auto descriptors = detector->describeParams();
+    ASSERT_FALSE(descriptors.empty());
+    EXPECT_TRUE(std::any_of(descriptors.begin(), descriptors.end(),
+                            [](const ParamDescriptor& d) { return d.name == "lattice.step_threshold" && d.group == "Lattice"; }));
+    EXPECT_TRUE(std::any_of(descriptors.begin(), descriptors.end(),
+                            [](const ParamDescriptor& d) { return d.group == "Vibration"; }));
+    const auto errors = detector->setParams({{"lattice.step_threshold", 5.0}, {"vibration.method", std::string("meanshift")}});
+    ASSERT_EQ(errors.size(), 1U);
+    EXPECT_EQ(errors[0].name, "lattice.step_threshold");
+    EXPECT_TRUE(detector->setParams({{"lattice.step_threshold", 0.1}, {"vibration.method", std::string("phase")}}).empty());
+    EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.step_threshold")), 0.1);
+    EXPECT_FALSE(detector->setParams({{"no.such", 1.0}}).empty());
+}
+
+TEST(LatticeDetector, EveryVibrationMethodStaysQuietAndDetects)
+{
+    for (const char* method : {"meanshift", "phase", "previous", "none"}) {
+        Rig rig = calibratedRig(320, true);
+        ASSERT_TRUE(rig.detector->setParams({{"vibration.method", std::string(method)}}).empty());
+        EXPECT_FALSE(detectScene(rig, test::flatGround(), RenderOptions{.shift = cv::Point2f(1.5F, 1.0F)}).obstacle) << method;
+        EXPECT_TRUE(detectScene(rig, test::withBox(test::flatGround(), 2.6, 2.9, -0.15, 0.15, 0.15)).obstacle) << method;
+    }
+}
+
+TEST(LatticeDetector, RejectsMismatchedRig)
+{
+    auto detector = createDetector("lattice").value();
+    RigCalibration rig = test::makeRig(320, 240);
+    rig.beamDirections.pop_back();
+    EXPECT_FALSE(detector->setRigCalibration(rig).isOk());
+}
+
+TEST(LatticeDetector, SegmentedImageShowsTheDots)
+{
+    Rig rig = calibratedRig(320, false);
+    const Detection d = detectScene(rig, test::flatGround());
+    const cv::Mat seg = rig.detector->lastSegmented();
+    ASSERT_EQ(seg.size(), cv::Size(320, 240));
+    const cv::Point p(cvRound(d.dots.measured[5 * 20 + 5].x), cvRound(d.dots.measured[5 * 20 + 5].y));
+    EXPECT_GT(seg.at<std::uint8_t>(p), 100);
+    EXPECT_EQ(seg.at<std::uint8_t>(5, 5), 0);
 }
 
 }  // namespace

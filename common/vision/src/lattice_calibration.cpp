@@ -85,6 +85,7 @@ void prepareSearch(LatticeModel& model, const LatticeSettings& settings, const c
     model.halfWindow = settings.window > 0 ? settings.window : std::clamp(static_cast<int>(std::lround(0.45F * spacing)), 1, 3);
     model.bandHalf = std::clamp(0.3F * model.colSpacing, 1.0F, 3.0F);
     buildColumnPaths(model, settings.match.maxShiftRows * rowSpacing + 2.0F);
+    model.maxMotionStep = std::max(2.0F, 1.5F * rowSpacing);
     buildMotionReferences(model, frame, motion);
 }
 
@@ -190,12 +191,20 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
         }
     }
     const auto frames = static_cast<float>(input.frames.size());
+    // Zero motion is the calibration frames' mean pose, not the first frame's.
+    cv::Point2f meanMotion(0.0F, 0.0F);
+    for (const auto& m : motions) {
+        meanMotion += m * (1.0F / frames);
+    }
+    for (auto& m : motions) {
+        m -= meanMotion;
+    }
     for (size_t i = 0; i < n; ++i) {
         DotModel& dot = model.dots[i];
         dot.detectRate = static_cast<float>(count[i]) / frames;
         dot.valid = dot.valid && dot.detectRate >= 0.5F;
         if (count[i] > 0) {
-            dot.ref = sum[i] * (1.0F / static_cast<float>(count[i]));
+            dot.ref = sum[i] * (1.0F / static_cast<float>(count[i])) + meanMotion;
             dot.peak = std::max(peak[i] / static_cast<float>(count[i]), 1e-3F);
         }
     }

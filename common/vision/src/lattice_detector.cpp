@@ -199,7 +199,7 @@ void LatticeDetector::fillDetection(const HazardGrid& grid, const HazardResult& 
     }
     out.kind = result.kind;
     out.confidence = std::clamp(0.4F + 0.3F * result.score, 0.0F, 1.0F);
-    describeHazard(model_, grid, result, match_, out);
+    describeHazard(model_, grid, result, match_, hazardParams().heightThreshold, out);
 }
 
 cv::Mat LatticeDetector::lastSegmented() const
@@ -212,7 +212,8 @@ cv::Mat LatticeDetector::lastSegmented() const
         return out;
     }
     // Score 0 is the mean background, 1 a mean spot centre: show 0..1.6 as 0..255.
-    scoreImage(lastPatch_, model_.scorer).convertTo(out(lastPatchRect_), CV_8U, 160.0);
+    cv::Mat region = out(lastPatchRect_);
+    scoreImage(lastPatch_, model_.scorer).convertTo(region, CV_8U, 160.0);
     return out;
 }
 

@@ -152,10 +152,11 @@ void missingRules(const HazardGrid& g, const HazardParams& p, HazardResult& out,
     auto missing = [&](int i) {
         return g.valid[static_cast<size_t>(i)] && g.state[static_cast<size_t>(i)] == DotState::Missing;
     };
+    auto lit = [&](int i) { return !g.lit.empty() && g.lit[static_cast<size_t>(i)] != 0; };
     for (int r = 0; r < std::min(p.nearRows, g.rows); ++r) {
         int run = 0;
         for (int c = 0; c < g.cols; ++c) {
-            run = missing(r * g.cols + c) ? run + 1 : 0;
+            run = (missing(r * g.cols + c) && !lit(r * g.cols + c)) ? run + 1 : 0;
             if (run >= p.minMissingNear) {
                 for (int k = c - run + 1; k <= c; ++k) {
                     out.hazard[static_cast<size_t>(r * g.cols + k)] = 1;
@@ -166,13 +167,25 @@ void missingRules(const HazardGrid& g, const HazardParams& p, HazardResult& out,
         }
     }
     for (const auto& comp : components(g.rows, g.cols, missing)) {
-        if (static_cast<int>(comp.size()) >= p.minMissingCluster) {
-            for (int i : comp) {
-                out.hazard[static_cast<size_t>(i)] = 1;
-            }
-            fire(out, "missing_cluster", static_cast<float>(comp.size()) / static_cast<float>(p.minMissingCluster));
-            ev.negative += static_cast<float>(comp.size());
+        int litCount = 0;
+        int minRow = g.rows;
+        int maxRow = -1;
+        for (int i : comp) {
+            litCount += lit(i) ? 1 : 0;
+            minRow = std::min(minRow, i / g.cols);
+            maxRow = std::max(maxRow, i / g.cols);
         }
+        const int size = static_cast<int>(comp.size());
+        const bool piledUp = 2 * litCount >= size;
+        const int needed = piledUp ? 2 * p.minMissingCluster : p.minMissingCluster;
+        if (size < needed || (piledUp && maxRow == minRow)) {
+            continue;
+        }
+        for (int i : comp) {
+            out.hazard[static_cast<size_t>(i)] = 1;
+        }
+        fire(out, "missing_cluster", static_cast<float>(size) / static_cast<float>(needed));
+        (piledUp ? ev.positive : ev.negative) += static_cast<float>(size);
     }
 }
 
@@ -315,7 +328,8 @@ HazardResult evaluateHazards(const HazardGrid& g, const HazardParams& p)
     HazardResult out;
     const auto n = static_cast<size_t>(g.rows * g.cols);
     if (g.rows <= 0 || g.cols <= 0 || g.height.size() != n || g.state.size() != n ||
-        g.valid.size() != n || g.u.size() != n || g.v.size() != n || (!g.noise.empty() && g.noise.size() != n)) {
+        g.valid.size() != n || g.u.size() != n || g.v.size() != n || (!g.noise.empty() && g.noise.size() != n) ||
+        (!g.lit.empty() && g.lit.size() != n)) {
         return out;
     }
     out.hazard.assign(n, 0);

@@ -19,6 +19,12 @@ struct Peak {
     float strength = 0.0F;
 };
 
+std::vector<float>& pathProfile()
+{
+    thread_local std::vector<float> profile;
+    return profile;
+}
+
 // Offset of a Gaussian's peak from the middle of three samples (a0 highest);
 // a two-sample plateau (saturated core) gives its middle.
 float peakOffset(float am, float a0, float ap)
@@ -44,7 +50,7 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
     const int n = static_cast<int>(path.x.size());
     const int band = static_cast<int>(std::ceil(model.bandHalf));
     const int dy = cvRound(motion.y);
-    thread_local std::vector<float> profile;
+    std::vector<float>& profile = pathProfile();
     thread_local std::vector<float> floor;
     thread_local std::vector<int> where;
     profile.assign(static_cast<size_t>(n), 0.0F);
@@ -181,6 +187,27 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
     }
 }
 
+// Unmatched dots: is the profile around the expected position still bright?
+void markLit(const LatticeModel& model, const ColumnPath& path, int column, const MatchParams& params,
+             FrameMatch& out)
+{
+    const std::vector<float>& profile = pathProfile();
+    for (size_t i = 0; i < path.rows.size(); ++i) {
+        const auto d = static_cast<size_t>(path.rows[i] * model.cols + column);
+        if (out.found[d]) {
+            continue;
+        }
+        const float half = 0.5F * path.rowGap[i];
+        const int lo = std::max(0, cvFloor(path.rowT[i] - half) - path.yStart);
+        const int hi = std::min(static_cast<int>(profile.size()) - 1, cvCeil(path.rowT[i] + half) - path.yStart);
+        float best = 0.0F;
+        for (int s = lo; s <= hi; ++s) {
+            best = std::max(best, profile[static_cast<size_t>(s)]);
+        }
+        out.lit[d] = best >= params.spotThreshold * model.dots[d].peak ? 1 : 0;
+    }
+}
+
 }  // namespace
 
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
@@ -190,6 +217,7 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
     out.measured.resize(n);
     out.found.assign(n, 0);
     out.peak.assign(n, 0.0F);
+    out.lit.assign(n, 0);
     for (size_t d = 0; d < n; ++d) {
         out.measured[d] = model.dots[d].ref + motion;
     }
@@ -201,6 +229,7 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
         }
         findPathPeaks(frameBgr, model, path, c, motion, params, peaks);
         assignPeaks(model, path, c, peaks, params, out);
+        markLit(model, path, c, params, out);
     }
 }
 
@@ -235,11 +264,17 @@ cv::Point2f meanShiftMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
     cv::Point2f motion = start;
     for (int iteration = 0; iteration < 5; ++iteration) {
         const auto c = scoreCentroid(frameBgr, model,
-                                     model.patternBox + cv::Point(cvRound(motion.x), cvRound(motion.y)));
+                                     model.nearBox + cv::Point(cvRound(motion.x), cvRound(motion.y)));
         if (!c) {
             return motion;
         }
-        const cv::Point2f next = *c - model.meanShiftRef;
+        cv::Point2f next = *c - model.meanShiftRef;
+        // A window that loses dots (a precipice) runs away: bound the step.
+        const cv::Point2f step = next - start;
+        const float length = std::hypot(step.x, step.y);
+        if (length > model.maxMotionStep) {
+            next = start + step * (model.maxMotionStep / length);
+        }
         const bool settled = std::hypot(next.x - motion.x, next.y - motion.y) < 0.25F;
         motion = next;
         if (settled) {

@@ -322,27 +322,49 @@ void buildColumnPaths(LatticeModel& model, float marginPx)
     }
 }
 
-void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv::Point2f referenceMotion)
+namespace {
+
+cv::Rect dotBox(const LatticeModel& model, int rowLimit, cv::Point2f margin, cv::Size image)
 {
-    cv::Rect2f box;
-    bool first = true;
-    for (const DotModel& dot : model.dots) {
-        if (!dot.valid) {
+    // Min/max by hand: cv::Rect's union ignores the zero-size rects of single points.
+    float minX = std::numeric_limits<float>::max();
+    float minY = minX;
+    float maxX = -minX;
+    float maxY = -minX;
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        const DotModel& dot = model.dots[i];
+        if (!dot.valid || static_cast<int>(i) / model.cols >= rowLimit) {
             continue;
         }
-        const cv::Rect2f r(dot.ref.x, dot.ref.y, 0.0F, 0.0F);
-        box = first ? r : (box | r);
-        first = false;
+        minX = std::min(minX, dot.ref.x);
+        minY = std::min(minY, dot.ref.y);
+        maxX = std::max(maxX, dot.ref.x);
+        maxY = std::max(maxY, dot.ref.y);
     }
+    if (minX > maxX) {
+        return {};
+    }
+    const cv::Rect grown(cvFloor(minX - margin.x), cvFloor(minY - margin.y), cvCeil(maxX - minX + 2 * margin.x),
+                         cvCeil(maxY - minY + 2 * margin.y));
+    return grown & cv::Rect(0, 0, image.width, image.height);
+}
+
+}  // namespace
+
+void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv::Point2f referenceMotion)
+{
     const float margin = std::max(8.0F, 2.0F * model.colSpacing);
-    cv::Rect grown(cvFloor(box.x - margin), cvFloor(box.y - margin), cvCeil(box.width + 2 * margin),
-                   cvCeil(box.height + 2 * margin));
-    grown &= cv::Rect(0, 0, referenceBgr.cols, referenceBgr.rows);
-    model.patternBox = grown;
+    model.patternBox = dotBox(model, model.rows, cv::Point2f(margin, margin), referenceBgr.size());
+    // MeanShift looks at the near half only: obstacles enter from the far end,
+    // and the dots they remove or move must not drag the window.
+    // Vertically the margin only covers vibration, so the far rows stay out.
+    model.nearBox = dotBox(model, std::max(3, (model.rows + 1) / 2), cv::Point2f(margin, model.maxMotionStep + 1.0F),
+                           referenceBgr.size());
+    const cv::Rect grown = model.nearBox;
     const auto centroid = scoreCentroid(referenceBgr, model, grown + cv::Point(cvRound(referenceMotion.x), cvRound(referenceMotion.y)));
     model.meanShiftRef = centroid.value_or(cv::Point2f(0.0F, 0.0F)) - referenceMotion;
     // Phase correlation wants an even, DFT-friendly patch size.
-    cv::Rect phaseBox = grown;
+    cv::Rect phaseBox = model.patternBox;
     phaseBox.width = cv::getOptimalDFTSize(phaseBox.width);
     phaseBox.height = cv::getOptimalDFTSize(phaseBox.height);
     phaseBox &= cv::Rect(0, 0, referenceBgr.cols, referenceBgr.rows);

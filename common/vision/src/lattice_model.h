@@ -54,7 +54,9 @@ struct LatticeModel {
     float colSpacing = 4.0F;          // median lateral dot spacing, pixels
     std::vector<ColumnPath> columns;
     cv::Rect patternBox;              // reference pattern bounding box with margin
+    cv::Rect nearBox;                 // the same for the near half of the rows (MeanShift)
     cv::Point2f meanShiftRef{0.0F, 0.0F};  // pattern centroid at zero motion
+    float maxMotionStep = 6.0F;       // largest MeanShift change per frame, pixels
     cv::Rect phaseBox;                // reference score patch for phase correlation
     cv::Mat phaseRef;                 // CV_32F
     cv::Mat phaseWindow;
@@ -72,6 +74,9 @@ struct FrameMatch {
     std::vector<cv::Point2f> measured;
     std::vector<std::uint8_t> found;
     std::vector<float> peak;
+    // Unmatched dots whose stretch of the path is still lit: spots piled up
+    // too close to resolve (a wall face), not a missing return.
+    std::vector<std::uint8_t> lit;
 };
 
 // Epipolar directions and row spacings from the lattice itself (column

@@ -64,6 +64,7 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
     grid.u.resize(n);
     grid.v.resize(n);
     grid.noise.resize(n);
+    grid.lit = match.lit;
     // Dots this far off their epipolar line were matched to the wrong spot.
     const float offLine = std::max(1.5F, 0.45F * model.colSpacing);
     for (size_t i = 0; i < n; ++i) {
@@ -110,7 +111,7 @@ void summarisePose(const FrameMatch& match, PatternPose& pose)
 }
 
 void describeHazard(const LatticeModel& model, const HazardGrid& grid, const HazardResult& result,
-                    const FrameMatch& match, Detection& out)
+                    const FrameMatch& match, float heightThreshold, Detection& out)
 {
     const int rows = model.rows;
     const int cols = model.cols;
@@ -124,15 +125,18 @@ void describeHazard(const LatticeModel& model, const HazardGrid& grid, const Haz
         }
         std::vector<int> comp{start};
         label[static_cast<size_t>(start)] = start;
-        cv::Rect2f box(match.measured[static_cast<size_t>(start)], cv::Size2f(0.0F, 0.0F));
+        cv::Point2f lo = match.measured[static_cast<size_t>(start)];
+        cv::Point2f hi = lo;
         for (size_t k = 0; k < comp.size(); ++k) {
             const int i = comp[k];
             const auto ui = static_cast<size_t>(i);
             const DotModel& dot = model.dots[ui];
-            box |= cv::Rect2f(match.measured[ui], cv::Size2f(0.0F, 0.0F));
+            lo = cv::Point2f(std::min(lo.x, match.measured[ui].x), std::min(lo.y, match.measured[ui].y));
+            hi = cv::Point2f(std::max(hi.x, match.measured[ui].x), std::max(hi.y, match.measured[ui].y));
             columnSum += static_cast<float>(i % cols);
             ++hazardCount;
-            if (model.metric) {
+            const bool strong = grid.state[ui] == DotState::Missing || std::abs(result.residual[ui]) >= heightThreshold;
+            if (model.metric && strong) {
                 float x = 0.0F;
                 if (grid.state[ui] == DotState::Missing) {
                     // No return: the edge lies between this dot and the one nearer the rover.
@@ -160,7 +164,7 @@ void describeHazard(const LatticeModel& model, const HazardGrid& grid, const Haz
             }
         }
         const float pad = 0.5F * model.colSpacing + 1.0F;
-        out.regions.emplace_back(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad);
+        out.regions.emplace_back(lo.x - pad, lo.y - pad, hi.x - lo.x + 2 * pad, hi.y - lo.y + 2 * pad);
     }
     if (hazardCount > 0) {
         const float meanColumn = columnSum / static_cast<float>(hazardCount);

@@ -49,8 +49,10 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
 
 void summarisePose(const FrameMatch& match, PatternPose& pose);
 
-// Regions, side and distance of the hazard dots.
+// Regions, side and distance of the hazard dots. The distance comes from
+// missing dots and dots at least `heightThreshold` off the plane, not from
+// ground dots a step rule marked beside them.
 void describeHazard(const LatticeModel& model, const HazardGrid& grid, const HazardResult& result,
-                    const FrameMatch& match, Detection& out);
+                    const FrameMatch& match, float heightThreshold, Detection& out);
 
 }  // namespace activelight::vision

@@ -37,6 +37,10 @@ struct HazardGrid {
     std::vector<float> u;
     std::vector<float> v;
     std::vector<float> noise;  // per-dot height noise (same unit), may be empty
+    // Missing dots whose place is still lit (spots piled up on a face too
+    // close to resolve), may be empty. They need twice the cluster size and
+    // two rows to alarm, and alarm as positive.
+    std::vector<std::uint8_t> lit;
 };
 
 struct HazardResult {

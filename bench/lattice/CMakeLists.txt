@@ -1,0 +1,8 @@
+# Speed of the lattice detector against a plain OpenCV CamShift pipeline on
+# the same frames (one core, JPEG decode excluded), and of its vibration
+# estimators. Frames come from the lattice tests' ray-cast scene renderer.
+add_executable(lattice_bench lattice_bench.cpp ${PROJECT_SOURCE_DIR}/tests/lattice/synthetic_scene.cpp)
+activelight_target_defaults(lattice_bench)
+target_include_directories(lattice_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/lattice)
+target_link_libraries(lattice_bench PRIVATE activelight_vision opencv_imgproc opencv_imgcodecs opencv_video
+  benchmark::benchmark)

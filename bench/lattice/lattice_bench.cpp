@@ -1,0 +1,138 @@
+// lattice_bench: per-frame time of the lattice detector and of a plain OpenCV
+// CamShift pipeline (HSV conversion, inRange, back-projection, CamShift) on
+// the same decoded frames, at 320x240 and 640x480; and the accuracy and cost
+// of each vibration estimator on frames with known shifts.
+#include "activelight/vision/detector.h"
+#include "synthetic_scene.h"
+
+#include <benchmark/benchmark.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <vector>
+
+namespace {
+
+using namespace activelight::vision;
+
+struct Fixture {
+    RigCalibration rig;
+    std::vector<cv::Mat> calibration;
+    std::vector<cv::Mat> frames;       // decoded, vibrating, some with obstacles
+    std::vector<cv::Point2f> shifts;   // known camera shake of each frame
+};
+
+// JPEG quality 70 (Axis compression 30), shaken by up to 3 px.
+const Fixture& fixture(int width)
+{
+    static std::map<int, Fixture> cache;
+    auto it = cache.find(width);
+    if (it != cache.end()) {
+        return it->second;
+    }
+    Fixture f;
+    f.rig = test::makeRig(width, width * 3 / 4);
+    for (int i = 0; i < 8; ++i) {
+        test::RenderOptions o;
+        o.seed = 200U + static_cast<unsigned>(i);
+        o.jpegQuality = 70;
+        f.calibration.push_back(test::renderScene(f.rig, test::flatGround(), o));
+    }
+    for (int i = 0; i < 16; ++i) {
+        test::RenderOptions o;
+        o.seed = 300U + static_cast<unsigned>(i);
+        o.jpegQuality = 70;
+        o.shift = cv::Point2f(3.0F * std::sin(0.9F * static_cast<float>(i)), 3.0F * std::cos(1.7F * static_cast<float>(i)));
+        auto field = test::withRoughness(test::flatGround(), 0.01, static_cast<unsigned>(i));
+        if (i % 4 == 3) {
+            field = test::withBox(field, 2.5, 2.8, -0.2, 0.1, 0.15);
+        }
+        f.frames.push_back(test::renderScene(f.rig, field, o));
+        f.shifts.push_back(o.shift);
+    }
+    return cache.emplace(width, std::move(f)).first->second;
+}
+
+std::unique_ptr<Detector> calibratedLattice(const Fixture& f, const char* method)
+{
+    auto detector = createDetector("lattice").value();
+    (void)detector->setRigCalibration(f.rig);
+    (void)detector->setParams({{"vibration.method", std::string(method)}});
+    (void)detector->calibrate(f.calibration);
+    return detector;
+}
+
+void BM_Lattice(benchmark::State& state)
+{
+    const Fixture& f = fixture(static_cast<int>(state.range(0)));
+    auto detector = calibratedLattice(f, "meanshift");
+    size_t k = 0;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(detector->detect(f.frames[k++ % f.frames.size()]));
+    }
+}
+
+// The thesis' CamShift chain, as a plain OpenCV user would write it.
+void BM_CamShiftPipeline(benchmark::State& state)
+{
+    const Fixture& f = fixture(static_cast<int>(state.range(0)));
+    cv::Mat hsv;
+    cv::Mat mask;
+    cv::cvtColor(f.calibration.front(), hsv, cv::COLOR_BGR2HSV);
+    cv::inRange(hsv, cv::Scalar(0, 60, 80), cv::Scalar(12, 255, 255), mask);
+    const int channels[] = {0};
+    const int histSize[] = {30};
+    const float hueRange[] = {0, 180};
+    const float* ranges[] = {hueRange};
+    cv::Mat hist;
+    cv::calcHist(&hsv, 1, channels, mask, hist, 1, histSize, ranges);
+    cv::normalize(hist, hist, 0, 255, cv::NORM_MINMAX);
+    const cv::Rect start = cv::boundingRect(mask);
+    cv::Mat backProject;
+    size_t k = 0;
+    for (auto _ : state) {
+        cv::cvtColor(f.frames[k++ % f.frames.size()], hsv, cv::COLOR_BGR2HSV);
+        cv::inRange(hsv, cv::Scalar(0, 60, 80), cv::Scalar(12, 255, 255), mask);
+        cv::calcBackProject(&hsv, 1, channels, hist, backProject, ranges);
+        backProject &= mask;
+        cv::Rect window = start;
+        benchmark::DoNotOptimize(
+            cv::CamShift(backProject, window, cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 10, 1)));
+    }
+}
+
+// Cost and accuracy of each coarse vibration estimator (robust refinement on).
+void BM_Vibration(benchmark::State& state, const char* method)
+{
+    const Fixture& f = fixture(320);
+    auto detector = calibratedLattice(f, method);
+    double error = 0.0;
+    int count = 0;
+    int alarms = 0;
+    size_t k = 0;
+    for (auto _ : state) {
+        const size_t i = k++ % f.frames.size();
+        const Detection d = detector->detect(f.frames[i]);
+        if (i % 4 != 3) {
+            error += std::hypot(d.pose.shift.x - f.shifts[i].x, d.pose.shift.y - f.shifts[i].y);
+            alarms += d.obstacle ? 1 : 0;
+            ++count;
+        }
+    }
+    state.counters["shift_error_px"] = count > 0 ? error / count : 0.0;
+    state.counters["clear_alarms"] = alarms;
+}
+
+}  // namespace
+
+BENCHMARK(BM_Lattice)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_CamShiftPipeline)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(BM_Vibration, meanshift, "meanshift")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Vibration, phase, "phase")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Vibration, previous, "previous")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Vibration, none, "none")->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
