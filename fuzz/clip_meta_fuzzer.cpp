@@ -17,19 +17,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     static const activelight::fuzz::ScratchFile output("meta-rewritten.json");
 
     const std::string_view text(reinterpret_cast<const char*>(data), size);
-    // Open finding (docs/fuzzing.md, fuzz/findings/clip_meta): readMeta
-    // catches only json::parse_error, so a number that overflows a double
-    // ("1e999") escapes as json::out_of_range and terminates the process.
-    // Such inputs are skipped until readMeta catches json::exception; remove
-    // this block when it does.
-    try {
-        const nlohmann::json parsed = nlohmann::json::parse(text);
-        (void)parsed;
-    } catch (const nlohmann::json::parse_error&) {
-        // readMeta reports these properly: keep the input.
-    } catch (const nlohmann::json::exception&) {
-        return 0;
-    }
     input.write(text);
     auto meta = media::readMeta(input.path());
     if (!meta) {

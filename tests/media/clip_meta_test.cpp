@@ -82,6 +82,42 @@ TEST(ClipMeta, MalformedJsonNamesTheFile)
     expectErrorMentions(meta.error(), {tmp.sub("meta.json"), "malformed JSON"});
 }
 
+TEST(ClipMeta, NumberOverflowIsAnErrorNotAnAbort)
+{
+    TempDir tmp;
+    writeFile(tmp.sub("meta.json"),
+              R"({"fps": 5, "width": 320, "height": 240, "calibration_frames": 10,
+                  "jpeg_quality": 70, "colour_level": 100, "scenario": {"seed": 1e999}})");
+    auto meta = readMeta(tmp.sub("meta.json"));
+    ASSERT_FALSE(meta.hasValue());
+    expectErrorMentions(meta.error(), {tmp.sub("meta.json"), "malformed JSON"});
+}
+
+TEST(ClipMeta, DeepNestingIsRejectedBeforeAnyCopy)
+{
+    TempDir tmp;
+    const int depth = 200000;
+    std::string text = R"({"fps": 5, "width": 320, "height": 240, "calibration_frames": 10,
+                           "jpeg_quality": 70, "colour_level": 100, "scenario": {}, "extra": )";
+    text += std::string(depth, '[') + std::string(depth, ']') + "}";
+    writeFile(tmp.sub("meta.json"), text);
+    auto meta = readMeta(tmp.sub("meta.json"));
+    ASSERT_FALSE(meta.hasValue());
+    expectErrorMentions(meta.error(), {tmp.sub("meta.json"), "nested deeper than 64"});
+}
+
+TEST(ClipMeta, ModestNestingInTheScenarioIsKept)
+{
+    TempDir tmp;
+    writeFile(tmp.sub("meta.json"),
+              R"({"fps": 5, "width": 320, "height": 240, "calibration_frames": 10,
+                  "jpeg_quality": 70, "colour_level": 100,
+                  "scenario": {"obstacles": [{"pos": [1, [2, 3]]}]}})");
+    auto meta = readMeta(tmp.sub("meta.json"));
+    ASSERT_TRUE(meta.hasValue()) << meta.error();
+    EXPECT_NE(meta->scenarioJson.find("obstacles"), std::string::npos);
+}
+
 TEST(ClipMeta, MissingKeyIsNamed)
 {
     TempDir tmp;

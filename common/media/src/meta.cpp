@@ -126,11 +126,26 @@ Expected<ClipMeta> readMeta(const std::string& metaJsonPath)
         return text.status();
     }
     json root;
+    // Copying and serialising nested values recurses, so depth is bounded
+    // while parsing, before any copy is made.
+    bool tooDeep = false;
+    const json::parser_callback_t limitDepth = [&tooDeep](int depth, json::parse_event_t, json&) {
+        if (depth > kMaxMetaJsonDepth) {
+            tooDeep = true;
+            return false;
+        }
+        return true;
+    };
     try {
-        root = json::parse(*text);
-    } catch (const json::parse_error& error) {
-        // nlohmann reports the byte offset and what it expected.
+        root = json::parse(*text, limitDepth);
+    } catch (const json::exception& error) {
+        // nlohmann reports the byte offset and what it expected, or a number
+        // that does not fit a double.
         return Status::error(metaJsonPath + ": malformed JSON: " + error.what());
+    }
+    if (tooDeep) {
+        return Status::error(metaJsonPath + ": JSON nested deeper than " +
+                             std::to_string(kMaxMetaJsonDepth) + " levels");
     }
     ClipMeta meta;
     if (Status status = metaFromJson(root, meta, metaJsonPath); !status) {

@@ -43,6 +43,8 @@ Status validateMeta(const ClipMeta& meta);
 
 // Bounds on what the readers accept (bytes).
 inline constexpr std::size_t kMaxMetaJsonBytes = 1024 * 1024;
+// Deepest nesting of arrays/objects accepted in meta.json.
+inline constexpr int kMaxMetaJsonDepth = 64;
 inline constexpr std::size_t kMaxLabelsCsvBytes = 32 * 1024 * 1024;  // ~1.5 million rows
 inline constexpr std::size_t kMaxLabelsLineBytes = 256;
 
