@@ -8,3 +8,14 @@ target_compile_definitions(activelight_vision_tests PRIVATE
 target_link_libraries(activelight_vision_tests PRIVATE activelight_vision opencv_imgproc
   GTest::gtest_main)
 gtest_discover_tests(activelight_vision_tests DISCOVERY_TIMEOUT 60)
+
+# The same detectors on scenes rendered by the simulator, when it is built.
+if(TARGET activelight_sim)
+  add_executable(activelight_vision_rendered_tests rendered/rendered_scene_test.cpp)
+  activelight_target_defaults(activelight_vision_rendered_tests)
+  target_compile_definitions(activelight_vision_rendered_tests PRIVATE
+    ACTIVELIGHT_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/resources/scenarios")
+  target_link_libraries(activelight_vision_rendered_tests PRIVATE activelight_sim
+    activelight_vision GTest::gtest_main)
+  gtest_discover_tests(activelight_vision_rendered_tests DISCOVERY_TIMEOUT 60)
+endif()
