@@ -226,7 +226,16 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
     }
     auto apply = [&](const std::vector<float>& rs, const char* rule) {
         for (const auto& comp : components(g.rows, g.cols, [&](int i) { return rs[static_cast<size_t>(i)] > 1.0F; })) {
-            if (static_cast<int>(comp.size()) < p.minHazardDots) {
+            // A run confined to one column is the signature of a column matched
+            // one row off (stray light, JPEG blocks), not of an obstacle, which
+            // spans neighbouring beams.
+            int minCol = g.cols;
+            int maxCol = -1;
+            for (int i : comp) {
+                minCol = std::min(minCol, i % g.cols);
+                maxCol = std::max(maxCol, i % g.cols);
+            }
+            if (static_cast<int>(comp.size()) < p.minHazardDots || (p.minHazardDots > 1 && maxCol == minCol)) {
                 continue;
             }
             float best = 0.0F;
