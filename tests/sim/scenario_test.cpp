@@ -126,3 +126,24 @@ TEST(Scenario, ShippedScenariosAreValid)
         EXPECT_TRUE(s) << s.error();
     }
 }
+
+TEST(Scenario, NamesAndTablesMustBePlainUtf8Text)
+{
+    EXPECT_NE(errorOf(std::string("name: \"a\x85\"\n")).find("UTF-8"), std::string::npos);
+    EXPECT_NE(errorOf("tables: [\"ok\", [nested]]\n").find("tables"), std::string::npos);
+    EXPECT_NE(errorOf(std::string("tables: [\"\xff\"]\n")).find("tables"), std::string::npos);
+    EXPECT_TRUE(parseScenario("name: \"caf\xc3\xa9\"\n", "ok.yaml").hasValue());
+}
+
+TEST(Scenario, NamesAndTablesNeedingQuotesRoundTrip)
+{
+    auto s = parseScenario("name: 'box #2: \"left\"'\ntables: ['5', 'a \\ b', 'say \"hi\"']\n",
+                           "quoted.yaml");
+    ASSERT_TRUE(s.hasValue()) << s.error();
+    EXPECT_EQ(s->name, "box #2: \"left\"");
+    auto again = parseScenario(scenarioToYaml(*s), "again.yaml");
+    ASSERT_TRUE(again.hasValue()) << again.error();
+    EXPECT_EQ(again->name, s->name);
+    EXPECT_EQ(again->tables, s->tables);
+    EXPECT_EQ(scenarioToYaml(*again), scenarioToYaml(*s));
+}

@@ -341,10 +341,52 @@ Status parseSection(MapReader& parent, const std::string& key, const std::string
     return r.checkUnknown(allowed);
 }
 
+// Names and table labels go into meta.json and scenario.yaml: UTF-8 text
+// without control characters, of a sensible length.
+bool isPlainUtf8(const std::string& text)
+{
+    constexpr std::size_t kMaxBytes = 200;
+    if (text.size() > kMaxBytes) {
+        return false;
+    }
+    for (std::size_t i = 0; i < text.size();) {
+        const auto c = static_cast<unsigned char>(text[i]);
+        int extra = 0;
+        if (c < 0x20 || c == 0x7F) {
+            return false;
+        }
+        if (c < 0x80) {
+            extra = 0;
+        } else if ((c & 0xE0) == 0xC0 && c >= 0xC2) {
+            extra = 1;
+        } else if ((c & 0xF0) == 0xE0) {
+            extra = 2;
+        } else if ((c & 0xF8) == 0xF0 && c <= 0xF4) {
+            extra = 3;
+        } else {
+            return false;
+        }
+        if (i + static_cast<std::size_t>(extra) >= text.size()) {
+            return false;
+        }
+        for (int k = 1; k <= extra; ++k) {
+            if ((static_cast<unsigned char>(text[i + static_cast<std::size_t>(k)]) & 0xC0) != 0x80) {
+                return false;
+            }
+        }
+        i += static_cast<std::size_t>(extra) + 1;
+    }
+    return true;
+}
+
 Status parseTop(const YAML::Node& root, const std::string& source, Scenario& s)
 {
     MapReader r(root, "", source);
     AL_TRY(r.string("name", s.name));
+    if (!isPlainUtf8(s.name)) {
+        return Status::error(r.where("name") +
+                             " must be UTF-8 text of at most 200 bytes without control characters");
+    }
     AL_TRY(r.enumeration("surface", kSurfaces, s.surface));
     AL_TRY(r.enumeration("lighting", kLightings, s.lighting));
     long v = s.seed;
@@ -363,7 +405,11 @@ Status parseTop(const YAML::Node& root, const std::string& source, Scenario& s)
         }
         s.tables.clear();
         for (const auto& e : t) {
-            s.tables.push_back(e.as<std::string>());
+            if (!e.IsScalar() || !isPlainUtf8(e.Scalar())) {
+                return Status::error(r.where("tables") +
+                                     " entries must be UTF-8 texts of at most 200 bytes");
+            }
+            s.tables.push_back(e.Scalar());
         }
     }
     AL_TRY(parseSection(r, "camera", source, [&](MapReader& m) { return parseCamera(m, s.camera); },
@@ -395,6 +441,20 @@ std::string fmt(double v)
     std::ostringstream os;
     os << v;
     return os.str();
+}
+
+// A YAML double-quoted scalar; the parser admits no control characters, so
+// only quotes and backslashes need escaping.
+std::string yamlQuoted(const std::string& s)
+{
+    std::string out = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') {
+            out += '\\';
+        }
+        out += c;
+    }
+    return out + "\"";
 }
 
 std::string jsonString(const std::string& s)
@@ -530,12 +590,12 @@ std::string scenarioToYaml(const Scenario& s)
         return v ? "[" + fmt((*v)[0]) + ", " + fmt((*v)[1]) + ", " + fmt((*v)[2]) + "]" : std::string("auto");
     };
     std::ostringstream os;
-    os << "name: " << s.name << "\nsurface: " << toString(s.surface) << "\nlighting: " << toString(s.lighting)
+    os << "name: " << yamlQuoted(s.name) << "\nsurface: " << toString(s.surface) << "\nlighting: " << toString(s.lighting)
        << "\nseed: " << s.seed << "\nduration_s: " << opt(s.durationS)
        << "\ncalibration_frames: " << s.calibrationFrames << "\nvibration: " << fmt(s.vibration)
        << "\ndistractors: " << fmt(s.distractors) << "\ntables: [";
     for (size_t i = 0; i < s.tables.size(); ++i) {
-        os << (i ? ", " : "") << '"' << s.tables[i] << '"';
+        os << (i ? ", " : "") << yamlQuoted(s.tables[i]);
     }
     const auto& c = s.camera;
     os << "]\ncamera:\n  resolution: " << s.resolution() << "\n  fps: " << fmt(c.fps)
