@@ -30,7 +30,9 @@ TEST(AgentObstacle, ForwardDriveStopsWithinOneFrameOfTheDetection)
     ASSERT_EQ(std::system(render.c_str()), 0) << readFile(dir.file("render.log"));
 
     SerialRig rig(dir);
-    AgentProcess agent(dir, dir.file("clip"), rig.agentEnd, "camera: {loop: false}\n");
+    // The stop path is under test, not a detector's accuracy: "template" sees
+    // this approach clearly (clear pattern first, the box later).
+    AgentProcess agent(dir, dir.file("clip"), rig.agentEnd, "camera: {loop: false}\n", {"--detector", "template"});
     ASSERT_GT(agent.port, 0) << agent.process->stderrText();
     Client client;
     ASSERT_TRUE(client.connect(agent.port));
@@ -38,20 +40,23 @@ TEST(AgentObstacle, ForwardDriveStopsWithinOneFrameOfTheDetection)
     ASSERT_TRUE(client.takeControl());
     client.drive(0.0, 0.0);
 
-    // The operator holds forward for the whole clip and never re-arms.
+    // The operator waits (neutral) until the detector is calibrated, then holds
+    // forward for the rest of the clip and never re-arms.
     std::optional<proto::FrameBundle> firstObstacleWhileMoving;
     bool moving = false;
+    bool ready = false;
     const auto until = std::chrono::steady_clock::now() + 20s;
     auto lastDrive = std::chrono::steady_clock::now();
     while (std::chrono::steady_clock::now() < until && agent.process->running()) {
         if (std::chrono::steady_clock::now() - lastDrive >= 50ms) {
-            client.drive(0.5, 0.0);
+            client.drive(ready ? 0.5 : 0.0, 0.0);
             lastDrive = std::chrono::steady_clock::now();
         }
         auto env = client.receive(20ms);
         if (!env || !env->has_frame_bundle()) {
             continue;
         }
+        ready = ready || env->frame_bundle().detection().ready();
         moving = moving || lastMotion(readSerialLog(rig.simLog)).has_value();
         if (moving && env->frame_bundle().detection().obstacle() && !firstObstacleWhileMoving) {
             firstObstacleWhileMoving = env->frame_bundle();
@@ -59,7 +64,8 @@ TEST(AgentObstacle, ForwardDriveStopsWithinOneFrameOfTheDetection)
     }
     const auto events = readSerialLog(rig.simLog);
     ASSERT_TRUE(lastMotion(events).has_value()) << "the rover never drove: the detector never saw a clear pattern";
-    ASSERT_TRUE(firstObstacleWhileMoving.has_value()) << "no obstacle detected in the approach to the box";
+    ASSERT_TRUE(firstObstacleWhileMoving.has_value())
+        << "no obstacle detected in the approach to the box\n" << agent.process->stderrText();
     const auto& bundle = *firstObstacleWhileMoving;
     // The stop reaches the C167 before (or as) the bundle leaves for the console.
     const auto zero = firstZeroAfter(events, static_cast<std::int64_t>(bundle.capture_time_us()));

@@ -389,7 +389,12 @@ std::string testVideo()
     static std::string path;
     std::call_once(once, [] {
         path = "/tmp/activelight-itest-video-" + std::to_string(::getpid()) + ".avi";
-        const std::string cmd = "ffmpeg -nostdin -loglevel error -y -f lavfi -i testsrc=size=320x240:rate=10 "
+        // A dark, featureless scene with a moving grey bar: no laser pattern, so no
+        // detector calibrates on it and detection never interferes with the
+        // safety rules under test.
+        const std::string cmd = "ffmpeg -nostdin -loglevel error -y -f lavfi -i "
+                                "color=c=0x181818:size=320x240:rate=10 -vf "
+                                "\"drawbox=x='mod(t*80,300)':y=100:w=20:h=40:color=0x303030:t=fill\" "
                                 "-t 4 -c:v mjpeg -q:v 5 " + path;
         if (std::system(cmd.c_str()) != 0) {
             path.clear();
