@@ -7,49 +7,8 @@
 
 #include "activelight/agent/config.h"
 
-#include <yaml-cpp/yaml.h>
 
 #include <string>
-
-namespace {
-
-// True when a mapping at the depths the loader reads (top level, sections,
-// operator entries, detector params) has a key that is not a scalar.
-bool hasNonScalarKey(const YAML::Node& node, int depth)
-{
-    if (depth > 3) {
-        return false;
-    }
-    if (node.IsMap()) {
-        for (const auto& entry : node) {
-            if (!entry.first.IsScalar() || hasNonScalarKey(entry.second, depth + 1)) {
-                return true;
-            }
-        }
-    } else if (node.IsSequence()) {
-        for (const auto& item : node) {
-            if (hasNonScalarKey(item, depth + 1)) {
-                return true;
-            }
-        }
-    }
-    return false;
-}
-
-// Open finding F5 (docs/fuzzing.md, fuzz/findings/agent_config): a mapping
-// key that is not a scalar ("{[a]: 1}") makes Section::rejectUnknown and the
-// detector.params loop throw YAML::TypedBadConversion out of parseConfig.
-// Such inputs are skipped until parseConfig reports them; remove then.
-bool hitsOpenFinding(const std::string& text)
-{
-    try {
-        return hasNonScalarKey(YAML::Load(text), 0);
-    } catch (const YAML::Exception&) {
-        return false;  // parseConfig reports unparsable text itself
-    }
-}
-
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {
@@ -57,9 +16,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::string text(reinterpret_cast<const char*>(data), size);
     const std::string origin = "fuzz.yaml";
 
-    if (hitsOpenFinding(text)) {
-        return 0;
-    }
     auto config = agent::parseConfig(text, origin);
     if (!config) {
         ACTIVELIGHT_FUZZ_CHECK(config.error().find(origin) != std::string::npos);

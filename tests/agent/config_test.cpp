@@ -72,6 +72,16 @@ TEST(AgentConfig, UnknownKeysAreErrors)
     expectError("server: {auth: none}\ncamra: {}", "unknown key 'camra'");
 }
 
+TEST(AgentConfig, NonScalarKeysAreErrorsNotAborts)
+{
+    expectError("{[a]: 1}", "keys of 'the top level' must be plain text");
+    expectError("server: {auth: none}\nsafety: {[x, y]: 1}", "keys of 'safety' must be plain text");
+    expectError("server: {auth: none}\ndetector: {params: {{a: 1}: 2}}",
+                "parameter names must be plain text");
+    expectError("server:\n  auth: hmac\n  operators:\n    - {name: bob, {ke}: 00112233445566778899aabbccddeeff}\n",
+                "must be plain text");
+}
+
 TEST(AgentConfig, NoAuthOnlyOnLoopback)
 {
     expectError("server: {auth: none, listen: '0.0.0.0:7400'}", "only allowed");

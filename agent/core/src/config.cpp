@@ -91,7 +91,12 @@ public:
             return;
         }
         for (const auto& entry : node_) {
-            const std::string name = entry.first.as<std::string>();
+            if (!entry.first.IsScalar()) {
+                error_ = "keys of '" + (path_.empty() ? std::string("the top level") : path_) +
+                         "' must be plain text";
+                return;
+            }
+            const std::string name = entry.first.Scalar();
             if (seen_.count(name) == 0) {
                 std::string known;
                 for (const auto& s : seen_) {
@@ -165,11 +170,15 @@ void readDetector(Section s, DetectorConfig& d)
             s.fail("params", "must be a mapping of parameter name to value");
         } else {
             for (const auto& entry : params) {
-                if (!entry.second.IsScalar()) {
-                    s.fail("params." + entry.first.as<std::string>(), "must be a scalar value");
+                if (!entry.first.IsScalar()) {
+                    s.fail("params", "parameter names must be plain text");
                     break;
                 }
-                d.params[entry.first.as<std::string>()] = entry.second.Scalar();
+                if (!entry.second.IsScalar()) {
+                    s.fail("params." + entry.first.Scalar(), "must be a scalar value");
+                    break;
+                }
+                d.params[entry.first.Scalar()] = entry.second.Scalar();
             }
         }
     }
@@ -327,6 +336,8 @@ Status AgentConfig::validate() const
     return Status::ok();
 }
 
+static Expected<AgentConfig> readConfig(const YAML::Node& root, const std::string& origin, bool crossCheck);
+
 Expected<AgentConfig> parseConfig(const std::string& text, const std::string& origin, bool crossCheck)
 {
     YAML::Node root;
@@ -335,6 +346,17 @@ Expected<AgentConfig> parseConfig(const std::string& text, const std::string& or
     } catch (const YAML::Exception& e) {
         return Status::error(origin + ": not valid YAML/JSON: " + e.what());
     }
+    try {
+        return readConfig(root, origin, crossCheck);
+    } catch (const YAML::Exception& e) {
+        // A backstop: every read above checks node types, so this names the
+        // position of anything the checks missed rather than aborting.
+        return Status::error(origin + ": unexpected YAML structure: " + e.what());
+    }
+}
+
+static Expected<AgentConfig> readConfig(const YAML::Node& root, const std::string& origin, bool crossCheck)
+{
     AgentConfig config;
     std::string error;
     Section top(root, "", error);
