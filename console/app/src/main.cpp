@@ -59,7 +59,7 @@ int main(int argc, char** argv)
     const QCommandLineOption help = parser.addHelpOption();
     const QCommandLineOption version = parser.addVersionOption();
     const QCommandLineOption host({QStringLiteral("host")}, QStringLiteral("Agent host name or address (default: last used, else 127.0.0.1)."), QStringLiteral("H"));
-    const QCommandLineOption port({QStringLiteral("port")}, QStringLiteral("Agent TCP port, 1-65535 (default: last used, else 7450)."), QStringLiteral("P"));
+    const QCommandLineOption port({QStringLiteral("port")}, QStringLiteral("Agent TCP port, 1-65535 (default: last used, else 7400)."), QStringLiteral("P"));
     const QCommandLineOption op({QStringLiteral("operator")}, QStringLiteral("Operator name sent with the authentication."), QStringLiteral("NAME"));
     const QCommandLineOption keyFile({QStringLiteral("key-file")}, QStringLiteral("File holding the operator key as hex digits, as in the agent's server.operators[].key (whitespace ignored)."), QStringLiteral("F"));
     const QCommandLineOption connectNow({QStringLiteral("connect")}, QStringLiteral("Connect at once instead of showing the connect dialog."));

@@ -543,7 +543,7 @@ void MainWindow::connectToAgent(const ConnectionSettings& settings)
 void MainWindow::showConnectDialog()
 {
     const QList<RecentAgent> recent = loadRecentAgents(*settings_);
-    RecentAgent initial = recent.isEmpty() ? RecentAgent{QStringLiteral("127.0.0.1"), 7450, qEnvironmentVariable("USER"), {}}
+    RecentAgent initial = recent.isEmpty() ? RecentAgent{QStringLiteral("127.0.0.1"), 7400, qEnvironmentVariable("USER"), {}}
                                            : recent.front();
     ConnectionDialog dialog(settings_, initial, this);
     if (dialog.exec() == QDialog::Accepted) {

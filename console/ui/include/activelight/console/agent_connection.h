@@ -38,7 +38,7 @@ namespace activelight::console {
 // Where and as whom to connect.
 struct ConnectionSettings {
     QString host = QStringLiteral("127.0.0.1");
-    quint16 port = 7450;
+    quint16 port = 7400;
     QString operatorName;
     QByteArray key;  // operator key; empty when the agent needs none
 };
