@@ -37,6 +37,17 @@ TEST(Capture, UnknownSourcesAreErrors)
     EXPECT_FALSE(createFrameSource(c, nullptr));
 }
 
+TEST(Capture, SimSourceAcceptsOnlyTheScriptedMotionOption)
+{
+    CameraConfig c;
+    c.source = "sim://demo?speed=9";
+    auto bad = createFrameSource(c, nullptr);
+    ASSERT_FALSE(bad);
+    EXPECT_NE(bad.error().find("?motion=scripted"), std::string::npos) << bad.error();
+    c.source = "sim://demo?motion=scripted";
+    EXPECT_TRUE(createFrameSource(c, nullptr)) << "a scripted sim source is valid";
+}
+
 TEST(Capture, ClipFramesReachTheSlotStampedAndInOrder)
 {
     const std::string dir = std::filesystem::temp_directory_path() / ("capture-test-" + std::to_string(::getpid()));

@@ -122,6 +122,20 @@ public:
         : config_(config), motion_(motion), scenario_(config.source.substr(6))
     {
         settings_ = {config.width, config.height, config.fps, config.compression, config.colourLevel};
+        if (const auto query = scenario_.find('?'); query != std::string::npos) {
+            scripted_ = scenario_.substr(query + 1) == kScriptedQuery;
+            scenario_.resize(query);
+        }
+    }
+
+    // "sim://NAME?motion=scripted": the rover follows the scenario's own
+    // speed and steering instead of the C167's wheel reports.
+    static constexpr const char* kScriptedQuery = "motion=scripted";
+
+    static bool queryValid(const std::string& source)
+    {
+        const auto query = source.find('?');
+        return query == std::string::npos || source.substr(query + 1) == kScriptedQuery;
     }
 
     std::string describe() const override { return config_.source; }
@@ -170,8 +184,10 @@ public:
         const std::int64_t period = static_cast<std::int64_t>(1e6 / sim_->fps());
         nextDueUs_ = std::max(nextDueUs_ + period, now - period);
         // Without a link the rover stands still; otherwise it moves as the wheels report.
-        const auto [speed, steering] = motion_ != nullptr ? motion_->get() : std::pair{0.0, 0.0};
-        sim_->setMotion(speed, steering);
+        if (!scripted_) {
+            const auto [speed, steering] = motion_ != nullptr ? motion_->get() : std::pair{0.0, 0.0};
+            sim_->setMotion(speed, steering);
+        }
         const double dt = lastStepUs_ == 0 ? 0.0 : static_cast<double>(now - lastStepUs_) * 1e-6;
         lastStepUs_ = now;
         sim::LiveSimulation::Frame rendered = sim_->step(std::min(dt, 1.0));
@@ -193,6 +209,7 @@ private:
     CameraConfig config_;
     const MotionFeed* motion_;
     std::string scenario_;
+    bool scripted_ = false;
     CameraSettings settings_;
     std::unique_ptr<sim::LiveSimulation> sim_;
     std::shared_ptr<const vision::RigCalibration> rig_;
@@ -219,6 +236,10 @@ Expected<std::unique_ptr<FrameSource>> createSimSource(const CameraConfig& confi
 #ifdef ACTIVELIGHT_AGENT_HAVE_SIM
     if (config.source.size() <= 6) {
         return Status::error("camera.source 'sim://' needs a scenario name, e.g. sim://demo");
+    }
+    if (!SimSource::queryValid(config.source)) {
+        return Status::error("camera.source '" + config.source +
+                             "': the only sim:// option is '?motion=scripted'");
     }
     return std::unique_ptr<FrameSource>(std::make_unique<SimSource>(config, motion));
 #else
