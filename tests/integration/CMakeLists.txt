@@ -15,4 +15,4 @@ target_compile_definitions(agent_integration_tests PRIVATE
   ACTIVELIGHT_SIM_BIN="$<TARGET_FILE:activelight-sim>"
   ACTIVELIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(agent_integration_tests activelight-agent activelight-merlin-sim activelight-sim)
-gtest_discover_tests(agent_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS integration)
+gtest_discover_tests(agent_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS integration RUN_SERIAL TRUE)

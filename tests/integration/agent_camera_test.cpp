@@ -108,11 +108,16 @@ TEST(AgentCamera, CameraLossZeroesDriveAndFramesReturnAfterRestart)
     server->signal(SIGKILL);
     server->wait(5s);
     const std::int64_t killed = systemUs();
-    for (int i = 0; i < 10; ++i) {
+    // Keep driving until the zero is in the C167's log (generous deadline on
+    // a loaded machine); the bound is checked on the log's timestamps.
+    std::optional<SerialEvent> zero;
+    for (int i = 0; i < 50 && !zero; ++i) {
         client.drive(0.5, 0.0);
         client.receive(100ms);
+        if (i >= 9) {
+            zero = firstZeroAfter(readSerialLog(rig.simLog), killed);
+        }
     }
-    const auto zero = firstZeroAfter(readSerialLog(rig.simLog), killed);
     ASSERT_TRUE(zero.has_value());
     // Bound: 500 ms from the last frame (at most one frame period before the kill).
     EXPECT_LE(zero->us - killed, 500'000 + kSlackUs);

@@ -136,11 +136,17 @@ TEST_F(AgentSafety, LinkLossZeroesWithinTelemetryTimeout)
     // The C167's transmit line goes quiet; it still hears the agent.
     rig_->sim->signal(SIGUSR1);
     const std::int64_t muted = systemUs();
-    for (int i = 0; i < 10; ++i) {
+    // Keep asking to drive until the zero shows up in the C167's log (or a
+    // generous deadline passes on a loaded machine); the bound is checked on
+    // the log's timestamps, not on how long this loop ran.
+    std::optional<SerialEvent> zero;
+    for (int i = 0; i < 50 && !zero; ++i) {
         client_.drive(0.5, 0.0);
         client_.receive(100ms);
+        if (i >= 9) {
+            zero = firstZeroAfter(readSerialLog(rig_->simLog), muted);
+        }
     }
-    const auto zero = firstZeroAfter(readSerialLog(rig_->simLog), muted);
     ASSERT_TRUE(zero.has_value());
     EXPECT_LE(zero->us - muted, 500'000 + kSlackUs);
     auto st = client_.receiveKind(M::kStatus, 3s);
