@@ -36,6 +36,15 @@ cv::Rect grow(cv::Rect r, double f, cv::Size size)
            cv::Rect(0, 0, size.width, size.height);
 }
 
+void setShiftedPatternPose(Detection& d, cv::Rect box, cv::Point2f shift)
+{
+    d.pose.center = cv::Point2f(static_cast<float>(box.x) + 0.5F * static_cast<float>(box.width),
+                                static_cast<float>(box.y) + 0.5F * static_cast<float>(box.height)) +
+                    shift;
+    d.pose.size = cv::Size2f(box.size());
+    d.pose.shift = shift;
+}
+
 std::string sideOf(float x, cv::Rect pattern)
 {
     if (pattern.width <= 0) {

@@ -133,6 +133,10 @@ cv::Rect grow(cv::Rect r, double f, cv::Size size);
 // "left", "center" or "right": where x lies across the pattern box.
 std::string sideOf(float x, cv::Rect pattern);
 
+// The pattern pose of a detector that tracks the reference pattern's box:
+// the box moved by the estimated vibration shift.
+void setShiftedPatternPose(Detection& d, cv::Rect box, cv::Point2f shift);
+
 // Counts consecutive deformed frames; true once `needed` are reached.
 class Persistence {
 public:

@@ -283,11 +283,7 @@ Detection FlowDetector::detect(const cv::Mat& frame)
         d.side = detail::sideOf(static_cast<float>(region.x) + 0.5F * static_cast<float>(region.width),
                                 stage_.patternBox());
     }
-    const cv::Rect box = stage_.patternBox();
-    d.pose.center = cv::Point2f(static_cast<float>(box.x) + 0.5F * static_cast<float>(box.width),
-                                static_cast<float>(box.y) + 0.5F * static_cast<float>(box.height)) + s;
-    d.pose.size = cv::Size2f(box.size());
-    d.pose.shift = s;
+    detail::setShiftedPatternPose(d, stage_.patternBox(), s);
     clock.lap(d, "decide");
     d.detectMs = clock.totalMs();
     return d;

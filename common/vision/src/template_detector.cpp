@@ -277,11 +277,7 @@ Detection TemplateDetector::detect(const cv::Mat& frame)
         d.regions.emplace_back(region);
         d.side = detail::sideOf(static_cast<float>(region.x) + 0.5F * region.width, box);
     }
-    d.pose.center = cv::Point2f(static_cast<float>(box.x) + 0.5F * static_cast<float>(box.width),
-                                static_cast<float>(box.y) + 0.5F * static_cast<float>(box.height)) +
-                    m.offset;
-    d.pose.size = cv::Size2f(box.size());
-    d.pose.shift = m.offset;
+    detail::setShiftedPatternPose(d, box, m.offset);
     clock.lap(d, "decide");
     d.detectMs = clock.totalMs();
     return d;
