@@ -1,5 +1,7 @@
 # activelight_media: clip I/O (MJPEG-in-AVI through FFmpeg's libraries,
 # meta.json, labels.csv) per the shared clip-format contract.
+# JPEG through libjpeg-turbo directly (not OpenCV's imgcodecs, see src/jpeg.cpp).
+find_package(JPEG REQUIRED)
 add_library(activelight_media STATIC
   src/clip_dir.cpp
   src/clip_reader.cpp
@@ -12,4 +14,4 @@ activelight_target_defaults(activelight_media)
 target_include_directories(activelight_media PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(activelight_media PUBLIC activelight_base opencv_core
-  PRIVATE opencv_imgcodecs PkgConfig::FFMPEG nlohmann_json::nlohmann_json)
+  PRIVATE JPEG::JPEG PkgConfig::FFMPEG nlohmann_json::nlohmann_json)

@@ -7,7 +7,7 @@ activelight_target_defaults(activelight_sim)
 target_include_directories(activelight_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(activelight_sim PUBLIC activelight_base activelight_vision opencv_core
-  PRIVATE opencv_imgproc opencv_imgcodecs yaml-cpp)
+  PRIVATE activelight_media opencv_imgproc yaml-cpp)
 # Fallback location of the shipped scenarios (resources/scenarios in the source tree).
 target_compile_definitions(activelight_sim PRIVATE
   ACTIVELIGHT_SIM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/resources/scenarios")

@@ -4,7 +4,7 @@
 #include "activelight/sim/renderer.h"
 #include "activelight/sim/scenario.h"
 
-#include <opencv2/imgcodecs.hpp>
+#include "activelight/media/clip.h"
 
 #include <algorithm>
 #include <cmath>
@@ -63,10 +63,9 @@ public:
         Frame f;
         f.timeS = rf.timeS;
         f.truth = rf.truth;
-        const std::vector<int> params{cv::IMWRITE_JPEG_QUALITY, renderer_.scenario().jpegQuality()};
-        std::vector<uchar> buf;
-        if (cv::imencode(".jpg", rf.bgr, buf, params)) {
-            f.jpeg.assign(buf.begin(), buf.end());
+        // media's libjpeg encoder, so the agent that hosts this camera needs no imgcodecs.
+        if (auto jpeg = media::encodeJpeg(rf.bgr, renderer_.scenario().jpegQuality())) {
+            f.jpeg = std::move(*jpeg);
         }
         f.bgr = std::move(rf.bgr);
         return f;
