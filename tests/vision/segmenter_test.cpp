@@ -5,6 +5,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <utility>
+
 namespace activelight::vision {
 namespace {
 
@@ -126,6 +128,37 @@ TEST(Segmenter, AdaptiveThreshold)
     EXPECT_EQ(m.at<uchar>(5, 5), 255);
     EXPECT_EQ(m.at<uchar>(0, 0), 0);
     EXPECT_EQ(m.at<uchar>(5, 30), 0);
+}
+
+// The hsv method works pixel by pixel without an HSV image: it must give
+// exactly the mask of cv::cvtColor + cv::inRange, on every colour, for a
+// wrapping and a plain hue range.
+TEST(Segmenter, HsvMatchesOpenCvConversionOnEveryColour)
+{
+    cv::Mat image(256, 256, CV_8UC3);
+    cv::RNG rng(7);
+    rng.fill(image, cv::RNG::UNIFORM, cv::Scalar::all(0), cv::Scalar::all(256));
+    cv::Mat hsv;
+    cv::cvtColor(image, hsv, cv::COLOR_BGR2HSV);
+    for (const auto& [low, high] : {std::pair{165, 12}, std::pair{3, 40}}) {
+        SegmentationParams p;
+        p.whiteCores = false;
+        p.hueLow = low;
+        p.hueHigh = high;
+        p.satMin = 60;
+        p.valMin = 70;
+        cv::Mat expected;
+        if (low > high) {
+            cv::Mat upper;
+            cv::inRange(hsv, cv::Scalar(low, p.satMin, p.valMin), cv::Scalar(179, 255, 255), expected);
+            cv::inRange(hsv, cv::Scalar(0, p.satMin, p.valMin), cv::Scalar(high, 255, 255), upper);
+            expected |= upper;
+        } else {
+            cv::inRange(hsv, cv::Scalar(low, p.satMin, p.valMin), cv::Scalar(high, 255, 255), expected);
+        }
+        ASSERT_GT(cv::countNonZero(expected), 1000);
+        EXPECT_EQ(mismatches(run(p, image), expected), 0) << "hue " << low << ".." << high;
+    }
 }
 
 TEST(Segmenter, BackProjectionLearnsLaserColour)

@@ -75,11 +75,12 @@ const detail::ParamTable<BoundaryParams>& boundaryTable()
 class BoundaryDetector final : public detail::ThesisDetector<BoundaryParams> {
 public:
     std::string name() const override { return "boundary"; }
-    Detection detect(const cv::Mat& frame) override;
 
 protected:
     const detail::ParamTable<BoundaryParams>& table() const override { return boundaryTable(); }
     Status learn(std::span<const cv::Mat> frames) override;
+    void decide(const cv::Mat& frame, cv::Point2f s, detail::Stopwatch& clock,
+                Detection& d) override;
 
 private:
     // Laser pixels in the ring (shifted with the pattern); lit: their box.
@@ -214,17 +215,9 @@ Status BoundaryDetector::learn(std::span<const cv::Mat> frames)
     return Status::ok();
 }
 
-Detection BoundaryDetector::detect(const cv::Mat& frame)
+void BoundaryDetector::decide(const cv::Mat& frame, cv::Point2f s, detail::Stopwatch& clock,
+                             Detection& d)
 {
-    detail::Stopwatch clock;
-    if (!usable(frame)) {
-        return notReady(frame);
-    }
-    Detection d;
-    stage_.segment(frame);
-    clock.lap(d, "segment");
-    const cv::Point2f s = stage_.shift();
-    clock.lap(d, "shift");
     cv::Rect lit;
     const double ring = ringLaser(s, &lit);
     clock.lap(d, "outer");
@@ -234,10 +227,7 @@ Detection BoundaryDetector::detect(const cv::Mat& frame)
     const double positive = ring / ringThr_;
     const double negative = missing / missingThr_;
     const double worst = std::max(positive, negative);
-    const bool deformed = worst >= 1.0;
-    d.obstacle = persistence_.update(deformed, params_.common.persistence);
-    d.confidence = static_cast<float>(deformed ? std::min(1.0, 0.5 + 0.25 * (worst - 1.0))
-                                               : 0.5 * worst);
+    settle(d, worst);
     if (d.obstacle) {
         // Spots entering the outer ring mean a raised obstacle, as in the
         // thesis. Spots gone from their inner places are a trench unless they
@@ -250,9 +240,6 @@ Detection BoundaryDetector::detect(const cv::Mat& frame)
                                 stage_.patternBox());
     }
     detail::setShiftedPatternPose(d, stage_.patternBox(), s);
-    clock.lap(d, "decide");
-    d.detectMs = clock.totalMs();
-    return d;
 }
 
 }  // namespace

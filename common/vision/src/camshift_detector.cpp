@@ -5,6 +5,7 @@
 // a grid of soft tiles of the pattern, so a local deformation (one box) is not
 // averaged away by the 400 spots around it.
 #include "detectors.h"
+#include "hsv_pixel.h"
 #include "thesis_detector.h"
 
 #include <opencv2/imgproc.hpp>
@@ -14,6 +15,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace activelight::vision {
 
@@ -168,75 +170,130 @@ public:
         return {whole_.x + (i % n_) * tw_, whole_.y + static_cast<double>(i / n_) * th_, tw_, th_};
     }
 
+    // Tent-weighted moments of every tile in one pass over the span: the
+    // weights are separable, so each row is first summed per tile column
+    // (moments in x) and then spread over the two tile rows it touches.
     void measure(const cv::Mat& prob, cv::Point2f shift, std::vector<Features>& out)
     {
         std::fill(acc_.begin(), acc_.end(), 0.0);
         const cv::Rect area(0, 0, prob.cols, prob.rows);
-        const cv::Rect span = cv::Rect(cvFloor(whole_.x + shift.x - tw_ / 2), cvFloor(whole_.y + shift.y - th_ / 2),
-                                       cvCeil(whole_.width + tw_ + 1), cvCeil(whole_.height + th_ + 1)) & area;
+        const double ox = whole_.x + shift.x;  // pattern origin with the shift applied
+        const double oy = whole_.y + shift.y;
+        const cv::Rect span = cv::Rect(cvFloor(ox - tw_ / 2), cvFloor(oy - th_ / 2),
+                                       cvCeil(whole_.width + tw_ + 1),
+                                       cvCeil(whole_.height + th_ + 1)) & area;
+        columns(span, ox);
+        const size_t n = static_cast<size_t>(n_);
         for (int y = span.y; y < span.y + span.height; ++y) {
             const std::uint8_t* row = prob.ptr<std::uint8_t>(y);
-            const double gy = (y - shift.y - whole_.y) / th_ - 0.5;
-            const int j0 = cvFloor(gy);
-            const double fy = gy - j0;
+            std::fill(rowAcc_.begin(), rowAcc_.end(), 0.0);
+            bool any = false;
             for (int x = span.x; x < span.x + span.width; ++x) {
                 if (row[x] == 0) {
                     continue;
                 }
-                const double v = row[x] / 255.0;
-                const double gx = (x - shift.x - whole_.x) / tw_ - 0.5;
-                const int i0 = cvFloor(gx);
-                const double fx = gx - i0;
-                for (int dj = 0; dj < 2; ++dj) {
-                    const int j = j0 + dj;
-                    if (j < 0 || j >= n_) {
+                any = true;
+                const Column& c = cols_[static_cast<size_t>(x - span.x)];
+                const double v = row[x];
+                for (int di = 0; di < 2; ++di) {
+                    const int i = c.i0 + di;
+                    if (i < 0 || i >= n_) {
                         continue;
                     }
-                    const double wy = dj == 0 ? 1.0 - fy : fy;
-                    for (int di = 0; di < 2; ++di) {
-                        const int i = i0 + di;
-                        if (i < 0 || i >= n_) {
-                            continue;
-                        }
-                        const double w = v * wy * (di == 0 ? 1.0 - fx : fx);
-                        // Coordinates relative to the tile's shifted centre.
-                        const double dx = x - shift.x - (whole_.x + (i + 0.5) * tw_);
-                        const double dy = y - shift.y - (whole_.y + (j + 0.5) * th_);
-                        double* a = &acc_[static_cast<size_t>(j * n_ + i) * 6];
-                        a[0] += w;
-                        a[1] += w * dx;
-                        a[2] += w * dy;
-                        a[3] += w * dx * dx;
-                        a[4] += w * dy * dy;
-                        a[5] += w * dx * dy;
-                    }
+                    const double w = v * (di == 0 ? 1.0 - c.fx : c.fx);
+                    double* r = &rowAcc_[static_cast<size_t>(i) * 3];
+                    r[0] += w;
+                    r[1] += w * c.px;
+                    r[2] += w * c.px * c.px;
+                }
+            }
+            if (!any) {
+                continue;
+            }
+            const double py = y - oy;
+            const double gy = py / th_ - 0.5;
+            const int j0 = cvFloor(gy);
+            const double fy = gy - j0;
+            for (int dj = 0; dj < 2; ++dj) {
+                const int j = j0 + dj;
+                if (j < 0 || j >= n_) {
+                    continue;
+                }
+                const double wy = dj == 0 ? 1.0 - fy : fy;
+                for (size_t i = 0; i < n; ++i) {
+                    const double* r = &rowAcc_[i * 3];
+                    double* a = &acc_[(static_cast<size_t>(j) * n + i) * 6];
+                    a[0] += wy * r[0];
+                    a[1] += wy * r[1];
+                    a[2] += wy * py * r[0];
+                    a[3] += wy * r[2];
+                    a[4] += wy * py * py * r[0];
+                    a[5] += wy * py * r[1];
                 }
             }
         }
         out.resize(static_cast<size_t>(count()));
         for (int t = 0; t < count(); ++t) {
-            const double* a = &acc_[static_cast<size_t>(t) * 6];
-            out[static_cast<size_t>(t)] = fromMoments(a[0], a[1], a[2], a[3], a[4], a[5]);
+            out[static_cast<size_t>(t)] = centred(t);
         }
     }
 
 private:
+    struct Column {
+        int i0 = 0;       // left tile of the two this column's tent touches
+        double fx = 0.0;  // weight of the right one
+        double px = 0.0;  // x relative to the shifted pattern origin
+    };
+
+    void columns(cv::Rect span, double ox)
+    {
+        cols_.resize(static_cast<size_t>(std::max(0, span.width)));
+        for (int x = span.x; x < span.x + span.width; ++x) {
+            Column& c = cols_[static_cast<size_t>(x - span.x)];
+            c.px = x - ox;
+            const double gx = c.px / tw_ - 0.5;
+            c.i0 = cvFloor(gx);
+            c.fx = gx - c.i0;
+        }
+        rowAcc_.assign(static_cast<size_t>(n_) * 3, 0.0);
+    }
+
+    // Tile t's features from its raw moments (pattern-origin coordinates,
+    // weights x255): coordinates become relative to the tile's centre.
+    Features centred(int t) const
+    {
+        const double* a = &acc_[static_cast<size_t>(t) * 6];
+        const double cx = ((t % n_) + 0.5) * tw_;
+        const double cy = ((t / n_) + 0.5) * th_;
+        const double m00 = a[0];
+        const double m10 = a[1] - cx * m00;
+        const double m01 = a[2] - cy * m00;
+        const double m20 = a[3] - 2.0 * cx * a[1] + cx * cx * m00;
+        const double m02 = a[4] - 2.0 * cy * a[2] + cy * cy * m00;
+        const double m11 = a[5] - cx * a[2] - cy * a[1] + cx * cy * m00;
+        constexpr double k = 1.0 / 255.0;
+        return fromMoments(k * m00, k * m10, k * m01, k * m20, k * m02, k * m11);
+    }
+
     cv::Rect whole_;
     int n_ = 1;
     double tw_ = 1.0;
     double th_ = 1.0;
-    std::vector<double> acc_;  // per tile: m00, m10, m01, m20, m02, m11
+    std::vector<double> acc_;     // per tile: m00, m10, m01, m20, m02, m11 (origin-relative)
+    std::vector<double> rowAcc_;  // per tile column, one row: sum w, w x, w x^2
+    std::vector<Column> cols_;
 };
 
 class CamShiftDetector final : public detail::ThesisDetector<CamShiftParams> {
 public:
     CamShiftDetector() = default;
     std::string name() const override { return "camshift"; }
-    Detection detect(const cv::Mat& frame) override;
 
 protected:
     const detail::ParamTable<CamShiftParams>& table() const override { return camShiftTable(); }
     Status learn(std::span<const cv::Mat> frames) override;
+    void decide(const cv::Mat& frame, cv::Point2f s, detail::Stopwatch& clock,
+                Detection& d) override;
 
 private:
     void probability(const cv::Mat& frame);
@@ -249,7 +306,8 @@ private:
     void learnModels(const std::vector<std::vector<Features>>& seen);
 
     cv::Mat hist_;
-    cv::Mat hsv_;
+    std::array<std::uint8_t, 180> hueLut_{};  // back-projection value per hue
+    cv::Mat hsv_;  // calibration only
     cv::Mat prob_;  // laser probability, ROI size
     cv::Rect whole_;  // reference window of the pattern, ROI coordinates
     SoftTiles tiles_;
@@ -260,20 +318,31 @@ private:
 
 void CamShiftDetector::probability(const cv::Mat& frame)
 {
+    // Hue back-projection through a 180-entry table, computed only where the
+    // segmentation found laser: neutral (grey, black) pixels have no
+    // meaningful hue, and the mask screens them out, as the thesis does
+    // before back-projection. No HSV image of the ROI is made.
     const cv::Rect roi = stage_.roi();
-    const cv::Mat& segHsv = stage_.segmenter().lastHsv();
-    const cv::Mat* hsv = &segHsv;
-    if (segHsv.size() != roi.size()) {
-        cv::cvtColor(frame(roi), hsv_, cv::COLOR_BGR2HSV);
-        hsv = &hsv_;
+    const cv::Mat mask = stage_.mask()(roi);
+    const cv::Mat bgr = frame(roi);
+    prob_.create(roi.size(), CV_8UC1);
+    const detail::HsvPixel& hsv = detail::HsvPixel::instance();
+    for (int y = 0; y < roi.height; ++y) {
+        const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+        const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
+        std::uint8_t* out = prob_.ptr<std::uint8_t>(y);
+        std::memset(out, 0, static_cast<size_t>(roi.width));
+        for (int x = 0; x < roi.width; ++x) {
+            std::uint64_t eight = 0;
+            if (x + 8 <= roi.width && (std::memcpy(&eight, m + x, 8), eight == 0)) {
+                x += 7;  // eight empty pixels: the mask is sparse
+                continue;
+            }
+            if (m[x] != 0) {
+                out[x] = hueLut_[static_cast<size_t>(hsv.hueOf(px + 3 * x))];
+            }
+        }
     }
-    const int channel = 0;
-    const std::array<float, 2> hueSpan{0.0F, 180.0F};
-    const float* ranges = hueSpan.data();
-    cv::calcBackProject(hsv, 1, &channel, hist_, prob_, &ranges);
-    // Neutral (grey, black) pixels have no meaningful hue: the segmentation
-    // mask screens them out, as the thesis does before back-projection.
-    cv::bitwise_and(prob_, stage_.mask()(roi), prob_);
 }
 
 Features CamShiftDetector::trackWhole(cv::Point2f shift)
@@ -417,6 +486,10 @@ Status CamShiftDetector::learn(std::span<const cv::Mat> frames)
                      true, !hist_.empty());
     }
     cv::normalize(hist_, hist_, 0, 255, cv::NORM_MINMAX);
+    // What cv::calcBackProject would give each hue (uniform bins over 0..180).
+    for (int h = 0; h < 180; ++h) {
+        hueLut_[static_cast<size_t>(h)] = cv::saturate_cast<std::uint8_t>(hist_.at<float>(h * bins / 180));
+    }
 
     // Initial window: the bounding box of the reference pattern's contours
     // (Suzuki-Abe border following, as in the thesis).
@@ -447,17 +520,9 @@ Status CamShiftDetector::learn(std::span<const cv::Mat> frames)
     return Status::ok();
 }
 
-Detection CamShiftDetector::detect(const cv::Mat& frame)
+void CamShiftDetector::decide(const cv::Mat& frame, cv::Point2f s, detail::Stopwatch& clock,
+                             Detection& d)
 {
-    detail::Stopwatch clock;
-    if (!usable(frame)) {
-        return notReady(frame);
-    }
-    Detection d;
-    stage_.segment(frame);
-    clock.lap(d, "segment");
-    const cv::Point2f s = stage_.shift();
-    clock.lap(d, "shift");
     probability(frame);
     measure(s, now_);
     clock.lap(d, "camshift");
@@ -472,10 +537,7 @@ Detection CamShiftDetector::detect(const cv::Mat& frame)
             region = region.area() > 0.0 ? (region | t) : t;
         }
     }
-    const bool deformed = worst >= 1.0;
-    d.obstacle = persistence_.update(deformed, params_.common.persistence);
-    d.confidence = static_cast<float>(deformed ? std::min(1.0, 0.5 + 0.25 * (worst - 1.0))
-                                               : 0.5 * worst);
+    settle(d, worst);
     const cv::Rect frameArea(0, 0, frame.cols, frame.rows);
     if (d.obstacle) {
         if (region.area() <= 0.0) {
@@ -492,9 +554,6 @@ Detection CamShiftDetector::detect(const cv::Mat& frame)
     d.pose.size = whole.box.size;
     d.pose.angleDeg = whole.box.angle;
     d.pose.shift = s;
-    clock.lap(d, "decide");
-    d.detectMs = clock.totalMs();
-    return d;
 }
 
 }  // namespace

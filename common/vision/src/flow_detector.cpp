@@ -87,11 +87,12 @@ const detail::ParamTable<FlowParams>& flowTable()
 class FlowDetector final : public detail::ThesisDetector<FlowParams> {
 public:
     std::string name() const override { return "flow"; }
-    Detection detect(const cv::Mat& frame) override;
 
 protected:
     const detail::ParamTable<FlowParams>& table() const override { return flowTable(); }
     Status learn(std::span<const cv::Mat> frames) override;
+    void decide(const cv::Mat& frame, cv::Point2f s, detail::Stopwatch& clock,
+                Detection& d) override;
 
 private:
     // LK flow of the reference features into the current mask; fills
@@ -235,17 +236,9 @@ Status FlowDetector::learn(std::span<const cv::Mat> frames)
     return Status::ok();
 }
 
-Detection FlowDetector::detect(const cv::Mat& frame)
+void FlowDetector::decide(const cv::Mat& frame, cv::Point2f s, detail::Stopwatch& clock,
+                         Detection& d)
 {
-    detail::Stopwatch clock;
-    if (!usable(frame)) {
-        return notReady(frame);
-    }
-    Detection d;
-    stage_.segment(frame);
-    clock.lap(d, "segment");
-    const cv::Point2f s = stage_.shift();
-    clock.lap(d, "shift");
     const double area = track(s);
     clock.lap(d, "flow");
     int deviant = 0;
@@ -265,10 +258,7 @@ Detection FlowDetector::detect(const cv::Mat& frame)
     const double flowScore = deviant / deviantThr_;
     const double growth = area > 0.0 ? std::abs(area / refArea_ - 1.0) : 1.0;
     const double worst = std::max(flowScore, growth / growthThr_);
-    const bool deformed = worst >= 1.0;
-    d.obstacle = persistence_.update(deformed, params_.common.persistence);
-    d.confidence = static_cast<float>(deformed ? std::min(1.0, 0.5 + 0.25 * (worst - 1.0))
-                                               : 0.5 * worst);
+    settle(d, worst);
     if (d.obstacle) {
         const cv::Rect frameArea(0, 0, frame.cols, frame.rows);
         if (region.empty()) {
@@ -284,9 +274,6 @@ Detection FlowDetector::detect(const cv::Mat& frame)
                                 stage_.patternBox());
     }
     detail::setShiftedPatternPose(d, stage_.patternBox(), s);
-    clock.lap(d, "decide");
-    d.detectMs = clock.totalMs();
-    return d;
 }
 
 }  // namespace

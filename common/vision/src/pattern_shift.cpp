@@ -123,12 +123,28 @@ bool PatternShiftEstimator::windowCentroid(const cv::Mat& mask, cv::Point offset
     if (w.empty()) {
         return false;
     }
-    const cv::Moments m = cv::moments(mask(w), true);
-    if (m.m00 <= 0.0) {
+    // Binary first moments by hand: cv::moments(binary) thresholds a copy of
+    // the window first, and most of the window is empty ground.
+    std::int64_t n = 0;
+    std::int64_t sx = 0;
+    std::int64_t sy = 0;
+    for (int y = w.y; y < w.y + w.height; ++y) {
+        const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
+        std::int64_t rowN = 0;
+        for (int x = w.x; x < w.x + w.width; ++x) {
+            if (row[x] != 0) {
+                ++rowN;
+                sx += x;
+            }
+        }
+        n += rowN;
+        sy += rowN * y;
+    }
+    if (n == 0) {
         return false;
     }
-    centroid = {static_cast<float>(m.m10 / m.m00) + static_cast<float>(w.x),
-                static_cast<float>(m.m01 / m.m00) + static_cast<float>(w.y)};
+    centroid = {static_cast<float>(static_cast<double>(sx) / static_cast<double>(n)),
+                static_cast<float>(static_cast<double>(sy) / static_cast<double>(n))};
     return true;
 }
 

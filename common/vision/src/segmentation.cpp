@@ -1,6 +1,7 @@
 // The five laser segmentation methods, their parameter table and factory.
 #include "activelight/vision/segmentation.h"
 
+#include "hsv_pixel.h"
 #include "segmentation_params.h"
 
 #include <opencv2/imgproc.hpp>
@@ -60,9 +61,19 @@ public:
                 any = any || v >= level;
             }
         }
-        if (!any) {
-            return;
+        if (any) {
+            grow(p, mask);
         }
+    }
+
+    // For callers that found the white pixels themselves (into white()).
+    cv::Mat& white(cv::Size size)
+    {
+        white_.create(size, CV_8UC1);
+        return white_;
+    }
+    void grow(const SegmentationParams& p, cv::Mat& mask)
+    {
         const int k = 2 * p.whiteReach + 1;
         cv::dilate(mask, near_, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
         cv::bitwise_and(white_, near_, white_);
@@ -198,11 +209,42 @@ public:
     using SegmenterBase::SegmenterBase;
 
 private:
+    // One pass, no HSV image: most pixels fail the value floor before their
+    // hue is computed. Same integer HSV as cv::cvtColor, so the same mask.
     void segmentRoi(const cv::Mat& bgr, cv::Mat& out) override
     {
-        cv::cvtColor(bgr, hsv_, cv::COLOR_BGR2HSV);
-        hueRange(params_, hsv_, out, scratch_);
-        white_.apply(params_, bgr, out);
+        const detail::HsvPixel& hsv = detail::HsvPixel::instance();
+        const SegmentationParams& p = params_;
+        const bool wrap = p.hueLow > p.hueHigh;
+        const int whiteLevel = p.whiteCores ? p.whiteMin : 256;
+        cv::Mat& white = white_.white(bgr.size());
+        bool anyWhite = false;
+        for (int y = 0; y < bgr.rows; ++y) {
+            const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
+            std::uint8_t* o = out.ptr<std::uint8_t>(y);
+            std::uint8_t* w = white.ptr<std::uint8_t>(y);
+            for (int x = 0; x < bgr.cols; ++x, px += 3) {
+                const int b = px[0];
+                const int g = px[1];
+                const int r = px[2];
+                const int v = std::max({b, g, r});
+                w[x] = v >= whiteLevel ? 255 : 0;
+                anyWhite = anyWhite || v >= whiteLevel;
+                bool laser = false;
+                if (v >= p.valMin) {
+                    const int diff = v - std::min({b, g, r});
+                    if (hsv.saturation(v, diff) >= p.satMin) {
+                        const int h = hsv.hue(b, g, r, v, diff);
+                        laser = wrap ? (h >= p.hueLow || h <= p.hueHigh)
+                                     : (h >= p.hueLow && h <= p.hueHigh);
+                    }
+                }
+                o[x] = laser ? 255 : 0;
+            }
+        }
+        if (anyWhite) {
+            white_.grow(p, out);
+        }
     }
 };
 

@@ -74,11 +74,12 @@ const detail::ParamTable<TemplateParams>& templateTable()
 class TemplateDetector final : public detail::ThesisDetector<TemplateParams> {
 public:
     std::string name() const override { return "template"; }
-    Detection detect(const cv::Mat& frame) override;
 
 protected:
     const detail::ParamTable<TemplateParams>& table() const override { return templateTable(); }
     Status learn(std::span<const cv::Mat> frames) override;
+    void decide(const cv::Mat& frame, cv::Point2f s, detail::Stopwatch& clock,
+                Detection& d) override;
 
 private:
     struct Match {
@@ -232,17 +233,9 @@ Status TemplateDetector::learn(std::span<const cv::Mat> frames)
     return Status::ok();
 }
 
-Detection TemplateDetector::detect(const cv::Mat& frame)
+void TemplateDetector::decide(const cv::Mat& frame, cv::Point2f s, detail::Stopwatch& clock,
+                             Detection& d)
 {
-    detail::Stopwatch clock;
-    if (!usable(frame)) {
-        return notReady(frame);
-    }
-    Detection d;
-    stage_.segment(frame);
-    clock.lap(d, "segment");
-    const cv::Point2f s = stage_.shift();
-    clock.lap(d, "shift");
     const Match m = match(s);
     clock.lap(d, "match");
     cellDisparity(m);
@@ -263,10 +256,7 @@ Detection TemplateDetector::detect(const cv::Mat& frame)
         }
     }
     clock.lap(d, "locate");
-    const bool deformed = worst >= 1.0;
-    d.obstacle = persistence_.update(deformed, params_.common.persistence);
-    d.confidence = static_cast<float>(deformed ? std::min(1.0, 0.5 + 0.25 * (worst - 1.0))
-                                               : 0.5 * worst);
+    settle(d, worst);
     const cv::Rect frameArea(0, 0, frame.cols, frame.rows);
     if (d.obstacle) {
         if (region.empty()) {
@@ -278,9 +268,6 @@ Detection TemplateDetector::detect(const cv::Mat& frame)
         d.side = detail::sideOf(static_cast<float>(region.x) + 0.5F * region.width, box);
     }
     detail::setShiftedPatternPose(d, box, m.offset);
-    clock.lap(d, "decide");
-    d.detectMs = clock.totalMs();
-    return d;
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include "activelight/vision/detector.h"
 #include "detector_support.h"
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -49,6 +50,26 @@ public:
     bool calibrated() const override { return calibrated_; }
     cv::Mat lastSegmented() const override { return stage_.mask().clone(); }
 
+    // The shared frame pipeline: segment inside the ROI, estimate the
+    // vibration shift, let the detector decide, time every stage.
+    Detection detect(const cv::Mat& frame) final
+    {
+        Stopwatch clock;
+        Detection d;
+        d.ready = usable(frame);
+        if (!d.ready) {
+            return d;
+        }
+        stage_.segment(frame);
+        clock.lap(d, "segment");
+        const cv::Point2f shift = stage_.shift();
+        clock.lap(d, "shift");
+        decide(frame, shift, clock, d);
+        clock.lap(d, "decide");
+        d.detectMs = clock.totalMs();
+        return d;
+    }
+
 protected:
     ThesisDetector() { (void)stage_.configure(params_.segment, params_.common); }
 
@@ -56,18 +77,21 @@ protected:
     // Learns the detector's own reference once the stage is calibrated.
     virtual Status learn(std::span<const cv::Mat> frames) = 0;
 
-    // A Detection for frames that cannot be processed.
-    Detection notReady(const cv::Mat& frame) const
+    // The detector's own method on a segmented frame (stage_.mask()) whose
+    // vibration shift is `shift`: fills obstacle, kind, regions, side, pose;
+    // may lap `clock` for its own stages (the rest is timed as "decide").
+    virtual void decide(const cv::Mat& frame, cv::Point2f shift, Stopwatch& clock,
+                        Detection& d) = 0;
+
+    // Applies persistence to this frame's worst deformation score (>= 1 is
+    // deformed): sets d.obstacle and d.confidence; true when deformed.
+    bool settle(Detection& d, double worst)
     {
-        Detection d;
-        d.ready = calibrated_ && !frame.empty() && frame.type() == CV_8UC3 &&
-                  frame.size() == stage_.frameSize();
-        return d;
-    }
-    bool usable(const cv::Mat& frame) const
-    {
-        return calibrated_ && !frame.empty() && frame.type() == CV_8UC3 &&
-               frame.size() == stage_.frameSize();
+        const bool deformed = worst >= 1.0;
+        d.obstacle = persistence_.update(deformed, params_.common.persistence);
+        d.confidence = static_cast<float>(deformed ? std::min(1.0, 0.5 + 0.25 * (worst - 1.0))
+                                                   : 0.5 * worst);
+        return deformed;
     }
 
     P params_;
@@ -75,6 +99,12 @@ protected:
     Persistence persistence_;
 
 private:
+    bool usable(const cv::Mat& frame) const
+    {
+        return calibrated_ && !frame.empty() && frame.type() == CV_8UC3 &&
+               frame.size() == stage_.frameSize();
+    }
+
     // New parameters or new frames: rebuild the segmenter and relearn
     // everything from the stored reference frames.
     Status reconfigure()

@@ -1,0 +1,57 @@
+// Tests of the frame pipeline the thesis' four detectors share
+// (detail::ThesisDetector::detect): readiness checks, stage order, timing.
+#include "detector_scenarios.h"
+
+namespace activelight::vision {
+namespace {
+
+using namespace activelight::vision::testing;
+
+class ThesisDetector : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ThesisDetector, TimesSegmentShiftAndDecideInOrder)
+{
+    auto d = calibratedDetector(GetParam());
+    ASSERT_NE(d, nullptr);
+    const Detection det = d->detect(render(box()));
+    ASSERT_TRUE(det.ready);
+    ASSERT_GE(det.stages.size(), 3U);
+    EXPECT_EQ(det.stages.front().stage, "segment");
+    EXPECT_EQ(det.stages[1].stage, "shift");
+    EXPECT_EQ(det.stages.back().stage, "decide");
+    double sum = 0.0;
+    for (const auto& s : det.stages) {
+        EXPECT_GE(s.ms, 0.0) << s.stage;
+        sum += s.ms;
+    }
+    EXPECT_GE(det.detectMs + 1e-9, sum);
+}
+
+TEST_P(ThesisDetector, FramesOfAnotherSizeOrTypeAreNotReady)
+{
+    auto d = calibratedDetector(GetParam());
+    ASSERT_NE(d, nullptr);
+    for (const cv::Mat& bad : {cv::Mat(), cv::Mat(120, 160, CV_8UC3, cv::Scalar::all(0)),
+                               cv::Mat(240, 320, CV_8UC1, cv::Scalar::all(0))}) {
+        const Detection det = d->detect(bad);
+        EXPECT_FALSE(det.ready);
+        EXPECT_FALSE(det.obstacle);
+        EXPECT_TRUE(det.stages.empty());
+    }
+    EXPECT_TRUE(d->detect(render(flat())).ready);
+}
+
+TEST_P(ThesisDetector, ConfidenceStaysBelowOneHalfOnFlatGround)
+{
+    auto d = calibratedDetector(GetParam());
+    ASSERT_NE(d, nullptr);
+    const Detection det = d->detect(render(flat()));
+    EXPECT_FALSE(det.obstacle);
+    EXPECT_LT(det.confidence, 0.5F);
+}
+
+INSTANTIATE_TEST_SUITE_P(All, ThesisDetector,
+                         ::testing::Values("camshift", "flow", "boundary", "template"));
+
+}  // namespace
+}  // namespace activelight::vision
