@@ -1,6 +1,7 @@
 // activelight-agent: the headless rover agent (see docs/agent.md).
 #include "activelight/agent/agent.h"
 #include "activelight/agent/config.h"
+#include "activelight/agent/tls_identity.h"
 
 #include <CLI/CLI.hpp>
 #include <QCoreApplication>
@@ -30,6 +31,9 @@ struct Overrides {
     std::string logLevel;
     bool headlessPrint = false;
     bool noAuth = false;
+    bool insecurePlaintext = false;
+    std::string tlsCertDir;
+    bool printFingerprint = false;
     std::string logFormat = "text";
     double runFor = 0.0;
 };
@@ -51,6 +55,8 @@ void applyOverrides(const Overrides& o, activelight::agent::AgentConfig& c, std:
     if (!o.logLevel.empty()) c.logLevel = o.logLevel;
     if (o.headlessPrint) c.headlessPrint = true;
     if (o.noAuth) c.server.authRequired = false;
+    if (o.insecurePlaintext) c.server.tls.enabled = false;
+    if (!o.tlsCertDir.empty()) c.server.tls.certDir = o.tlsCertDir;
 }
 
 void setupLogging(const activelight::agent::AgentConfig& c, const std::string& format)
@@ -87,6 +93,12 @@ int main(int argc, char** argv)
         ->check(CLI::IsMember({"text", "json"}));
     app.add_flag("--headless-print", o.headlessPrint, "print one line per detection on stdout");
     app.add_flag("--no-auth", o.noAuth, "accept consoles without authentication (loopback only)");
+    app.add_flag("--insecure-plaintext", o.insecurePlaintext,
+                 "no TLS on the console link (server.tls.enabled: false; loopback only)");
+    app.add_option("--tls-cert-dir", o.tlsCertDir,
+                   "folder of the agent's TLS certificate and key (server.tls.cert_dir)");
+    app.add_flag("--print-fingerprint", o.printFingerprint,
+                 "print the TLS certificate's SHA-256 fingerprint (creating it if needed) and exit");
     app.add_option("--run-for", o.runFor, "exit after this many seconds (0 = run until SIGTERM)")
         ->check(CLI::Range(0.0, 1e7));
     CLI11_PARSE(app, argc, argv);
@@ -112,6 +124,17 @@ int main(int argc, char** argv)
     if (!error.empty()) {
         std::fprintf(stderr, "activelight-agent: %s\n", error.c_str());
         return 2;
+    }
+    if (o.printFingerprint) {
+        const std::string dir =
+            config.server.tls.certDir.empty() ? activelight::agent::defaultTlsStateDir() : config.server.tls.certDir;
+        auto id = activelight::agent::loadOrCreateTlsIdentity(dir, "activelight-agent " + config.roverName);
+        if (!id) {
+            std::fprintf(stderr, "activelight-agent: %s\n", id.error().c_str());
+            return 2;
+        }
+        std::printf("%s\n", id->fingerprint.c_str());
+        return 0;
     }
     setupLogging(config, o.logFormat);
 

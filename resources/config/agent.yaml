@@ -34,8 +34,15 @@ server:
   auth: none               # hmac | none (none only on a loopback address)
   operators: []            # [{name: alice, key: <32+ hex digits>}]
   send_buffer_cap_bytes: 1048576  # skip frames for a console with more unsent
-  max_connections: 8
+  max_connections: 8       # simultaneous consoles, TLS handshakes included
   status_period_ms: 1000
+  login_timeout_ms: 5000   # Hello + Auth within this of connecting, else closed
+  config_set_rate_per_s: 10  # ConfigSet per connection, sustained (excess: Reject)
+  config_set_burst: 20     # ConfigSets accepted at once before the rate applies
+  tls:
+    enabled: true          # false = plaintext, only on a loopback listen address
+    cert_dir: ""           # agent certificate + key; "" = $STATE_DIRECTORY or ~/.local/state/activelight
+    handshake_timeout_ms: 5000
 
 merlin:
   device: ""               # e.g. /dev/ttyS0; empty = no rover (link down, drive zero)

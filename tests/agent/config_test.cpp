@@ -94,6 +94,84 @@ TEST(AgentConfig, HmacNeedsOperatorsWithLongKeys)
     expectError("server: {operators: [{name: bob, key: abcd}]}", "server.operators[0].key");
 }
 
+TEST(AgentConfig, TlsIsOnByDefaultWithBoundsDefaults)
+{
+    auto config = parseConfig("server: {auth: none}", "ok.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_TRUE(config->server.tls.enabled);
+    EXPECT_TRUE(config->server.tls.certDir.empty());
+    EXPECT_EQ(config->server.tls.handshakeTimeoutMs, 5000);
+    EXPECT_EQ(config->server.loginTimeoutMs, 5000);
+    EXPECT_DOUBLE_EQ(config->server.configSetRatePerS, 10.0);
+    EXPECT_EQ(config->server.configSetBurst, 20);
+}
+
+TEST(AgentConfig, ParsesTheTransportSecurityKeys)
+{
+    auto config = parseConfig(R"(
+server:
+  auth: none
+  login_timeout_ms: 1500
+  config_set_rate_per_s: 2.5
+  config_set_burst: 4
+  tls:
+    enabled: false
+    cert_dir: /var/lib/activelight
+    handshake_timeout_ms: 800
+)", "ok.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_FALSE(config->server.tls.enabled);
+    EXPECT_EQ(config->server.tls.certDir, "/var/lib/activelight");
+    EXPECT_EQ(config->server.tls.handshakeTimeoutMs, 800);
+    EXPECT_EQ(config->server.loginTimeoutMs, 1500);
+    EXPECT_DOUBLE_EQ(config->server.configSetRatePerS, 2.5);
+    EXPECT_EQ(config->server.configSetBurst, 4);
+}
+
+TEST(AgentConfig, TransportSecurityKeysOutOfRangeNameKeyAndRange)
+{
+    expectError("server: {auth: none, login_timeout_ms: 100}",
+                "server.login_timeout_ms must be an integer in [500, 60000], got '100'");
+    expectError("server: {auth: none, login_timeout_ms: soon}", "server.login_timeout_ms must be a number in [500, 60000]");
+    expectError("server: {auth: none, config_set_rate_per_s: 0}",
+                "server.config_set_rate_per_s must be a number in [0.1, 1000], got '0'");
+    expectError("server: {auth: none, config_set_burst: 0.5}",
+                "server.config_set_burst must be an integer in [1, 1000]");
+    expectError("server: {auth: none, tls: {handshake_timeout_ms: 70000}}",
+                "server.tls.handshake_timeout_ms must be an integer in [500, 60000], got '70000'");
+    expectError("server: {auth: none, tls: {enabled: maybe}}", "server.tls.enabled must be true or false, got 'maybe'");
+    expectError("server: {auth: none, tls: {cert_dir: [a, b]}}", "server.tls.cert_dir must be a string");
+    expectError("server: {auth: none, tls: {certdir: /x}}", "unknown key 'server.tls.certdir'");
+    expectError("server: {auth: none, tls: [1]}", "server.tls must be a mapping");
+}
+
+TEST(AgentConfig, PlaintextOnlyOnLoopback)
+{
+    const std::string ops = "operators: [{name: a, key: 00112233445566778899aabbccddeeff}]";
+    expectError("server: {listen: '0.0.0.0:7400', tls: {enabled: false}, " + ops + "}",
+                "server.tls.enabled: false (plaintext, --insecure-plaintext) is only allowed when "
+                "server.listen is a loopback address, got '0.0.0.0'");
+    expectError("server: {listen: '192.168.1.5:7400', tls: {enabled: false}, " + ops + "}", "server.tls.enabled");
+    EXPECT_TRUE(parseConfig("server: {listen: '127.0.0.1:7400', tls: {enabled: false}, " + ops + "}", "ok.yaml"));
+    EXPECT_TRUE(parseConfig("server: {listen: '[::1]:7400', tls: {enabled: false}, " + ops + "}", "ok.yaml"));
+    EXPECT_TRUE(parseConfig("server: {listen: '0.0.0.0:7400', " + ops + "}", "ok.yaml"));
+}
+
+TEST(AgentConfig, LoopbackIsParsedNotPrefixMatched)
+{
+    EXPECT_TRUE(isLoopbackHost("127.0.0.1"));
+    EXPECT_TRUE(isLoopbackHost("127.10.20.30"));
+    EXPECT_TRUE(isLoopbackHost("::1"));
+    EXPECT_TRUE(isLoopbackHost("::ffff:127.0.0.1"));
+    EXPECT_TRUE(isLoopbackHost("localhost"));
+    EXPECT_FALSE(isLoopbackHost("127.0.0.1.example.org"));
+    EXPECT_FALSE(isLoopbackHost("127.evil"));
+    EXPECT_FALSE(isLoopbackHost("128.0.0.1"));
+    EXPECT_FALSE(isLoopbackHost("0.0.0.0"));
+    EXPECT_FALSE(isLoopbackHost("::"));
+    EXPECT_FALSE(isLoopbackHost(""));
+}
+
 TEST(AgentConfig, ListenParsing)
 {
     std::string host;

@@ -1,6 +1,8 @@
 // Loading and validating the agent configuration file.
 #include "activelight/agent/config.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -201,6 +203,14 @@ void readServer(Section s, ServerConfig& c, std::string& error)
     s.getNumber("send_buffer_cap_bytes", c.sendBufferCapBytes, 64 * 1024, 64 * 1024 * 1024);
     s.getNumber("max_connections", c.maxConnections, 1, 64);
     s.getNumber("status_period_ms", c.statusPeriodMs, 100, 10000);
+    s.getNumber("login_timeout_ms", c.loginTimeoutMs, 500, 60000);
+    s.getNumber("config_set_rate_per_s", c.configSetRatePerS, 0.1, 1000.0);
+    s.getNumber("config_set_burst", c.configSetBurst, 1, 1000);
+    Section tls(s.child("tls"), s.key("tls"), error);
+    tls.getBool("enabled", c.tls.enabled);
+    tls.getString("cert_dir", c.tls.certDir);
+    tls.getNumber("handshake_timeout_ms", c.tls.handshakeTimeoutMs, 500, 60000);
+    tls.rejectUnknown();
     const YAML::Node ops = s.child("operators");
     if (ops && !ops.IsNull()) {
         if (!ops.IsSequence()) {
@@ -278,7 +288,22 @@ Expected<std::string> fromHex(const std::string& hex)
 
 bool isLoopbackHost(const std::string& host)
 {
-    return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+    // A strict parse: "127.0.0.1.example.org" is a host name, not loopback.
+    if (host == "localhost") {
+        return true;
+    }
+    in_addr v4{};
+    if (::inet_pton(AF_INET, host.c_str(), &v4) == 1) {
+        return (ntohl(v4.s_addr) >> 24) == 127;
+    }
+    in6_addr v6{};
+    if (::inet_pton(AF_INET6, host.c_str(), &v6) == 1) {
+        if (IN6_IS_ADDR_LOOPBACK(&v6)) {
+            return true;
+        }
+        return IN6_IS_ADDR_V4MAPPED(&v6) && v6.s6_addr[12] == 127;
+    }
+    return false;
 }
 
 Status parseListen(const std::string& text, std::string& host, std::uint16_t& port)
@@ -323,6 +348,11 @@ Status AgentConfig::validate() const
     if (!server.authRequired && !isLoopbackHost(server.listenHost)) {
         return Status::error("server.auth: none is only allowed when server.listen is a loopback "
                              "address, got '" + server.listenHost + "'");
+    }
+    if (!server.tls.enabled && !isLoopbackHost(server.listenHost)) {
+        return Status::error("server.tls.enabled: false (plaintext, --insecure-plaintext) is only "
+                             "allowed when server.listen is a loopback address, got '" +
+                             server.listenHost + "'");
     }
     if (server.authRequired && server.operators.empty()) {
         return Status::error("server.operators must list at least one operator when server.auth "

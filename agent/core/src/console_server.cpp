@@ -1,15 +1,23 @@
-// Console server: sessions, authentication, control arbitration, backpressure.
+// Console server: TLS, sessions, authentication, control arbitration, limits, backpressure.
 #include "activelight/agent/console_server.h"
 
+#include "activelight/agent/tls_identity.h"
 #include "activelight/net/auth.h"
 #include "activelight/net/framing.h"
 
+#include <QCryptographicHash>
 #include <QHostAddress>
+#include <QSslCipher>
+#include <QSslConfiguration>
+#include <QSslKey>
+#include <QSslServer>
+#include <QSslSocket>
 #include <QTcpSocket>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 
 namespace activelight::agent {
 
@@ -17,13 +25,20 @@ namespace {
 
 constexpr qint64 kSocketReadBufferBytes = 256 * 1024;
 constexpr std::int64_t kPartialMessageTimeoutUs = 5'000'000;
-constexpr std::int64_t kHelloTimeoutUs = 10'000'000;
+constexpr int kHousekeepingMs = 250;
 
 std::int64_t systemUs()
 {
     return std::chrono::duration_cast<std::chrono::microseconds>(
                std::chrono::system_clock::now().time_since_epoch())
         .count();
+}
+
+std::string fmtRate(double perSecond)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", perSecond);
+    return text;
 }
 
 std::int64_t steadyUs()
@@ -33,7 +48,29 @@ std::int64_t steadyUs()
         .count();
 }
 
+// TLS 1.3 suites, and for TLS 1.2 only forward-secret AEAD suites that an
+// ECDSA certificate can serve.
+QList<QSslCipher> strongCiphers()
+{
+    QList<QSslCipher> out;
+    for (const QSslCipher& c : QSslConfiguration::supportedCiphers()) {
+        const QString name = c.name();
+        const bool tls13 = c.protocol() == QSsl::TlsV1_3;
+        const bool tls12Aead = name.startsWith(QLatin1String("ECDHE-ECDSA-")) &&
+                               (name.contains(QLatin1String("GCM")) || name.contains(QLatin1String("CHACHA20")));
+        if (tls13 || tls12Aead) {
+            out << c;
+        }
+    }
+    return out;
+}
+
 }  // namespace
+
+std::string authChallenge(const std::string& nonce, const std::string& certificateSha256)
+{
+    return nonce + certificateSha256;
+}
 
 struct ConsoleServer::Connection {
     explicit Connection(QTcpSocket* s)
@@ -54,15 +91,30 @@ struct ConsoleServer::Connection {
     std::uint32_t framesSkipped = 0;
     std::int64_t connectedUs = 0;
     std::int64_t partialSinceUs = 0;  // when the decoder started holding a partial frame
+    double configTokens = 0.0;        // ConfigSet token bucket (server.config_set_*)
+    std::int64_t configTokensUs = 0;  // when configTokens was last refilled
 };
 
 ConsoleServer::ConsoleServer(ServerConfig config, std::string roverName, ServerHandler& handler,
                              QObject* parent)
     : QObject(parent), config_(std::move(config)), roverName_(std::move(roverName)), handler_(handler)
 {
-    connect(&server_, &QTcpServer::newConnection, this, &ConsoleServer::onNewConnection);
+    if (config_.tls.enabled) {
+        auto ssl = std::make_unique<QSslServer>();
+        connect(ssl.get(), &QSslServer::errorOccurred, this,
+                [this](QSslSocket* socket, QAbstractSocket::SocketError) {
+                    onTlsFailure(socket, socket->errorString());
+                });
+        connect(ssl.get(), &QSslServer::handshakeInterruptedOnError, this,
+                [this](QSslSocket* socket, const QSslError& error) { onTlsFailure(socket, error.errorString()); });
+        server_ = std::move(ssl);
+    } else {
+        server_ = std::make_unique<QTcpServer>();
+    }
+    // pendingConnectionAvailable: for QSslServer only after the TLS handshake.
+    connect(server_.get(), &QTcpServer::pendingConnectionAvailable, this, &ConsoleServer::onNewConnection);
     connect(&housekeeping_, &QTimer::timeout, this, &ConsoleServer::checkStalledReads);
-    housekeeping_.start(500);
+    housekeeping_.start(kHousekeepingMs);
 }
 
 ConsoleServer::~ConsoleServer()
@@ -82,20 +134,73 @@ Status ConsoleServer::listen()
     } else if (!address.setAddress(QString::fromStdString(config_.listenHost))) {
         return Status::error("server.listen: '" + config_.listenHost + "' is not an IP address");
     }
-    server_.setMaxPendingConnections(config_.maxConnections);
-    if (!server_.listen(address, config_.listenPort)) {
+    if (config_.tls.enabled) {
+        if (Status s = setUpTls(); !s) {
+            return s;
+        }
+    } else {
+        spdlog::warn("server: TLS is off (server.tls.enabled: false): the console link is plaintext, "
+                     "for loopback development only");
+    }
+    // Pending includes connections still in the TLS handshake, so a flood of
+    // half-open handshakes cannot hold more than this many sockets.
+    server_->setMaxPendingConnections(config_.maxConnections);
+    if (!server_->listen(address, config_.listenPort)) {
         return Status::error("cannot listen on " + config_.listenHost + ":" +
                              std::to_string(config_.listenPort) + ": " +
-                             server_.errorString().toStdString());
+                             server_->errorString().toStdString());
     }
     return Status::ok();
 }
 
-std::uint16_t ConsoleServer::port() const { return server_.serverPort(); }
+Status ConsoleServer::setUpTls()
+{
+    const std::string dir = config_.tls.certDir.empty() ? defaultTlsStateDir() : config_.tls.certDir;
+    auto id = loadOrCreateTlsIdentity(dir, "activelight-agent " + roverName_);
+    if (!id) {
+        return id.status();
+    }
+    const QSslCertificate cert(QByteArray::fromStdString(id->certificatePem), QSsl::Pem);
+    const QSslKey key(QByteArray::fromStdString(id->privateKeyPem), QSsl::Ec, QSsl::Pem);
+    if (cert.isNull() || key.isNull()) {
+        return Status::error("server.tls.cert_dir '" + dir + "': Qt's TLS backend cannot load " + id->certPath +
+                             " / " + id->keyPath);
+    }
+    if (!QSslSocket::supportsSsl()) {
+        return Status::error("server.tls: no TLS backend (Qt's OpenSSL plugin) is available");
+    }
+    QSslConfiguration tls = QSslConfiguration::defaultConfiguration();
+    tls.setLocalCertificate(cert);
+    tls.setPrivateKey(key);
+    tls.setProtocol(QSsl::TlsV1_2OrLater);
+    tls.setCiphers(strongCiphers());
+    tls.setPeerVerifyMode(QSslSocket::VerifyNone);  // consoles authenticate by HMAC, not certificates
+    auto* ssl = static_cast<QSslServer*>(server_.get());
+    ssl->setSslConfiguration(tls);
+    ssl->setHandshakeTimeout(config_.tls.handshakeTimeoutMs);
+    fingerprint_ = id->fingerprint;
+    certificateSha256_ = QCryptographicHash::hash(QByteArray::fromStdString(id->certificateDer),
+                                                  QCryptographicHash::Sha256)
+                             .toStdString();
+    spdlog::info("server: TLS certificate {} ({}, valid until {})", id->certPath,
+                 id->generated ? "generated now" : "loaded", id->notAfter);
+    spdlog::info("server: TLS certificate SHA-256 fingerprint {}", fingerprint_);
+    return Status::ok();
+}
+
+void ConsoleServer::onTlsFailure(QTcpSocket* socket, const QString& what)
+{
+    // The socket still belongs to QSslServer, which drops it after this.
+    ++stats_.tlsHandshakeFailures;
+    spdlog::warn("server: TLS handshake with {}:{} failed: {}", socket->peerAddress().toString().toStdString(),
+                 socket->peerPort(), what.toStdString());
+}
+
+std::uint16_t ConsoleServer::port() const { return server_->serverPort(); }
 
 void ConsoleServer::onNewConnection()
 {
-    while (QTcpSocket* socket = server_.nextPendingConnection()) {
+    while (QTcpSocket* socket = server_->nextPendingConnection()) {
         auto c = std::make_unique<Connection>(socket);
         c->peer = socket->peerAddress().toString().toStdString() + ":" +
                   std::to_string(socket->peerPort());
@@ -114,7 +219,15 @@ void ConsoleServer::onNewConnection()
             closeConnection(ref, "too many connections");
             continue;
         }
-        spdlog::info("server: console connected from {}", ref.peer);
+        ref.configTokens = config_.configSetBurst;
+        ref.configTokensUs = ref.connectedUs;
+        if (auto* ssl = qobject_cast<QSslSocket*>(socket)) {
+            spdlog::info("server: console connected from {} ({}, {})", ref.peer,
+                         ssl->sessionProtocol() == QSsl::TlsV1_3 ? "TLS 1.3" : "TLS 1.2",
+                         ssl->sessionCipher().name().toStdString());
+        } else {
+            spdlog::info("server: console connected from {} (plaintext)", ref.peer);
+        }
         ref.nonce = net::makeNonce();
         proto::Envelope env;
         proto::Hello* hello = env.mutable_hello();
@@ -162,19 +275,39 @@ void ConsoleServer::checkStalledReads()
 {
     const std::int64_t now = steadyUs();
     std::vector<Connection*> stalled;
+    std::vector<Connection*> loginTimedOut;
     for (auto& [socket, c] : connections_) {
         if (c->closing) {
             continue;
         }
         if (c->partialSinceUs != 0 && now - c->partialSinceUs > kPartialMessageTimeoutUs) {
             stalled.push_back(c.get());
-        } else if (!c->helloDone && now - c->connectedUs > kHelloTimeoutUs) {
-            stalled.push_back(c.get());
+        } else if (!c->authenticated && now - c->connectedUs > std::int64_t{config_.loginTimeoutMs} * 1000) {
+            loginTimedOut.push_back(c.get());
         }
     }
     for (Connection* c : stalled) {
         closeConnection(*c, "no complete message within the timeout");
     }
+    for (Connection* c : loginTimedOut) {
+        ++stats_.loginTimeouts;
+        reject(*c, "login timeout: not authenticated within " + std::to_string(config_.loginTimeoutMs) +
+                       " ms (server.login_timeout_ms)");
+        closeConnection(*c, "not authenticated within the login timeout");
+    }
+}
+
+bool ConsoleServer::allowConfigSet(Connection& c)
+{
+    const std::int64_t now = steadyUs();
+    const double refill = static_cast<double>(now - c.configTokensUs) * 1e-6 * config_.configSetRatePerS;
+    c.configTokens = std::min<double>(config_.configSetBurst, c.configTokens + refill);
+    c.configTokensUs = now;
+    if (c.configTokens < 1.0) {
+        return false;
+    }
+    c.configTokens -= 1.0;
+    return true;
 }
 
 void ConsoleServer::reject(Connection& c, const std::string& reason)
@@ -253,6 +386,15 @@ void ConsoleServer::dispatch(Connection& c, const proto::Envelope& env)
             return;
         }
         if (kind == M::kConfigSet) {
+            if (!allowConfigSet(c)) {
+                ++stats_.configSetsRateLimited;
+                reject(c, "ConfigSet rate limit: at most " + std::to_string(config_.configSetBurst) +
+                              " at once and " + fmtRate(config_.configSetRatePerS) +
+                              " per second per connection (server.config_set_rate_per_s, "
+                              "server.config_set_burst); request " +
+                              std::to_string(env.config_set().request_id()) + " ignored");
+                return;
+            }
             *reply.mutable_config_result() = handler_.applyConfig(env.config_set());
         } else if (kind == M::kRecordStart) {
             *reply.mutable_record_state() = handler_.startRecording(env.record_start().name());
@@ -305,7 +447,8 @@ void ConsoleServer::handleAuth(Connection& c, const proto::Auth& auth)
                                  [&](const OperatorKey& k) { return k.name == auth.operator_name(); });
     // Same answer for unknown operator and wrong key: do not reveal which names exist.
     const bool ok = op != config_.operators.end() &&
-                    net::verifyHmacResponse(op->key, c.nonce, auth.hmac_sha256());
+                    net::verifyHmacResponse(op->key, authChallenge(c.nonce, certificateSha256_),
+                                            auth.hmac_sha256());
     if (!ok) {
         ++stats_.messagesRejected;
         result->set_ok(false);

@@ -43,6 +43,13 @@ struct OperatorKey {
     std::string key;  // raw key bytes (config: hex, at least 16 bytes)
 };
 
+// Transport security of the console link (docs/security.md).
+struct TlsConfig {
+    bool enabled = true;               // false = plaintext, only allowed on loopback
+    std::string certDir;               // agent certificate + key; empty = defaultTlsStateDir()
+    int handshakeTimeoutMs = 5000;     // a TLS handshake not finished by then is dropped
+};
+
 struct ServerConfig {
     std::string listenHost = "127.0.0.1";
     std::uint16_t listenPort = 7400;   // 0 = any free port (reported in the log)
@@ -51,6 +58,10 @@ struct ServerConfig {
     std::int64_t sendBufferCapBytes = 1 << 20;  // skip frames for a console above this
     int maxConnections = 8;
     int statusPeriodMs = 1000;
+    TlsConfig tls;
+    int loginTimeoutMs = 5000;         // Hello + Auth must be done within this of connecting
+    double configSetRatePerS = 10.0;   // sustained ConfigSet rate per connection (token bucket)
+    int configSetBurst = 20;           // ConfigSets accepted at once before the rate applies
 };
 
 struct MerlinConfig {

@@ -1,8 +1,10 @@
-// The console server: TCP (Qt Network) with the length-prefixed Envelope
+// The console server: TLS over TCP (QSslServer, self-signed certificate the
+// consoles pin) or loopback-only plaintext, with the length-prefixed Envelope
 // framing of common/net. Hello with protocol version and nonce, HMAC operator
-// authentication, one controlling console at a time, watchers, per-console
-// frame skipping under backpressure, Reject for bad messages. Lives in the Qt
-// thread; what the messages mean is decided by the ServerHandler.
+// authentication bound to the certificate, login timeout, one controlling
+// console at a time, watchers, per-console frame skipping under backpressure,
+// a ConfigSet rate limit, Reject for bad messages. Lives in the Qt thread;
+// what the messages mean is decided by the ServerHandler.
 #pragma once
 
 #include "activelight/agent/config.h"
@@ -40,7 +42,15 @@ struct ServerStats {
     std::uint64_t messagesRejected = 0;
     std::uint64_t bundlesSent = 0;
     std::uint64_t bundlesSkipped = 0;
+    std::uint64_t loginTimeouts = 0;          // closed: not authenticated in server.login_timeout_ms
+    std::uint64_t configSetsRateLimited = 0;  // ConfigSets refused by server.config_set_rate_per_s
+    std::uint64_t tlsHandshakeFailures = 0;   // not TLS, bad handshake or handshake timeout
 };
+
+// The bytes the operator's HMAC covers: the Hello nonce, followed on a TLS
+// session by the SHA-256 of the agent certificate (DER) the console saw. A
+// relay with its own certificate thus cannot reuse the console's answer.
+std::string authChallenge(const std::string& nonce, const std::string& certificateSha256);
 
 class ConsoleServer : public QObject {
     Q_OBJECT
@@ -49,8 +59,12 @@ public:
                   QObject* parent = nullptr);
     ~ConsoleServer() override;
 
+    // Loads or creates the TLS identity (server.tls) and listens.
     Status listen();
     std::uint16_t port() const;
+    bool tlsEnabled() const { return config_.tls.enabled; }
+    // "AB:CD:..." SHA-256 of the agent certificate; empty in plaintext mode.
+    const std::string& fingerprint() const { return fingerprint_; }
 
     // Sends to every authenticated console; frames are skipped for a console
     // whose socket holds more than send_buffer_cap_bytes unsent.
@@ -69,7 +83,10 @@ public:
 private:
     struct Connection;
 
+    Status setUpTls();
     void onNewConnection();
+    void onTlsFailure(QTcpSocket* socket, const QString& what);
+    bool allowConfigSet(Connection& c);
     void onReadyRead(Connection& c);
     void onDisconnected(QTcpSocket* socket);
     void dispatch(Connection& c, const proto::Envelope& envelope);
@@ -87,12 +104,14 @@ private:
     ServerConfig config_;
     std::string roverName_;
     ServerHandler& handler_;
-    QTcpServer server_;
+    std::unique_ptr<QTcpServer> server_;  // a QSslServer unless server.tls.enabled is false
     QTimer housekeeping_;
     std::map<QTcpSocket*, std::unique_ptr<Connection>> connections_;
     Connection* controller_ = nullptr;
     ServerStats stats_;
     std::vector<double> sendLatencyMs_;
+    std::string fingerprint_;
+    std::string certificateSha256_;  // raw 32 bytes, for authChallenge
 };
 
 }  // namespace activelight::agent
