@@ -14,6 +14,9 @@ extern "C" {
 }
 
 #include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <chrono>
 #include <filesystem>
 #include <thread>
@@ -62,6 +65,49 @@ std::string withVapixQuery(const std::string& url, const CameraSettings& s)
 
 namespace {
 
+bool isHttpSource(const std::string& source)
+{
+    return source.rfind("http://", 0) == 0 || source.rfind("https://", 0) == 0;
+}
+
+bool isV4l2Source(const std::string& source) { return source.rfind("/dev/video", 0) == 0; }
+
+// "15" or "7.5": FFmpeg's video_rate parser takes either.
+std::string rateText(double fps)
+{
+    if (std::abs(fps - std::round(fps)) < 1e-9) {
+        return std::to_string(static_cast<long long>(std::llround(fps)));
+    }
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3f", fps);
+    return buf;
+}
+
+}  // namespace
+
+FfmpegInput ffmpegInput(const CameraConfig& config, const CameraSettings& settings)
+{
+    FfmpegInput in;
+    // Low latency: no demuxer buffering, minimal probing.
+    in.options = {{"fflags", "nobuffer"}, {"probesize", "32768"}, {"analyzeduration", "0"}};
+    if (isHttpSource(config.source)) {
+        in.format = "mpjpeg";
+        in.options.emplace_back("rw_timeout", std::to_string(config.readTimeoutMs * 1000LL));
+        // No auth_type: the first request goes without credentials and the
+        // camera's 401 challenge decides between Basic and Digest. Forcing
+        // Basic would send the password in clear and never answer a Digest
+        // challenge (FFmpeg only retries a 401 after an unauthenticated try).
+    } else if (isV4l2Source(config.source)) {
+        in.format = "video4linux2";
+        in.options.emplace_back("video_size", std::to_string(settings.width) + "x" + std::to_string(settings.height));
+        in.options.emplace_back("framerate", rateText(settings.fps));
+        in.options.emplace_back("input_format", "mjpeg");
+    }
+    return in;
+}
+
+namespace {
+
 std::string avError(int code)
 {
     char buf[AV_ERROR_MAX_STRING_SIZE] = {};
@@ -75,11 +121,15 @@ public:
     explicit FfmpegSource(const CameraConfig& config) : config_(config)
     {
         settings_ = {config.width, config.height, config.fps, config.compression, config.colourLevel};
-        isHttp_ = config.source.rfind("http://", 0) == 0 || config.source.rfind("https://", 0) == 0;
-        isV4l2_ = config.source.rfind("/dev/video", 0) == 0;
+        isHttp_ = isHttpSource(config.source);
+        isV4l2_ = isV4l2Source(config.source);
         isFile_ = !isHttp_ && !isV4l2_ && config.source.find("://") == std::string::npos;
     }
-    ~FfmpegSource() override { close(); }
+    ~FfmpegSource() override
+    {
+        close();
+        av_packet_free(&packet_);
+    }
 
     std::string describe() const override { return redactCredentials(url()); }
 
@@ -100,51 +150,30 @@ public:
         close();
         interrupted_ = false;
         deadlineUs_ = steadyNowUs() + config_.openTimeoutMs * 1000LL;
-        format_ = avformat_alloc_context();
-        format_->interrupt_callback.callback = &FfmpegSource::onInterrupt;
-        format_->interrupt_callback.opaque = this;
-        AVDictionary* options = nullptr;
-        const AVInputFormat* inputFormat = nullptr;
-        // Low latency: no demuxer buffering, minimal probing.
-        av_dict_set(&options, "fflags", "nobuffer", 0);
-        av_dict_set(&options, "probesize", "32768", 0);
-        av_dict_set(&options, "analyzeduration", "0", 0);
-        if (isHttp_) {
-            inputFormat = av_find_input_format("mpjpeg");
-            av_dict_set(&options, "rw_timeout", std::to_string(config_.readTimeoutMs * 1000LL).c_str(), 0);
-            av_dict_set(&options, "auth_type", "basic", 0);  // digest is negotiated on a 401
-        } else if (isV4l2_) {
-            inputFormat = av_find_input_format("video4linux2");
-            const std::string size = std::to_string(settings_.width) + "x" + std::to_string(settings_.height);
-            av_dict_set(&options, "video_size", size.c_str(), 0);
-            av_dict_set(&options, "framerate", std::to_string(settings_.fps).c_str(), 0);
-            av_dict_set(&options, "input_format", "mjpeg", 0);
-        }
-        int rc = avformat_open_input(&format_, url().c_str(), inputFormat, &options);
-        av_dict_free(&options);
-        if (rc < 0 && isV4l2_) {
-            // The device may not offer MJPEG: take its default (raw) format.
-            format_ = avformat_alloc_context();
-            format_->interrupt_callback = {&FfmpegSource::onInterrupt, this};
-            rc = avformat_open_input(&format_, url().c_str(), inputFormat, nullptr);
+        FfmpegInput input = ffmpegInput(config_, settings_);
+        int rc = openInput(input);
+        if (rc < 0 && isV4l2_ && rc != AVERROR(ENOENT) && rc != AVERROR_EXIT) {
+            // The device may not offer MJPEG: take its raw format at the same size and rate.
+            std::erase_if(input.options, [](const auto& o) { return o.first == "input_format"; });
+            rc = openInput(input);
         }
         if (rc < 0) {
-            format_ = nullptr;  // freed by avformat_open_input on failure
-            return Status::error("cannot open '" + describe() + "': " + avError(rc));
+            return Status::error("cannot open '" + describe() + "': " + avError(rc) + openHint(rc));
         }
         return openStream();
     }
 
     Expected<bool> read(CapturedFrame& frame) override
     {
-        AVPacket* packet = av_packet_alloc();
-        const auto freePacket = [&packet] { av_packet_free(&packet); };
+        if (packet_ == nullptr && (packet_ = av_packet_alloc()) == nullptr) {
+            return Status::error("reading '" + describe() + "': out of memory");
+        }
+        AVPacket* packet = packet_;
         while (true) {
             deadlineUs_ = steadyNowUs() + config_.readTimeoutMs * 1000LL;
             const int rc = av_read_frame(format_, packet);
             if (rc == AVERROR_EOF && isFile_) {
                 if (!config_.loop) {
-                    freePacket();
                     return false;
                 }
                 av_seek_frame(format_, stream_, 0, AVSEEK_FLAG_BACKWARD);
@@ -152,7 +181,6 @@ public:
                 continue;
             }
             if (rc < 0) {
-                freePacket();
                 return Status::error("reading '" + describe() + "': " +
                                      (steadyNowUs() > deadlineUs_ ? std::string("timed out") : avError(rc)));
             }
@@ -168,7 +196,6 @@ public:
             if (!ok) {
                 continue;  // decoder needs more data, or a damaged frame
             }
-            freePacket();
             if (isFile_ && !config_.asFastAsPossible) {
                 pace(ptsS);
             }
@@ -195,6 +222,43 @@ public:
     }
 
 private:
+    // avformat_open_input with the interrupt callback; format_ is null on failure.
+    int openInput(const FfmpegInput& input)
+    {
+        format_ = avformat_alloc_context();
+        if (format_ == nullptr) {
+            return AVERROR(ENOMEM);
+        }
+        format_->interrupt_callback = {&FfmpegSource::onInterrupt, this};
+        AVDictionary* options = nullptr;
+        for (const auto& [key, value] : input.options) {
+            av_dict_set(&options, key.c_str(), value.c_str(), 0);
+        }
+        const AVInputFormat* format = input.format.empty() ? nullptr : av_find_input_format(input.format.c_str());
+        const int rc = avformat_open_input(&format_, url().c_str(), format, &options);
+        av_dict_free(&options);
+        if (rc < 0) {
+            format_ = nullptr;  // freed by avformat_open_input on failure
+        }
+        return rc;
+    }
+
+    // What the operator should check, for the errors that have one answer.
+    std::string openHint(int rc) const
+    {
+        if (rc == AVERROR_HTTP_UNAUTHORIZED || rc == AVERROR_HTTP_FORBIDDEN) {
+            return " (the camera refused the credentials: check user and password in camera.source, "
+                   "http://USER:PASSWORD@HOST/...)";
+        }
+        if (isV4l2_ && rc == AVERROR(ENOENT)) {
+            return " (no such video device: is the camera plugged in?)";
+        }
+        if (rc == AVERROR_EXIT && steadyNowUs() > deadlineUs_) {
+            return " (no answer within camera.open_timeout_ms = " + std::to_string(config_.openTimeoutMs) + ")";
+        }
+        return {};
+    }
+
     std::string url() const
     {
         return isHttp_ && config_.vapixQuery ? withVapixQuery(config_.source, settings_) : config_.source;
@@ -290,6 +354,7 @@ private:
     std::atomic<bool> interrupted_{false};
     std::atomic<std::int64_t> deadlineUs_{0};
     AVFormatContext* format_ = nullptr;
+    AVPacket* packet_ = nullptr;  // reused for every read
     AVCodecContext* decoder_ = nullptr;
     AVFrame* decoded_ = nullptr;
     SwsContext* sws_ = nullptr;
@@ -313,7 +378,9 @@ Expected<std::unique_ptr<FrameSource>> createFrameSource(const CameraConfig& con
         return createClipSource(config);
     }
     const bool isUrl = src.find("://") != std::string::npos;
-    if (!isUrl && !std::filesystem::exists(src, ec)) {
+    // A missing /dev/videoN is not fatal: a USB camera may be plugged in
+    // later; the capture thread reports it and retries with backoff.
+    if (!isUrl && !isV4l2Source(src) && !std::filesystem::exists(src, ec)) {
         return Status::error("camera.source '" + src + "' is neither a URL, sim://NAME, nor an existing "
                              "file, clip folder or device");
     }
@@ -366,6 +433,12 @@ std::string CaptureThread::lastError() const
     return lastError_;
 }
 
+bool CaptureThread::settingsPending() const
+{
+    std::lock_guard lock(mutex_);
+    return pendingSettings_.has_value();
+}
+
 void CaptureThread::setError(const std::string& error)
 {
     std::lock_guard lock(mutex_);
@@ -402,6 +475,7 @@ void CaptureThread::run()
                 pendingSettings_.reset();
             }
         }
+        stats_.openAttempts++;
         if (Status s = source_->open(); !s) {
             stats_.connected = false;
             setError(s.message());
@@ -417,7 +491,7 @@ void CaptureThread::run()
             CapturedFrame frame;
             auto got = source_->read(frame);
             if (!got || !*got) {
-                if (!got) {
+                if (!got && !settingsPending()) {  // a settings change interrupts the read on purpose
                     setError(got.error());
                     spdlog::warn("capture: {}", got.error());
                 }

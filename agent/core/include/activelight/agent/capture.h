@@ -17,6 +17,8 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 namespace activelight::agent {
 
@@ -95,6 +97,14 @@ protected:
 Expected<std::unique_ptr<FrameSource>> createFrameSource(const CameraConfig& config,
                                                          const MotionFeed* motion);
 
+// How an FFmpeg-backed source (HTTP MJPEG, video file, V4L2) is opened: the
+// demuxer ("mpjpeg", "video4linux2", empty = probe) and its options, in order.
+struct FfmpegInput {
+    std::string format;
+    std::vector<std::pair<std::string, std::string>> options;
+};
+FfmpegInput ffmpegInput(const CameraConfig& config, const CameraSettings& settings);
+
 // Removes "user:password@" from a URL.
 std::string redactCredentials(const std::string& url);
 
@@ -104,6 +114,7 @@ std::string withVapixQuery(const std::string& url, const CameraSettings& setting
 struct CaptureStats {
     std::atomic<std::uint64_t> framesReceived{0};
     std::atomic<std::uint32_t> reconnects{0};
+    std::atomic<std::uint32_t> openAttempts{0};  // every open(), failed or not
     std::atomic<bool> connected{false};
     std::atomic<int> width{0};
     std::atomic<int> height{0};
@@ -133,6 +144,7 @@ private:
     void run();
     void sleepInterruptible(int ms);
     void setError(const std::string& error);
+    bool settingsPending() const;
 
     CameraConfig config_;
     std::unique_ptr<FrameSource> source_;
