@@ -4,7 +4,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 
@@ -81,6 +83,12 @@ Status Recorder::start(const std::string& name, double fps)
     if (std::filesystem::exists(dir, ec)) {
         return Status::error("clip folder '" + dir + "' exists already");
     }
+    // Created now so that an unwritable recorder.dir is reported to the
+    // operator at once, not after the first frame.
+    if (std::filesystem::create_directories(dir, ec); ec) {
+        return Status::error("cannot create clip folder '" + dir + "' (recorder.dir '" + rootDir_ +
+                             "'): " + ec.message());
+    }
     recording_ = true;
     name_ = clip;
     dir_ = dir;
@@ -108,7 +116,7 @@ Status Recorder::openLocked(int width, int height)
     writer_ = std::move(*writer);
     detections_ = std::fopen((std::filesystem::path(dir_) / "detections.csv").c_str(), "w");
     if (detections_ == nullptr) {
-        return Status::error("cannot create " + dir_ + "/detections.csv");
+        return Status::error("cannot create " + dir_ + "/detections.csv: " + std::strerror(errno));
     }
     std::fputs("frame,t_s,capture_time_us,detector,ready,obstacle,kind,confidence,distance_m,side,"
                "detect_ms\n", detections_);
@@ -123,23 +131,20 @@ void Recorder::write(const CapturedFrame& frame, const std::string& jpeg, const 
     }
     if (!writer_) {
         if (Status s = openLocked(frame.width, frame.height); !s) {
-            error_ = s.message();
-            spdlog::error("recorder: {}", error_);
-            closeLocked();
+            failLocked(s.message());
             return;
         }
         firstCaptureUs_ = frame.captureUs;
         if (frame.truthKnown) {
             labels_ = std::fopen((std::filesystem::path(dir_) / "labels.csv").c_str(), "w");
-            if (labels_ != nullptr) {
-                std::fputs("frame,t_s,obstacle,kind,distance_m\n", labels_);
+            if (labels_ == nullptr || std::fputs("frame,t_s,obstacle,kind,distance_m\n", labels_) < 0) {
+                failLocked("cannot create " + dir_ + "/labels.csv: " + std::strerror(errno));
+                return;
             }
         }
     }
     if (Status s = writer_->writeJpeg(jpeg); !s) {
-        error_ = s.message();
-        spdlog::error("recorder: {}", error_);
-        closeLocked();
+        failLocked(s.message());
         return;
     }
     const double tS = static_cast<double>(frame.captureUs - firstCaptureUs_) * 1e-6;
@@ -149,7 +154,10 @@ void Recorder::write(const CapturedFrame& frame, const std::string& jpeg, const 
                  d.obstacle() ? 1 : 0, kindName(d.kind()), static_cast<double>(d.confidence()),
                  d.has_distance() ? std::to_string(d.distance_m()).c_str() : "", d.side().c_str(),
                  d.detect_ms());
-    std::fflush(detections_);
+    if (std::fflush(detections_) != 0 || std::ferror(detections_) != 0) {
+        failLocked("writing " + dir_ + "/detections.csv: " + std::strerror(errno));
+        return;
+    }
     if (labels_ != nullptr) {
         // Clip time follows the constant frame rate of video.avi.
         std::fprintf(labels_, "%llu,%.3f,%d,%s,%s\n", static_cast<unsigned long long>(frames_),
@@ -158,26 +166,41 @@ void Recorder::write(const CapturedFrame& frame, const std::string& jpeg, const 
                      frame.truthObstacle && frame.truthDistanceM
                          ? std::to_string(*frame.truthDistanceM).c_str()
                          : "");
-        std::fflush(labels_);
+        if (std::fflush(labels_) != 0 || std::ferror(labels_) != 0) {
+            failLocked("writing " + dir_ + "/labels.csv: " + std::strerror(errno));
+            return;
+        }
     }
     lastCaptureUs_ = frame.captureUs;
     ++frames_;
 }
 
+void Recorder::failLocked(const std::string& error)
+{
+    // The recording ends; the agent (capture, detection, drive) carries on.
+    error_ = error;
+    spdlog::error("recorder: {}; recording stopped", error_);
+    closeLocked();
+}
+
 void Recorder::closeLocked()
 {
     if (writer_) {
-        if (Status s = writer_->close(); !s) {
+        if (Status s = writer_->close(); !s && error_.empty()) {
             error_ = s.message();
         }
         writer_.reset();
     }
     if (detections_ != nullptr) {
-        std::fclose(detections_);
+        if (std::fclose(detections_) != 0 && error_.empty()) {
+            error_ = "closing " + dir_ + "/detections.csv: " + std::strerror(errno);
+        }
         detections_ = nullptr;
     }
     if (labels_ != nullptr) {
-        std::fclose(labels_);
+        if (std::fclose(labels_) != 0 && error_.empty()) {
+            error_ = "closing " + dir_ + "/labels.csv: " + std::strerror(errno);
+        }
         labels_ = nullptr;
     }
     if (recording_) {
@@ -190,7 +213,8 @@ Status Recorder::stop()
 {
     std::lock_guard lock(mutex_);
     if (!recording_) {
-        return Status::error("not recording");
+        return Status::error(error_.empty() ? std::string("not recording")
+                                            : "not recording (the last recording stopped: " + error_ + ")");
     }
     closeLocked();
     return error_.empty() ? Status::ok() : Status::error(error_);

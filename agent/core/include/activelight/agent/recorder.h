@@ -35,6 +35,11 @@ public:
     Status start(const std::string& name, double fps);
     Status stop();
     RecorderStateInfo state() const;
+    bool recording() const
+    {
+        std::lock_guard lock(mutex_);
+        return recording_;
+    }
 
     // Pipeline thread: one camera frame (its JPEG) and its detection.
     void write(const CapturedFrame& frame, const std::string& jpeg, const proto::Detection& detection);
@@ -42,6 +47,7 @@ public:
 private:
     Status openLocked(int width, int height);
     void closeLocked();
+    void failLocked(const std::string& error);
 
     std::string rootDir_;
     int calibrationFrames_;
