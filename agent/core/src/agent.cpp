@@ -186,6 +186,7 @@ void Agent::tick()
     supervisor_.onFrame(capture_->stats().lastFrameSteadyUs.load());
     supervisor_.setLinkUp(link_->state() == merlin::LinkState::Up);
     evaluateAndSend(false);
+    pipeline_->setWatched(server_->connections() > 0);
     // A finite source ended: finish once every frame was processed and handled.
     if (capture_->finished() && !finishing_ && frames_.waitEmpty(std::chrono::milliseconds(0)) &&
         pipeline_->framesProcessed() + frames_.dropped() >= frames_.puts() &&

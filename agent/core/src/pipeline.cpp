@@ -7,6 +7,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <chrono>
 
@@ -97,6 +99,12 @@ void Pipeline::setRecorder(Recorder* recorder)
     recorder_ = recorder;
 }
 
+bool Pipeline::recorderActive() const
+{
+    std::lock_guard lock(mutex_);
+    return recorder_ != nullptr && recorder_->recording();
+}
+
 void Pipeline::createDetectorNamed(const std::string& name, const vision::ParamValues& params)
 {
     auto created = vision::createDetector(name);
@@ -176,6 +184,10 @@ void Pipeline::calibrateNow()
     }
     calibration_.clear();
     calibration_.shrink_to_fit();
+    // The calibration frames were the largest allocation (10 full images,
+    // 9 MB at 640x480). glibc keeps freed memory of a thread's arena resident
+    // unless it lies at the top of the heap; give the pages back now.
+    malloc_trim(0);
 }
 
 void Pipeline::run()
@@ -224,7 +236,9 @@ void Pipeline::process(CapturedFrame& frame)
     }
     timings->set_decode_ms(msSince(pickedUs));
     double encodeMs = 0.0;
-    if (frame.jpeg.empty()) {
+    const bool watched = watched_.load();
+    const bool recording = recorderActive();
+    if (frame.jpeg.empty() && (watched || recording)) {
         const std::int64_t t = steadyNowUs();
         auto jpeg = media::encodeJpeg(frame.bgr, 80);
         frame.jpeg = jpeg ? std::move(*jpeg) : std::string();
@@ -264,7 +278,7 @@ void Pipeline::process(CapturedFrame& frame)
     }
 
     const std::int64_t encodeStart = steadyNowUs();
-    if (detector_) {
+    if (detector_ && watched) {
         const cv::Mat segmented = detector_->lastSegmented();
         if (!segmented.empty()) {
             if (auto jpeg = media::encodeJpeg(segmented, config_.segmentedJpegQuality)) {
@@ -281,7 +295,7 @@ void Pipeline::process(CapturedFrame& frame)
     *bundle.mutable_detection() = toProto(detection, frame.index, detectorName_);
     {
         std::lock_guard lock(mutex_);
-        if (recorder_ != nullptr) {
+        if (recorder_ != nullptr && recording) {
             recorder_->write(frame, frame.jpeg, bundle.detection());
         }
     }

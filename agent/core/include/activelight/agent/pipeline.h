@@ -63,6 +63,9 @@ public:
     // Offline runs (--as-fast-as-possible): wait for the consumer instead of
     // overwriting an untaken result. Call before start().
     void setLossless(bool lossless) { lossless_ = lossless; }
+    // Whether any console is connected. Without one the segmented image is
+    // not encoded (and a raw source's frame is encoded only for a recording).
+    void setWatched(bool watched) { watched_ = watched; }
     std::uint64_t framesProcessed() const { return processed_.load(); }
 
 private:
@@ -72,6 +75,7 @@ private:
     void process(CapturedFrame& frame);
     void publishSnapshot();
     void calibrateNow();
+    bool recorderActive() const;
 
     DetectorConfig config_;
     LatestSlot<CapturedFrame>& frames_;
@@ -79,6 +83,7 @@ private:
     LatestSlot<PipelineResult> results_;
     std::atomic<bool> notifyPending_{false};
     std::atomic<bool> stop_{false};
+    std::atomic<bool> watched_{true};
     bool lossless_ = false;
     std::atomic<std::uint64_t> processed_{0};
     std::thread thread_;
