@@ -9,6 +9,7 @@ set(console_headers
   include/activelight/console/connection_dialog.h
   include/activelight/console/frame_decoder.h
   include/activelight/console/gamepad_input.h
+  include/activelight/console/known_agents.h
   include/activelight/console/main_window.h
   include/activelight/console/obstacle_alert.h
   include/activelight/console/param_profile.h
@@ -28,6 +29,7 @@ add_library(activelight_console_ui STATIC
   src/connection_dialog.cpp
   src/frame_decoder.cpp
   src/gamepad_input.cpp
+  src/known_agents.cpp
   src/main_window.cpp
   src/obstacle_alert.cpp
   src/param_profile.cpp

@@ -14,6 +14,7 @@ add_executable(activelight_console_tests
   clock_offset_test.cpp
   connection_dialog_test.cpp
   frame_decoder_test.cpp
+  known_agents_test.cpp
   obstacle_alert_test.cpp
   param_profile_test.cpp
   recording_panel_test.cpp

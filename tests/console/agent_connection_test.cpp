@@ -4,7 +4,9 @@
 #include "activelight/net/framing.h"
 #include "test_agent.h"
 
+#include <QSettings>
 #include <QSignalSpy>
+#include <QTemporaryDir>
 #include <QTest>
 
 #include <gtest/gtest.h>
@@ -19,6 +21,7 @@ ConnectionSettings to(const TestAgent& agent, QByteArray key = {})
     ConnectionSettings s;
     s.host = QStringLiteral("127.0.0.1");
     s.port = agent.port();
+    s.insecurePlaintext = true;  // TLS sessions: the AgentConnectionTls tests below
     s.operatorName = QStringLiteral("ada");
     s.key = std::move(key);
     return s;
@@ -133,6 +136,140 @@ TEST(AgentConnection, NothingIsSentBeforeTheSessionIsReady)
     EXPECT_FALSE(c.sendDrive(0.1, 0.0, true));
     EXPECT_FALSE(c.sendStop(true));
     EXPECT_EQ(c.sendConfig({}), 0u);
+}
+
+// ---- TLS and certificate pinning against a QSslServer TestAgent ----------
+
+class AgentConnectionTls : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        ASSERT_TRUE(dir_.isValid());
+        settings_ = std::make_unique<QSettings>(dir_.filePath(QStringLiteral("console.ini")), QSettings::IniFormat);
+        ASSERT_FALSE(testIdentity(0).fingerprint.isEmpty()) << "the openssl tool could not make a certificate";
+        agent_.authRequired = true;
+        agent_.key = "operator key 0123456789";
+        ASSERT_TRUE(agent_.listenTls(testIdentity(0)));
+        c_.setKnownAgentsSettings(settings_.get());
+        c_.setReconnectDelays(20, 50);
+    }
+    ConnectionSettings tls() const
+    {
+        ConnectionSettings s;
+        s.host = QStringLiteral("127.0.0.1");
+        s.port = agent_.port();
+        s.operatorName = QStringLiteral("ada");
+        s.key = QByteArray("operator key 0123456789");
+        return s;
+    }
+
+    QTemporaryDir dir_;
+    std::unique_ptr<QSettings> settings_;
+    TestAgent agent_;
+    AgentConnection c_;
+};
+
+TEST_F(AgentConnectionTls, FirstUsePinsTheFingerprintAndAuthenticatesOverTls)
+{
+    QSignalSpy pinned(&c_, &AgentConnection::agentCertificatePinned);
+    c_.connectToAgent(tls());
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
+    EXPECT_TRUE(c_.isEncrypted());
+    EXPECT_EQ(c_.agentFingerprint(), testIdentity(0).fingerprint);
+    ASSERT_EQ(pinned.count(), 1);
+    EXPECT_EQ(pinned.front().at(0).toString(), QStringLiteral("127.0.0.1:%1").arg(agent_.port()));
+    EXPECT_EQ(pinned.front().at(1).toString(), testIdentity(0).fingerprint);
+    // Stored in the settings file: a new store (next console start) knows it.
+    settings_->sync();
+    QSettings reread(dir_.filePath(QStringLiteral("console.ini")), QSettings::IniFormat);
+    EXPECT_EQ(KnownAgents(&reread).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()), testIdentity(0).fingerprint);
+    // The agent accepted the HMAC over nonce + certificate hash.
+    EXPECT_EQ(agent_.count(proto::Envelope::kAuth), 1);
+}
+
+TEST_F(AgentConnectionTls, SecondConnectionToAPinnedAgentDoesNotPinAgain)
+{
+    KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(0).fingerprint);
+    QSignalSpy pinned(&c_, &AgentConnection::agentCertificatePinned);
+    c_.connectToAgent(tls());
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
+    EXPECT_EQ(pinned.count(), 0);
+}
+
+TEST_F(AgentConnectionTls, ChangedCertificateIsRefusedForGoodBeforeAnythingIsSent)
+{
+    // Pinned on first use of another agent at this address.
+    ASSERT_FALSE(testIdentity(1).fingerprint.isEmpty());
+    ASSERT_NE(testIdentity(1).fingerprint, testIdentity(0).fingerprint);
+    KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(1).fingerprint);
+    c_.connectToAgent(tls());
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.state() == ConnectionState::Failed; }, kWaitMs));
+    EXPECT_TRUE(c_.certificateMismatch());
+    EXPECT_TRUE(c_.lastError().contains(QStringLiteral("SECURITY"))) << c_.lastError().toStdString();
+    EXPECT_TRUE(c_.lastError().contains(testIdentity(0).fingerprint)) << c_.lastError().toStdString();
+    EXPECT_TRUE(c_.lastError().contains(QStringLiteral("--forget-agent"))) << c_.lastError().toStdString();
+    QTest::qWait(300);
+    EXPECT_EQ(agent_.count(proto::Envelope::kHello), 0);  // not even Hello: no retry either
+    EXPECT_EQ(agent_.count(proto::Envelope::kAuth), 0);
+    // The pin is kept: the operator decides.
+    EXPECT_EQ(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()),
+              testIdentity(1).fingerprint);
+}
+
+TEST_F(AgentConnectionTls, ForgettingThePinAcceptsTheNewCertificate)
+{
+    KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(1).fingerprint);
+    EXPECT_TRUE(KnownAgents(settings_.get()).forget(QStringLiteral("127.0.0.1"), agent_.port()));
+    c_.connectToAgent(tls());
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
+    EXPECT_EQ(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()),
+              testIdentity(0).fingerprint);
+}
+
+TEST_F(AgentConnectionTls, ExpectedFingerprintOverridesAndReplacesThePin)
+{
+    KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(1).fingerprint);
+    ConnectionSettings s = tls();
+    s.expectedFingerprint = testIdentity(0).fingerprint;
+    c_.connectToAgent(s);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
+    EXPECT_EQ(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()),
+              testIdentity(0).fingerprint);
+}
+
+TEST_F(AgentConnectionTls, WrongExpectedFingerprintIsRefused)
+{
+    ConnectionSettings s = tls();
+    s.expectedFingerprint = testIdentity(1).fingerprint;
+    c_.connectToAgent(s);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.state() == ConnectionState::Failed; }, kWaitMs));
+    EXPECT_TRUE(c_.certificateMismatch());
+    EXPECT_TRUE(c_.lastError().contains(QStringLiteral("--agent-fingerprint"))) << c_.lastError().toStdString();
+    EXPECT_TRUE(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()).isEmpty());
+}
+
+TEST_F(AgentConnectionTls, TlsConsoleOnAPlaintextAgentFailsWithAClearError)
+{
+    TestAgent plain;
+    ASSERT_TRUE(plain.listen());
+    ConnectionSettings s = tls();
+    s.port = plain.port();
+    c_.connectToAgent(s);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return !c_.lastError().isEmpty(); }, kWaitMs));
+    EXPECT_FALSE(c_.isReady());
+    EXPECT_TRUE(c_.lastError().contains(QStringLiteral("TLS")) || c_.lastError().contains(QStringLiteral("closed")))
+        << c_.lastError().toStdString();
+    EXPECT_EQ(plain.count(proto::Envelope::kHello), 0);
+}
+
+TEST_F(AgentConnectionTls, PlaintextIsRefusedForANonLoopbackHost)
+{
+    ConnectionSettings s = tls();
+    s.host = QStringLiteral("192.0.2.10");  // never contacted: refused before any socket exists
+    s.insecurePlaintext = true;
+    c_.connectToAgent(s);
+    EXPECT_EQ(c_.state(), ConnectionState::Failed);
+    EXPECT_TRUE(c_.lastError().contains(QStringLiteral("--insecure-plaintext"))) << c_.lastError().toStdString();
 }
 
 }  // namespace

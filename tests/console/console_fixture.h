@@ -46,6 +46,7 @@ protected:
         ConnectionSettings s;
         s.host = QStringLiteral("127.0.0.1");
         s.port = agent_->port();
+        s.insecurePlaintext = true;  // the fixture's TestAgent listens without TLS
         s.operatorName = QStringLiteral("tester");
         window_->connectToAgent(s);
         ASSERT_TRUE(QTest::qWaitFor([&] { return window_->connection()->isReady(); }, kWaitMs));

@@ -50,12 +50,17 @@ TEST(ConsoleScreenshot, RealConsoleOnRealAgentWithSimScene)
     agent.setProgram(agentBin);
     agent.setArguments({QStringLiteral("--source"), QStringLiteral("sim://demo"), QStringLiteral("--listen"),
                         QStringLiteral("127.0.0.1:0"), QStringLiteral("--serial"), QStringLiteral("none"),
-                        QStringLiteral("--record-dir"), tmp.filePath(QStringLiteral("clips"))});
+                        QStringLiteral("--record-dir"), tmp.filePath(QStringLiteral("clips")),
+                        QStringLiteral("--tls-cert-dir"), tmp.filePath(QStringLiteral("state"))});
     agent.start();
     ASSERT_TRUE(agent.waitForStarted(10000));
     QString agentLog;
     const quint16 port = waitForPort(agent, agentLog);
     ASSERT_NE(port, 0) << "agent did not report its port:\n" << agentLog.toStdString();
+    // The product path: TLS, the console pre-pinned to the fingerprint the agent logged.
+    const QRegularExpressionMatch fp =
+        QRegularExpression(QStringLiteral("SHA-256 fingerprint ([0-9A-F:]{95})")).match(agentLog);
+    ASSERT_TRUE(fp.hasMatch()) << agentLog.toStdString();
 
     const QString out = QStringLiteral(ACTIVELIGHT_SCREENSHOT_OUT);
     QFile::remove(out);
@@ -67,7 +72,8 @@ TEST(ConsoleScreenshot, RealConsoleOnRealAgentWithSimScene)
     console.setArguments({QStringLiteral("-a"), QStringLiteral("-s"), QStringLiteral("-screen 0 1600x1000x24"), consoleBin,
                           QStringLiteral("--settings"), tmp.filePath(QStringLiteral("console.ini")),
                           QStringLiteral("--host"), QStringLiteral("127.0.0.1"), QStringLiteral("--port"),
-                          QString::number(port), QStringLiteral("--take-control"), QStringLiteral("--screenshot"), out,
+                          QString::number(port), QStringLiteral("--agent-fingerprint"), fp.captured(1),
+                          QStringLiteral("--take-control"), QStringLiteral("--screenshot"), out,
                           QStringLiteral("--screenshot-after"), QStringLiteral("8")});
     console.start();
     ASSERT_TRUE(console.waitForStarted(10000));

@@ -5,34 +5,98 @@
 #include "activelight/net/framing.h"
 
 #include <QBuffer>
+#include <QCryptographicHash>
 #include <QDateTime>
+#include <QDir>
+#include <QFile>
 #include <QHostAddress>
 #include <QImage>
+#include <QProcess>
+#include <QSslCertificate>
+#include <QSslConfiguration>
+#include <QSslKey>
+#include <QSslServer>
+#include <QTemporaryDir>
 
 #include <algorithm>
+#include <map>
 
 namespace activelight::console::test {
 
-TestAgent::TestAgent(QObject* parent) : QObject(parent)
+const TlsIdentity& testIdentity(int slot)
 {
-    connect(&server_, &QTcpServer::newConnection, this, &TestAgent::onNewConnection);
-    config = makeConfig();
+    static std::map<int, TlsIdentity> made;
+    auto it = made.find(slot);
+    if (it != made.end()) {
+        return it->second;
+    }
+    TlsIdentity& id = made[slot];
+    QTemporaryDir dir;
+    const QString cert = dir.filePath(QStringLiteral("cert.pem"));
+    const QString key = dir.filePath(QStringLiteral("key.pem"));
+    QProcess openssl;
+    openssl.start(QStringLiteral("openssl"),
+                  {QStringLiteral("req"), QStringLiteral("-x509"), QStringLiteral("-newkey"), QStringLiteral("ec"),
+                   QStringLiteral("-pkeyopt"), QStringLiteral("ec_paramgen_curve:P-256"), QStringLiteral("-nodes"),
+                   QStringLiteral("-keyout"), key, QStringLiteral("-out"), cert, QStringLiteral("-days"),
+                   QStringLiteral("2"), QStringLiteral("-subj"), QStringLiteral("/CN=test-agent-%1").arg(slot)});
+    openssl.waitForFinished(30000);
+    QFile c(cert);
+    QFile k(key);
+    if (c.open(QIODevice::ReadOnly) && k.open(QIODevice::ReadOnly)) {
+        id.certificatePem = c.readAll();
+        id.keyPem = k.readAll();
+        const QSslCertificate parsed(id.certificatePem, QSsl::Pem);
+        id.fingerprint = QString::fromLatin1(
+            QCryptographicHash::hash(parsed.toDer(), QCryptographicHash::Sha256).toHex(':').toUpper());
+    }
+    return id;
 }
+
+TestAgent::TestAgent(QObject* parent) : QObject(parent) { config = makeConfig(); }
 
 TestAgent::~TestAgent() { shutDown(); }
 
 bool TestAgent::listen(quint16 port)
 {
-    if (!server_.listen(QHostAddress::LocalHost, port)) {
+    server_ = std::make_unique<QTcpServer>();
+    certificateSha256_.clear();
+    connect(server_.get(), &QTcpServer::pendingConnectionAvailable, this, &TestAgent::onNewConnection);
+    if (!server_->listen(QHostAddress::LocalHost, port)) {
         return false;
     }
-    port_ = server_.serverPort();
+    port_ = server_->serverPort();
+    return true;
+}
+
+bool TestAgent::listenTls(const TlsIdentity& identity, quint16 port)
+{
+    const QSslCertificate cert(identity.certificatePem, QSsl::Pem);
+    const QSslKey key(identity.keyPem, QSsl::Ec, QSsl::Pem);
+    if (cert.isNull() || key.isNull()) {
+        return false;
+    }
+    auto ssl = std::make_unique<QSslServer>();
+    QSslConfiguration tls = QSslConfiguration::defaultConfiguration();
+    tls.setLocalCertificate(cert);
+    tls.setPrivateKey(key);
+    tls.setPeerVerifyMode(QSslSocket::VerifyNone);
+    ssl->setSslConfiguration(tls);
+    server_ = std::move(ssl);
+    certificateSha256_ = QCryptographicHash::hash(cert.toDer(), QCryptographicHash::Sha256).toStdString();
+    connect(server_.get(), &QTcpServer::pendingConnectionAvailable, this, &TestAgent::onNewConnection);
+    if (!server_->listen(QHostAddress::LocalHost, port)) {
+        return false;
+    }
+    port_ = server_->serverPort();
     return true;
 }
 
 void TestAgent::shutDown()
 {
-    server_.close();
+    if (server_) {
+        server_->close();
+    }
     dropClients();
 }
 
@@ -48,7 +112,7 @@ void TestAgent::dropClients()
 
 void TestAgent::onNewConnection()
 {
-    while (QTcpSocket* socket = server_.nextPendingConnection()) {
+    while (QTcpSocket* socket = server_ ? server_->nextPendingConnection() : nullptr) {
         auto client = std::make_unique<Client>();
         client->socket = socket;
         client->decoder = std::make_unique<net::FrameDecoder>(net::kConsoleToAgentMaxPayload);
@@ -98,7 +162,7 @@ void TestAgent::handle(Client& client, const proto::Envelope& in)
     proto::Envelope out;
     switch (in.message_case()) {
     case proto::Envelope::kAuth: {
-        const bool ok = net::verifyHmacResponse(key, client.nonce, in.auth().hmac_sha256());
+        const bool ok = net::verifyHmacResponse(key, client.nonce + certificateSha256_, in.auth().hmac_sha256());
         out.mutable_auth_result()->set_ok(ok);
         out.mutable_auth_result()->set_operator_name(in.auth().operator_name());
         if (!ok) {

@@ -1,5 +1,6 @@
-// A stand-in activelight-agent for the console tests: a QTcpServer on
-// 127.0.0.1 (port chosen by the OS) speaking the real framing and schema.
+// A stand-in activelight-agent for the console tests: a QTcpServer (or a
+// QSslServer with a self-signed certificate) on 127.0.0.1, port chosen by the
+// OS, speaking the real framing and schema.
 #pragma once
 
 #include "activelight.pb.h"
@@ -21,6 +22,16 @@ class FrameDecoder;
 
 namespace activelight::console::test {
 
+// A self-signed EC P-256 certificate and key made by the openssl tool, and
+// its "AB:CD:..." SHA-256 fingerprint.
+struct TlsIdentity {
+    QByteArray certificatePem;
+    QByteArray keyPem;
+    QString fingerprint;
+};
+// Created once per `slot` (0, 1, ...) per test run: different slots differ.
+const TlsIdentity& testIdentity(int slot = 0);
+
 class TestAgent final : public QObject {
     Q_OBJECT
 public:
@@ -29,6 +40,9 @@ public:
 
     // Listens on 127.0.0.1; port 0 = any free port. Returns false on failure.
     bool listen(quint16 port = 0);
+    // Same over TLS with `identity` (testIdentity()); the operator HMAC then
+    // covers the certificate's SHA-256 as with the real agent.
+    bool listenTls(const TlsIdentity& identity, quint16 port = 0);
     quint16 port() const { return port_; }
     // Stops listening and drops every client (an agent restart's first half).
     void shutDown();
@@ -69,7 +83,8 @@ private:
     void sendTo(Client& client, const proto::Envelope& envelope);
     void handleConfigSet(Client& client, const proto::ConfigSet& set);
 
-    QTcpServer server_;
+    std::unique_ptr<QTcpServer> server_;
+    std::string certificateSha256_;  // empty on plaintext
     quint16 port_ = 0;
     std::vector<std::unique_ptr<Client>> clients_;
     std::vector<proto::Envelope> received_;

@@ -1,5 +1,6 @@
 // activelight-console: the operator console's entry point (options, window).
 #include "activelight/console/connection_dialog.h"
+#include "activelight/console/known_agents.h"
 #include "activelight/console/main_window.h"
 
 #include <QApplication>
@@ -67,8 +68,13 @@ int main(int argc, char** argv)
     const QCommandLineOption showTab({QStringLiteral("show-tab")}, QStringLiteral("Tab shown at start: telemetry, tuning or recording."), QStringLiteral("NAME"), QStringLiteral("telemetry"));
     const QCommandLineOption screenshot({QStringLiteral("screenshot")}, QStringLiteral("Save a PNG of the window to OUT.png and exit (see --screenshot-after)."), QStringLiteral("OUT.png"));
     const QCommandLineOption after({QStringLiteral("screenshot-after")}, QStringLiteral("Seconds to run before the screenshot, 0.1-3600 (default 5)."), QStringLiteral("SECONDS"), QStringLiteral("5"));
+    const QCommandLineOption fingerprint({QStringLiteral("agent-fingerprint")}, QStringLiteral("Expected SHA-256 fingerprint of the agent's TLS certificate (as activelight-agent --print-fingerprint prints it); pins it for HOST:PORT, replacing an old pin."), QStringLiteral("FP"));
+    const QCommandLineOption plaintext({QStringLiteral("insecure-plaintext")}, QStringLiteral("Connect without TLS, to an agent started with --insecure-plaintext on this machine (development only)."));
+    const QCommandLineOption forget({QStringLiteral("forget-agent")}, QStringLiteral("Remove the pinned certificate of HOST:PORT (after the agent's certificate was replaced on purpose) and exit."), QStringLiteral("HOST:PORT"));
+    const QCommandLineOption listKnown({QStringLiteral("known-agents")}, QStringLiteral("List the pinned agent certificates and exit."));
     const QCommandLineOption settingsFile({QStringLiteral("settings")}, QStringLiteral("Keep settings (recent agents, overlays, tuning) in this INI file instead of the user's."), QStringLiteral("FILE"));
-    parser.addOptions({host, port, op, keyFile, connectNow, takeControl, showTab, screenshot, after, settingsFile});
+    parser.addOptions({host, port, op, keyFile, connectNow, takeControl, showTab, screenshot, after, fingerprint,
+                       plaintext, forget, listKnown, settingsFile});
     // Parsed before the QApplication exists so --help works without a display.
     QStringList args;
     for (int i = 0; i < argc; ++i) {
@@ -92,6 +98,27 @@ int main(int argc, char** argv)
     std::unique_ptr<QSettings> settings = parser.isSet(settingsFile)
                                               ? std::make_unique<QSettings>(parser.value(settingsFile), QSettings::IniFormat)
                                               : std::make_unique<QSettings>();
+    activelight::console::KnownAgents known(settings.get());
+    if (parser.isSet(listKnown)) {
+        for (const auto& [endpoint, fp] : known.all()) {
+            std::printf("%s %s\n", qPrintable(endpoint), qPrintable(fp));
+        }
+        return 0;
+    }
+    if (parser.isSet(forget)) {
+        auto endpoint = activelight::console::parseEndpoint(parser.value(forget));
+        if (!endpoint) {
+            return fail(QStringLiteral("--forget-agent: %1").arg(QString::fromStdString(endpoint.error())));
+        }
+        const QString name = activelight::console::KnownAgents::endpoint(endpoint->first, endpoint->second);
+        if (!known.forget(endpoint->first, endpoint->second)) {
+            std::printf("no certificate pinned for %s\n", qPrintable(name));
+            return 0;
+        }
+        std::printf("forgot the pinned certificate of %s; the next connection pins the agent's current one\n",
+                    qPrintable(name));
+        return 0;
+    }
     const QList<activelight::console::RecentAgent> recent = activelight::console::loadRecentAgents(*settings);
     ConnectionSettings target;
     if (!recent.isEmpty()) {
@@ -123,6 +150,14 @@ int main(int argc, char** argv)
         }
         target.key = *key;
     }
+    if (parser.isSet(fingerprint)) {
+        auto fp = activelight::console::parseFingerprint(parser.value(fingerprint));
+        if (!fp) {
+            return fail(QStringLiteral("--agent-fingerprint: %1").arg(QString::fromStdString(fp.error())));
+        }
+        target.expectedFingerprint = *fp;
+    }
+    target.insecurePlaintext = parser.isSet(plaintext);
     bool okAfter = false;
     const double afterSeconds = parser.value(after).toDouble(&okAfter);
     if (!okAfter || afterSeconds < 0.1 || afterSeconds > 3600) {

@@ -1,12 +1,15 @@
-// AgentConnection: asynchronous TCP session to activelight-agent.
+// AgentConnection: asynchronous TLS session to activelight-agent, with pinning.
 #include "activelight/console/agent_connection.h"
 
 #include "activelight.pb.h"
 #include "activelight/net/auth.h"
 #include "activelight/net/framing.h"
 
+#include <QCryptographicHash>
 #include <QDateTime>
-#include <QTcpSocket>
+#include <QHostAddress>
+#include <QSslConfiguration>
+#include <QSslSocket>
 
 #include <algorithm>
 
@@ -68,6 +71,17 @@ void AgentConnection::connectToAgent(const ConnectionSettings& settings)
 {
     disconnectFromAgent();
     settings_ = settings;
+    certificateMismatch_ = false;
+    const QHostAddress address(settings.host);
+    if (settings.insecurePlaintext && settings.host != QLatin1String("localhost") && !address.isLoopback()) {
+        // Same rule as the agent's server.tls.enabled: plaintext never leaves the machine.
+        lastError_ = QStringLiteral("--insecure-plaintext is only allowed for an agent on this machine "
+                                    "(127.0.0.1, ::1, localhost), not %1")
+                         .arg(settings.host);
+        setState(ConnectionState::Failed);
+        emit errorOccurred(lastError_);
+        return;
+    }
     wanted_ = true;
     attempt_ = 0;
     lostTimer_.invalidate();
@@ -109,23 +123,99 @@ void AgentConnection::openSocket()
         return;
     }
     ++attempt_;
-    socket_ = new QTcpSocket(this);
+    socket_ = new QSslSocket(this);
     socket_->setSocketOption(QAbstractSocket::LowDelayOption, 1);
+    agentFingerprint_.clear();
+    certificateSha256_.clear();
     decoder_ = std::make_unique<net::FrameDecoder>(net::kAgentToConsoleMaxPayload);
     sendSequence_ = 0;
     driveSequence_ = 0;
     wasReady_ = false;
     authPending_ = false;
-    connect(socket_, &QTcpSocket::connected, this, &AgentConnection::onConnected);
-    connect(socket_, &QTcpSocket::readyRead, this, &AgentConnection::onReadyRead);
-    connect(socket_, &QTcpSocket::disconnected, this, &AgentConnection::onSocketClosed);
-    connect(socket_, &QTcpSocket::errorOccurred, this, [this](QAbstractSocket::SocketError) {
-        if (socket_ != nullptr) {
-            endSession(socket_->errorString(), true);
+    connect(socket_, &QSslSocket::readyRead, this, &AgentConnection::onReadyRead);
+    connect(socket_, &QSslSocket::disconnected, this, &AgentConnection::onSocketClosed);
+    connect(socket_, &QSslSocket::errorOccurred, this, [this](QAbstractSocket::SocketError error) {
+        if (socket_ == nullptr) {
+            return;
         }
+        const bool tlsFailure = error == QAbstractSocket::SslHandshakeFailedError ||
+                                error == QAbstractSocket::SslInternalError ||
+                                error == QAbstractSocket::SslInvalidUserDataError;
+        endSession(tlsFailure ? QStringLiteral("TLS handshake with %1:%2 failed (%3); is the agent "
+                                               "running with --insecure-plaintext?")
+                                    .arg(settings_.host)
+                                    .arg(settings_.port)
+                                    .arg(socket_->errorString())
+                              : socket_->errorString(),
+                   true);
     });
     handshakeTimer_.start(kHandshakeTimeoutMs);
-    socket_->connectToHost(settings_.host, settings_.port);
+    if (settings_.insecurePlaintext) {
+        connect(socket_, &QSslSocket::connected, this, &AgentConnection::onConnected);
+        socket_->connectToHost(settings_.host, settings_.port);
+        return;
+    }
+    QSslConfiguration tls = socket_->sslConfiguration();
+    tls.setProtocol(QSsl::TlsV1_2OrLater);
+    // The agent's certificate is self-signed: no CA vouches for it. The pinned
+    // fingerprint, compared in onEncrypted() before any byte is sent, is what
+    // authenticates the agent, so chain and host-name checks are not made.
+    tls.setPeerVerifyMode(QSslSocket::QueryPeer);
+    socket_->setSslConfiguration(tls);
+    connect(socket_, &QSslSocket::sslErrors, this, [this](const QList<QSslError>&) {
+        if (socket_ != nullptr) {
+            socket_->ignoreSslErrors();
+        }
+    });
+    connect(socket_, &QSslSocket::encrypted, this, &AgentConnection::onEncrypted);
+    socket_->connectToHostEncrypted(settings_.host, settings_.port);
+}
+
+void AgentConnection::onEncrypted()
+{
+    const QByteArray der = socket_->peerCertificate().toDer();
+    if (der.isEmpty()) {
+        wanted_ = false;
+        endSession(QStringLiteral("the agent at %1:%2 presented no certificate").arg(settings_.host).arg(settings_.port),
+                   false);
+        return;
+    }
+    const QByteArray digest = QCryptographicHash::hash(der, QCryptographicHash::Sha256);
+    const QString seen = formatFingerprint(digest);
+    const QString endpoint = KnownAgents::endpoint(settings_.host, settings_.port);
+    const QString pinned = known_.fingerprint(settings_.host, settings_.port);
+    const bool fromOption = !settings_.expectedFingerprint.isEmpty();
+    const QString expected = fromOption ? settings_.expectedFingerprint : pinned;
+    if (!expected.isEmpty() && expected != seen) {
+        certificateMismatch_ = true;
+        wanted_ = false;
+        endSession(fromOption
+                       ? QStringLiteral("SECURITY: the agent at %1 presented certificate SHA-256 %2, not the "
+                                        "expected %3 (--agent-fingerprint). Not connecting.")
+                             .arg(endpoint, seen, expected)
+                       : QStringLiteral("SECURITY: the agent at %1 presented certificate SHA-256 %2, but %3 was "
+                                        "pinned on first use. Someone may be intercepting the link, or the agent's "
+                                        "certificate was replaced. Not connecting. If it was replaced on purpose, "
+                                        "check the new fingerprint on the rover (activelight-agent "
+                                        "--print-fingerprint) and run activelight-console --forget-agent %1, or "
+                                        "connect once with --agent-fingerprint NEW.")
+                             .arg(endpoint, seen, expected),
+                   false);
+        return;
+    }
+    if (pinned != seen) {
+        // First use, or a replacement the operator confirmed with --agent-fingerprint.
+        known_.pin(settings_.host, settings_.port, seen);
+        if (!fromOption) {
+            emit agentCertificatePinned(endpoint, seen);
+        }
+    }
+    agentFingerprint_ = seen;
+    certificateSha256_ = digest;
+    onConnected();
+    if (socket_ != nullptr && socket_->bytesAvailable() > 0) {
+        onReadyRead();  // records that arrived with the end of the handshake
+    }
 }
 
 void AgentConnection::onConnected()
@@ -142,8 +232,12 @@ void AgentConnection::onConnected()
 
 void AgentConnection::onReadyRead()
 {
+    // Nothing is read from an agent whose certificate is not yet checked.
+    if (socket_ == nullptr || (!settings_.insecurePlaintext && certificateSha256_.isEmpty())) {
+        return;
+    }
     // The socket may be replaced while dispatching (endSession), so hold it.
-    QTcpSocket* socket = socket_;
+    QSslSocket* socket = socket_;
     while (socket != nullptr && socket == socket_ && socket->bytesAvailable() > 0) {
         const QByteArray chunk = socket->read(kReadChunkBytes);
         if (Status fed = decoder_->feed(chunk.constData(), static_cast<std::size_t>(chunk.size())); !fed) {
@@ -191,8 +285,11 @@ void AgentConnection::handleHello(const proto::Hello& hello)
     proto::Envelope envelope;
     auto* auth = envelope.mutable_auth();
     auth->set_operator_name(settings_.operatorName.toStdString());
+    // On TLS the answer covers the certificate this console verified as well
+    // (the agent's authChallenge): a relay holding another certificate cannot
+    // pass it on to the real agent.
     auth->set_hmac_sha256(net::hmacSha256(std::string_view(settings_.key.constData(), settings_.key.size()),
-                                          hello.auth_nonce()));
+                                          hello.auth_nonce() + certificateSha256_.toStdString()));
     authPending_ = true;
     send(envelope, false);
 }
@@ -222,7 +319,7 @@ void AgentConnection::endSession(const QString& reason, bool retry)
     handshakeTimer_.stop();
     pingTimer_.stop();
     if (socket_ != nullptr) {
-        QTcpSocket* old = socket_;
+        QSslSocket* old = socket_;
         socket_ = nullptr;
         old->disconnect(this);
         old->abort();

@@ -1,6 +1,9 @@
 // ConnectionDialog, recent agents and operator key files.
 #include "activelight/console/connection_dialog.h"
 
+#include "activelight/console/known_agents.h"
+
+#include <QCheckBox>
 #include <QComboBox>
 #include <QDialogButtonBox>
 #include <QFile>
@@ -41,6 +44,7 @@ QList<RecentAgent> loadRecentAgents(QSettings& settings)
         a.port = static_cast<quint16>(settings.value(QStringLiteral("port")).toUInt());
         a.operatorName = settings.value(QStringLiteral("operator")).toString();
         a.keyFile = settings.value(QStringLiteral("keyFile")).toString();
+        a.insecurePlaintext = settings.value(QStringLiteral("insecurePlaintext"), false).toBool();
         if (!a.host.isEmpty() && a.port != 0) {
             out << a;
         }
@@ -68,6 +72,7 @@ void rememberAgent(QSettings& settings, const RecentAgent& agent)
         settings.setValue(QStringLiteral("port"), list[i].port);
         settings.setValue(QStringLiteral("operator"), list[i].operatorName);
         settings.setValue(QStringLiteral("keyFile"), list[i].keyFile);
+        settings.setValue(QStringLiteral("insecurePlaintext"), list[i].insecurePlaintext);
     }
     settings.endArray();
 }
@@ -139,6 +144,17 @@ ConnectionDialog::ConnectionDialog(QSettings* settings, const RecentAgent& initi
     form->addRow(tr("Operator"), operator_);
     form->addRow(tr("Key file"), keyRow);
     form->addRow(tr("Key"), key_);
+    plaintext_ = new QCheckBox(tr("Plaintext, no TLS (agent started with --insecure-plaintext on this machine)"), this);
+    form->addRow(QString(), plaintext_);
+    pin_ = new QLabel(this);
+    pin_->setWordWrap(true);
+    pin_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+    forget_ = new QPushButton(tr("Forget"), this);
+    forget_->setToolTip(tr("Remove the pinned certificate, after the agent's certificate was replaced on purpose"));
+    auto* pinRow = new QHBoxLayout;
+    pinRow->addWidget(pin_, 1);
+    pinRow->addWidget(forget_);
+    form->addRow(tr("Certificate"), pinRow);
     layout->addLayout(form);
     auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, this);
     buttons->button(QDialogButtonBox::Ok)->setText(tr("Connect"));
@@ -150,6 +166,14 @@ ConnectionDialog::ConnectionDialog(QSettings* settings, const RecentAgent& initi
         if (!f.isEmpty()) {
             keyFile_->setText(f);
         }
+    });
+    connect(host_, &QLineEdit::textChanged, this, &ConnectionDialog::refreshPin);
+    connect(port_, &QSpinBox::valueChanged, this, &ConnectionDialog::refreshPin);
+    connect(forget_, &QPushButton::clicked, this, [this] {
+        if (settings_ != nullptr) {
+            KnownAgents(settings_).forget(host_->text().trimmed(), static_cast<quint16>(port_->value()));
+        }
+        refreshPin();
     });
     connect(recentBox_, &QComboBox::activated, this, [this](int i) {
         if (i > 0 && i - 1 < recent_.size()) {
@@ -165,12 +189,25 @@ void ConnectionDialog::fill(const RecentAgent& a)
     port_->setValue(a.port);
     operator_->setText(a.operatorName);
     keyFile_->setText(a.keyFile);
+    plaintext_->setChecked(a.insecurePlaintext);
+    refreshPin();
+}
+
+void ConnectionDialog::refreshPin()
+{
+    const QString fp = settings_ != nullptr
+                           ? KnownAgents(settings_).fingerprint(host_->text().trimmed(), static_cast<quint16>(port_->value()))
+                           : QString();
+    pin_->setText(fp.isEmpty() ? tr("not pinned yet: pinned on first connection (compare with "
+                                    "activelight-agent --print-fingerprint)")
+                               : tr("pinned SHA-256 %1").arg(fp));
+    forget_->setEnabled(!fp.isEmpty());
 }
 
 RecentAgent ConnectionDialog::recentAgent() const
 {
     return {host_->text().trimmed(), static_cast<quint16>(port_->value()), operator_->text().trimmed(),
-            keyFile_->text().trimmed()};
+            keyFile_->text().trimmed(), plaintext_->isChecked()};
 }
 
 void ConnectionDialog::accept()
@@ -180,7 +217,7 @@ void ConnectionDialog::accept()
         QMessageBox::warning(this, windowTitle(), tr("Enter the agent's host name or address."));
         return;
     }
-    result_ = {a.host, a.port, a.operatorName, {}};
+    result_ = {a.host, a.port, a.operatorName, {}, a.insecurePlaintext, {}};
     if (!key_->text().isEmpty()) {
         Expected<QByteArray> key = parseOperatorKey(key_->text().toUtf8());
         if (!key) {

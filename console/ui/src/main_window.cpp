@@ -61,6 +61,7 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
 {
     setWindowTitle(tr("ActiveLight console"));
     connection_ = new AgentConnection(this);
+    connection_->setKnownAgentsSettings(settings_);
     decoder_ = new LatestFrameDecoder(this);
     alert_ = new ObstacleAlert(this);
     teleop_ = new TeleopController(connection_, this);
@@ -280,6 +281,10 @@ void MainWindow::wireConnection()
     });
     connect(c, &AgentConnection::sessionLost, this, &MainWindow::onSessionLost);
     connect(c, &AgentConnection::errorOccurred, this, [this](const QString& m) { statusBar()->showMessage(m, 8000); });
+    connect(c, &AgentConnection::agentCertificatePinned, this, [this](const QString& endpoint, const QString& fp) {
+        // Trust on first use: the operator compares this with activelight-agent --print-fingerprint on the rover.
+        statusBar()->showMessage(tr("First connection to %1: pinned its certificate, SHA-256 %2").arg(endpoint, fp), 30000);
+    });
     connect(c, &AgentConnection::rejectReceived, this,
             [this](const QString& m) { statusBar()->showMessage(tr("Agent rejected a message: %1").arg(m), 8000); });
     connect(c, &AgentConnection::frameBundleReceived, this, &MainWindow::onFrameBundle);
@@ -436,8 +441,13 @@ void MainWindow::refreshConnectionBadge()
         text = tr("<b style='color:#f0c040'>● %1</b> to %2…").arg(connectionStateName(s), where);
         break;
     case ConnectionState::Connected:
-        text = tr("<b style='color:#50e070'>● Connected</b> to %1 %2")
-                   .arg(where, connection_->agentName().toHtmlEscaped());
+        text = tr("<b style='color:#50e070'>● Connected</b> to %1 %2 %3")
+                   .arg(where, connection_->agentName().toHtmlEscaped(),
+                        connection_->isEncrypted() ? tr("(TLS, pinned)")
+                                                   : tr("<b style='color:#f0c040'>(plaintext)</b>"));
+        connectionBadge_->setToolTip(connection_->isEncrypted()
+                                         ? tr("Agent certificate SHA-256 %1").arg(connection_->agentFingerprint())
+                                         : tr("Unencrypted development link (--insecure-plaintext)"));
         break;
     case ConnectionState::Reconnecting: {
         const qint64 lost = connection_->lostForMs();

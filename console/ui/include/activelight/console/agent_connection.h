@@ -1,8 +1,10 @@
-// Client side of the agent protocol: one TCP session to activelight-agent with
-// framing, hello/auth handshake, clock-offset pings and automatic reconnect.
+// Client side of the agent protocol: one TLS (or loopback plaintext) session
+// to activelight-agent with certificate pinning, framing, hello/auth
+// handshake, clock-offset pings and automatic reconnect.
 #pragma once
 
 #include "activelight/console/clock_offset.h"
+#include "activelight/console/known_agents.h"
 
 #include <QByteArray>
 #include <QElapsedTimer>
@@ -14,7 +16,8 @@
 #include <memory>
 #include <vector>
 
-class QTcpSocket;
+class QSettings;
+class QSslSocket;
 
 namespace activelight::proto {
 class Envelope;
@@ -41,21 +44,30 @@ struct ConnectionSettings {
     quint16 port = 7400;
     QString operatorName;
     QByteArray key;  // operator key; empty when the agent needs none
+    // TLS is the default. Plaintext only for an agent started with
+    // --insecure-plaintext on the same machine (loopback).
+    bool insecurePlaintext = false;
+    // "AB:CD:..." expected agent certificate (--agent-fingerprint); empty =
+    // the pin from the known agents, or trust on first use.
+    QString expectedFingerprint;
 };
 
 enum class ConnectionState {
     Idle,          // not asked to connect
-    Connecting,    // TCP connect in progress (first attempt)
-    Handshaking,   // TCP up, waiting for hello / auth result
+    Connecting,    // TCP connect / TLS handshake in progress (first attempt)
+    Handshaking,   // transport up and agent verified, waiting for hello / auth result
     Connected,     // session ready: messages flow
     Reconnecting,  // connection lost; retrying with backoff
-    Failed,        // refused for good (wrong protocol version, bad key)
+    Failed,        // refused for good (wrong protocol version, bad key, certificate mismatch)
 };
 
 QString connectionStateName(ConnectionState state);
 
-// Owns the socket; lives on the GUI thread and never blocks (QTcpSocket is
-// fully asynchronous). Parsed messages go out as signals; frame bundles are
+// Owns the socket; lives on the GUI thread and never blocks (QSslSocket is
+// fully asynchronous). On TLS the agent's certificate fingerprint is checked
+// against --agent-fingerprint or the pin in KnownAgents before any byte is
+// sent; a first-seen agent is pinned and agentCertificatePinned() tells the
+// operator; a changed certificate fails the session for good. Parsed messages go out as signals; frame bundles are
 // shared pointers so a decoder thread can hold them without copying the JPEGs.
 class AgentConnection final : public QObject {
     Q_OBJECT
@@ -93,8 +105,19 @@ public:
     // Reconnect backoff bounds, milliseconds (tests shorten them).
     void setReconnectDelays(int firstMs, int maxMs);
 
+    // Keep pins in these settings (group knownAgents); nullptr = in memory.
+    void setKnownAgentsSettings(QSettings* settings) { known_ = KnownAgents(settings); }
+    const KnownAgents& knownAgents() const { return known_; }
+    // The verified agent certificate of the current session; empty on plaintext.
+    QString agentFingerprint() const { return agentFingerprint_; }
+    bool isEncrypted() const { return !certificateSha256_.isEmpty(); }
+    // True when the last session failed because the certificate did not match its pin.
+    bool certificateMismatch() const { return certificateMismatch_; }
+
 signals:
     void stateChanged(activelight::console::ConnectionState state);
+    // First TLS contact with host:port: its fingerprint was pinned (show it to the operator).
+    void agentCertificatePinned(const QString& endpoint, const QString& fingerprint);
     void sessionReady();
     void sessionLost();  // emitted once when a ready session ends for any reason
     void errorOccurred(const QString& message);
@@ -111,6 +134,7 @@ signals:
 private:
     void openSocket();
     void onConnected();
+    void onEncrypted();
     void onReadyRead();
     void onSocketClosed();
     void dispatch(proto::Envelope& envelope);
@@ -124,7 +148,7 @@ private:
 
     ConnectionSettings settings_;
     ConnectionState state_ = ConnectionState::Idle;
-    QTcpSocket* socket_ = nullptr;  // child; recreated per attempt
+    QSslSocket* socket_ = nullptr;  // child; recreated per attempt
     std::unique_ptr<net::FrameDecoder> decoder_;
     QTimer reconnectTimer_;
     QTimer handshakeTimer_;
@@ -140,6 +164,10 @@ private:
     std::uint64_t driveSequence_ = 0;
     std::uint64_t configRequestId_ = 0;
     QString lastError_;
+    KnownAgents known_;
+    QString agentFingerprint_;
+    QByteArray certificateSha256_;  // raw digest bound into the operator HMAC
+    bool certificateMismatch_ = false;
     QString agentName_;
     QString roverName_;
     ClockOffsetEstimator clock_;

@@ -8,8 +8,11 @@
 #include <QDialog>
 #include <QSettings>
 
+class QCheckBox;
 class QComboBox;
+class QLabel;
 class QLineEdit;
+class QPushButton;
 class QSpinBox;
 
 namespace activelight::console {
@@ -20,6 +23,7 @@ struct RecentAgent {
     quint16 port = 0;
     QString operatorName;
     QString keyFile;
+    bool insecurePlaintext = false;  // development agent without TLS on this machine
     QString label() const;
 };
 
@@ -47,6 +51,7 @@ public:
 
 private:
     void fill(const RecentAgent& agent);
+    void refreshPin();
 
     QSettings* settings_;
     QList<RecentAgent> recent_;
@@ -56,6 +61,9 @@ private:
     QLineEdit* operator_ = nullptr;
     QLineEdit* keyFile_ = nullptr;
     QLineEdit* key_ = nullptr;
+    QCheckBox* plaintext_ = nullptr;
+    QLabel* pin_ = nullptr;
+    QPushButton* forget_ = nullptr;
     ConnectionSettings result_;
 };
 
