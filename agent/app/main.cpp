@@ -5,18 +5,33 @@
 
 #include <CLI/CLI.hpp>
 #include <QCoreApplication>
+#include <QSocketNotifier>
 #include <QTimer>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include <atomic>
+#include <sys/signalfd.h>
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdio>
 
 namespace {
 
-std::atomic<int> gSignal{0};
-void onSignal(int sig) { gSignal = sig; }
+// SIGTERM and SIGINT are blocked in every thread (before any is created) and
+// read from a signalfd in the Qt thread: a clean shutdown without a polling
+// timer waking the idle agent. Returns the descriptor, -1 on failure.
+int blockTerminationSignals()
+{
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGINT);
+    if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) {
+        return -1;
+    }
+    return signalfd(-1, &set, SFD_CLOEXEC | SFD_NONBLOCK);
+}
 
 struct Overrides {
     std::string config;
@@ -138,9 +153,12 @@ int main(int argc, char** argv)
     }
     setupLogging(config, o.logFormat);
 
+    const int signalFd = blockTerminationSignals();
+    if (signalFd < 0) {
+        std::perror("activelight-agent: signalfd");
+        return 1;
+    }
     QCoreApplication qapp(argc, argv);
-    std::signal(SIGTERM, onSignal);
-    std::signal(SIGINT, onSignal);
     std::signal(SIGPIPE, SIG_IGN);
     activelight::agent::Agent agent(config);
     if (auto s = agent.start(); !s) {
@@ -150,15 +168,16 @@ int main(int argc, char** argv)
     // Tests and scripts read the actual port from this line.
     std::fprintf(stderr, "activelight-agent: listening on port %u\n", static_cast<unsigned>(agent.serverPort()));
     std::fflush(stderr);
-    QTimer signalPoll;
-    QObject::connect(&signalPoll, &QTimer::timeout, [&] {
-        if (gSignal != 0) {
-            spdlog::info("agent: signal {}, shutting down", gSignal.load());
-            agent.shutdown();
-            qapp.quit();
+    QSocketNotifier signalNotifier(signalFd, QSocketNotifier::Read);
+    QObject::connect(&signalNotifier, &QSocketNotifier::activated, [&] {
+        signalfd_siginfo info{};
+        if (::read(signalFd, &info, sizeof info) != static_cast<ssize_t>(sizeof info)) {
+            return;
         }
+        spdlog::info("agent: signal {}, shutting down", info.ssi_signo);
+        agent.shutdown();
+        qapp.quit();
     });
-    signalPoll.start(50);
     QObject::connect(&agent, &activelight::agent::Agent::sourceFinished, [&] {
         spdlog::info("agent: source finished");
         agent.shutdown();

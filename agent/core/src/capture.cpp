@@ -142,13 +142,18 @@ public:
         return Status::ok();
     }
 
-    void interrupt() override { interrupted_ = true; }
+    void interrupt() override
+    {
+        interrupted_ = true;
+        waker_.interrupt();
+    }
     bool supportsSettings() const override { return !isFile_; }
 
     Status open() override
     {
         close();
         interrupted_ = false;
+        waker_.reset();
         deadlineUs_ = steadyNowUs() + config_.openTimeoutMs * 1000LL;
         FfmpegInput input = ffmpegInput(config_, settings_);
         int rc = openInput(input);
@@ -341,9 +346,7 @@ private:
             return;
         }
         const std::int64_t due = paceStartUs_ + static_cast<std::int64_t>((ptsS - paceStartPts_) * 1e6);
-        while (!interrupted_ && steadyNowUs() < due) {
-            std::this_thread::sleep_for(std::chrono::microseconds(std::min<std::int64_t>(due - steadyNowUs(), 20000)));
-        }
+        waker_.sleepUntil(due);
     }
 
     CameraConfig config_;
@@ -351,7 +354,8 @@ private:
     bool isHttp_ = false;
     bool isV4l2_ = false;
     bool isFile_ = false;
-    std::atomic<bool> interrupted_{false};
+    std::atomic<bool> interrupted_{false};  // polled by FFmpeg's interrupt callback
+    Waker waker_;                           // cuts the pacing sleep short
     std::atomic<std::int64_t> deadlineUs_{0};
     AVFormatContext* format_ = nullptr;
     AVPacket* packet_ = nullptr;  // reused for every read
@@ -412,7 +416,11 @@ void CaptureThread::start() { thread_ = std::thread([this] { run(); }); }
 
 void CaptureThread::stop()
 {
-    stop_ = true;
+    {
+        std::lock_guard lock(mutex_);
+        stop_ = true;
+    }
+    wake_.notify_all();
     source_->interrupt();
     if (thread_.joinable()) {
         thread_.join();
@@ -421,8 +429,11 @@ void CaptureThread::stop()
 
 Status CaptureThread::applySettings(const CameraSettings& settings)
 {
-    std::lock_guard lock(mutex_);
-    pendingSettings_ = settings;
+    {
+        std::lock_guard lock(mutex_);
+        pendingSettings_ = settings;
+    }
+    wake_.notify_all();
     source_->interrupt();  // a blocked read returns; the loop reopens with the new settings
     return Status::ok();
 }
@@ -456,10 +467,10 @@ double CaptureThread::measuredFps() const
 
 void CaptureThread::sleepInterruptible(int ms)
 {
-    const std::int64_t until = steadyNowUs() + ms * 1000LL;
-    while (!stop_ && steadyNowUs() < until) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(std::min<std::int64_t>(20, (until - steadyNowUs()) / 1000 + 1)));
-    }
+    // Wakes for stop() and for new settings (a camera that failed with the
+    // old ones is retried at once).
+    std::unique_lock lock(mutex_);
+    wake_.wait_for(lock, std::chrono::milliseconds(ms), [this] { return stop_.load() || pendingSettings_.has_value(); });
 }
 
 void CaptureThread::run()

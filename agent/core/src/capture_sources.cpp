@@ -12,20 +12,32 @@
 #include <atomic>
 #include <filesystem>
 #include <chrono>
-#include <thread>
 
 namespace activelight::agent {
 
-namespace {
-
-// Sleeps until `dueUs` on the steady clock, waking early when interrupted.
-void sleepUntil(std::int64_t dueUs, const std::atomic<bool>& interrupted)
+bool Waker::sleepUntil(std::int64_t dueUs)
 {
-    while (!interrupted && steadyNowUs() < dueUs) {
-        const std::int64_t left = dueUs - steadyNowUs();
-        std::this_thread::sleep_for(std::chrono::microseconds(std::min<std::int64_t>(left, 20000)));
-    }
+    const std::chrono::steady_clock::time_point due{std::chrono::microseconds(dueUs)};
+    std::unique_lock lock(mutex_);
+    return !cv_.wait_until(lock, due, [this] { return interrupted_; });
 }
+
+void Waker::interrupt()
+{
+    {
+        std::lock_guard lock(mutex_);
+        interrupted_ = true;
+    }
+    cv_.notify_all();
+}
+
+void Waker::reset()
+{
+    std::lock_guard lock(mutex_);
+    interrupted_ = false;
+}
+
+namespace {
 
 // A clip folder played at its meta.json frame rate (or as fast as possible).
 class ClipSource final : public FrameSource {
@@ -37,12 +49,12 @@ public:
     {
         return Status::error("camera settings cannot be changed for a recorded clip");
     }
-    void interrupt() override { interrupted_ = true; }
+    void interrupt() override { waker_.interrupt(); }
     bool supportsSettings() const override { return false; }
 
     Status open() override
     {
-        interrupted_ = false;
+        waker_.reset();
         auto reader = media::ClipReader::open(config_.source);
         if (!reader) {
             return reader.status();
@@ -82,7 +94,7 @@ public:
             frame.truthDistanceM = row.distanceM;
         }
         if (!config_.asFastAsPossible) {
-            sleepUntil(nextDueUs_, interrupted_);
+            waker_.sleepUntil(nextDueUs_);
             nextDueUs_ = std::max(nextDueUs_ + periodUs_, steadyNowUs() - periodUs_);
         }
         return true;
@@ -109,7 +121,7 @@ private:
     std::shared_ptr<const vision::RigCalibration> rig_;
     CameraConfig config_;
     std::unique_ptr<media::ClipReader> reader_;
-    std::atomic<bool> interrupted_{false};
+    Waker waker_;
     std::int64_t periodUs_ = 200000;
     std::int64_t nextDueUs_ = 0;
 };
@@ -139,7 +151,7 @@ public:
     }
 
     std::string describe() const override { return config_.source; }
-    void interrupt() override { interrupted_ = true; }
+    void interrupt() override { waker_.interrupt(); }
     bool supportsSettings() const override { return true; }
 
     Status applySettings(const CameraSettings& settings) override
@@ -158,7 +170,7 @@ public:
 
     Status open() override
     {
-        interrupted_ = false;
+        waker_.reset();
         if (!sim_) {
             auto sim = sim::LiveSimulation::open(scenario_);
             if (!sim) {
@@ -179,7 +191,7 @@ public:
 
     Expected<bool> read(CapturedFrame& frame) override
     {
-        sleepUntil(nextDueUs_, interrupted_);
+        waker_.sleepUntil(nextDueUs_);
         const std::int64_t now = steadyNowUs();
         const std::int64_t period = static_cast<std::int64_t>(1e6 / sim_->fps());
         nextDueUs_ = std::max(nextDueUs_ + period, now - period);
@@ -213,7 +225,7 @@ private:
     CameraSettings settings_;
     std::unique_ptr<sim::LiveSimulation> sim_;
     std::shared_ptr<const vision::RigCalibration> rig_;
-    std::atomic<bool> interrupted_{false};
+    Waker waker_;
     std::int64_t lastStepUs_ = 0;
     std::int64_t nextDueUs_ = 0;
 };

@@ -11,6 +11,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -154,7 +155,8 @@ private:
     std::atomic<bool> stop_{false};
     std::atomic<bool> finished_{false};
     CaptureStats stats_;
-    mutable std::mutex mutex_;  // guards lastError_, pendingSettings_, fpsWindow_
+    mutable std::mutex mutex_;  // guards lastError_, pendingSettings_, fpsWindow_; stop_ is set under it
+    std::condition_variable wake_;  // backoff sleep: notified by stop() and applySettings()
     std::string lastError_;
     std::optional<CameraSettings> pendingSettings_;
     std::vector<std::int64_t> fpsWindow_;
