@@ -7,15 +7,61 @@ namespace {
 using namespace activelight::vision::testing;
 
 // Every single frame is judged here (persistence 1); the default of two
-// frames in a row is checked below.
+// frames in a row is checked below. The synthetic ground carries a strongly
+// red-varying texture that stays put while vibration moves the pattern over
+// it: the thesis' hsv rule ignores that texture, the default contrast rule
+// does not (see the low-contrast tests below for what contrast is for).
 TEST(CamShiftDetector, FlagsBoxAndTrenchQuietOnFlat)
 {
-    expectThesisScenarios("camshift", false, {{"detector.persistence", std::int64_t{1}}});
+    expectThesisScenarios("camshift", false, {{"detector.persistence", std::int64_t{1}},
+                                              {"segment.method", std::string("hsv")}});
 }
 
 TEST(CamShiftDetector, FlagsBoxAndTrenchQuietOnFlatUnderVibration)
 {
-    expectThesisScenarios("camshift", true, {{"detector.persistence", std::int64_t{1}}});
+    expectThesisScenarios("camshift", true, {{"detector.persistence", std::int64_t{1}},
+                                             {"segment.method", std::string("hsv")}});
+}
+
+// Daylight on bright grey ground: the laser only tints the ground pink.
+cv::Mat daylight(const cv::Mat& dark)
+{
+    cv::Mat out;
+    dark.convertTo(out, CV_8UC3, 0.25, 110.0);
+    return out;
+}
+
+std::vector<cv::Mat> daylightCalibration()
+{
+    std::vector<cv::Mat> frames;
+    for (const auto& f : calibrationFrames(flat())) {
+        frames.push_back(daylight(f));
+    }
+    return frames;
+}
+
+TEST(CamShiftDetector, DefaultSegmentationCalibratesUnderDaylight)
+{
+    const auto frames = daylightCalibration();
+    auto hsv = createDetector("camshift");
+    ASSERT_TRUE(hsv);
+    ASSERT_TRUE((*hsv)->setParams({{"segment.method", std::string("hsv")}}).empty());
+    EXPECT_FALSE((*hsv)->calibrate(frames));
+
+    auto d = createDetector("camshift");
+    ASSERT_TRUE(d);
+    EXPECT_EQ(asString((*d)->params().at("segment.method")), "contrast");
+    ASSERT_TRUE((*d)->setParams({{"detector.persistence", std::int64_t{1}}}).empty());
+    const Status s = (*d)->calibrate(frames);
+    ASSERT_TRUE(s) << s.message();
+    for (std::uint64_t seed = 77; seed < 81; ++seed) {
+        Scene flatScene = flat();
+        flatScene.seed = seed;
+        EXPECT_FALSE((*d)->detect(daylight(render(flatScene))).obstacle) << seed;
+        Scene boxScene = box();
+        boxScene.seed = seed;
+        EXPECT_TRUE((*d)->detect(daylight(render(boxScene))).obstacle) << seed;
+    }
 }
 
 TEST(CamShiftDetector, NeedsTwoDeformedFramesInARowByDefault)

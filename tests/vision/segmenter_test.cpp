@@ -5,7 +5,9 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <cstdint>
 #include <utility>
+#include <vector>
 
 namespace activelight::vision {
 namespace {
@@ -159,6 +161,90 @@ TEST(Segmenter, HsvMatchesOpenCvConversionOnEveryColour)
         ASSERT_GT(cv::countNonZero(expected), 1000);
         EXPECT_EQ(mismatches(run(p, image), expected), 0) << "hue " << low << ".." << high;
     }
+}
+
+// Ground of one ambient colour with sensor noise, and 3x3 laser spots that
+// add `laser` to the red channel every 10 px.
+struct AmbientScene {
+    cv::Mat image;
+    cv::Mat laser;
+    AmbientScene(cv::Scalar ground, double noise, int added, std::uint64_t seed = 3)
+        : image(120, 160, CV_8UC3, ground), laser(120, 160, CV_8UC1, cv::Scalar(0))
+    {
+        for (int y = 5; y + 2 < image.rows; y += 10) {
+            for (int x = 5; x + 2 < image.cols; x += 10) {
+                const cv::Rect spot(x, y, 3, 3);
+                image(spot) += cv::Scalar(0, 0, added);
+                laser(spot).setTo(255);
+            }
+        }
+        cv::Mat n(image.size(), CV_16SC3);
+        cv::RNG(seed).fill(n, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(noise));
+        cv::Mat wide;
+        image.convertTo(wide, CV_16SC3);
+        wide += n;
+        wide.convertTo(image, CV_8UC3);
+    }
+};
+
+cv::Mat learnedMask(const SegmentationParams& p, const cv::Mat& image)
+{
+    auto s = createSegmenter(p);
+    EXPECT_TRUE(s) << s.error();
+    const std::vector<cv::Mat> refs{image};
+    EXPECT_TRUE((*s)->learn(refs));
+    cv::Mat mask;
+    (*s)->segment(image, cv::Rect(0, 0, image.cols, image.rows), mask);
+    return mask;
+}
+
+// The same faint laser on dark, bright grey (daylight) and orange (dusk)
+// ground: the contrast rule finds the spots on each (a stray noise pixel in
+// a thousand tolerated); the hsv rule's
+// fixed floors miss them on grey ground and take the orange ground for laser.
+TEST(Segmenter, ContrastFindsFaintLaserUnderAnyAmbientLight)
+{
+    SegmentationParams contrast;
+    contrast.method = "contrast";
+    contrast.whiteCores = false;
+    SegmentationParams hsv;
+    hsv.whiteCores = false;
+    for (const cv::Scalar& ground : {cv::Scalar(20, 25, 30), cv::Scalar(110, 110, 110),
+                                    cv::Scalar(60, 100, 160)}) {
+        const AmbientScene scene(ground, 2.0, 45);
+        EXPECT_LE(mismatches(learnedMask(contrast, scene.image), scene.laser),
+                  static_cast<int>(scene.image.total() / 1000))
+            << "ground " << ground;
+    }
+    const AmbientScene grey(cv::Scalar(110, 110, 110), 2.0, 45);
+    EXPECT_EQ(cv::countNonZero(learnedMask(hsv, grey.image)), 0);
+    const AmbientScene orange(cv::Scalar(60, 100, 160), 2.0, 45);
+    EXPECT_GT(cv::countNonZero(learnedMask(hsv, orange.image)), orange.image.total() / 2);
+}
+
+// The margin follows the reference frames' noise: noisy ground does not
+// turn into laser specks, and spots well above the noise are still found.
+TEST(Segmenter, ContrastMarginFollowsTheNoise)
+{
+    SegmentationParams p;
+    p.method = "contrast";
+    p.whiteCores = false;
+    const AmbientScene noisy(cv::Scalar(100, 100, 100), 8.0, 90);
+    const cv::Mat mask = learnedMask(p, noisy.image);
+    cv::Mat falseLaser;
+    cv::bitwise_and(mask, ~noisy.laser, falseLaser);
+    EXPECT_LT(cv::countNonZero(falseLaser), static_cast<int>(noisy.image.total() / 200));
+    cv::Mat found;
+    cv::bitwise_and(mask, noisy.laser, found);
+    EXPECT_GT(cv::countNonZero(found), 9 * cv::countNonZero(noisy.laser) / 10);
+}
+
+TEST(Segmenter, ContrastBlockMustBeOdd)
+{
+    SegmentationParams p;
+    const auto errors = applySegmentationValues(p, {{"segment.contrast.block", std::int64_t{8}}});
+    ASSERT_EQ(errors.size(), 1U);
+    EXPECT_EQ(errors[0].name, "segment.contrast.block");
 }
 
 TEST(Segmenter, BackProjectionLearnsLaserColour)

@@ -22,7 +22,14 @@ namespace activelight::vision {
 namespace {
 
 struct CamShiftParams {
-    SegmentationParams segment;  // hsv by default
+    // Laser told from the ground by its redness against the local ambient
+    // light, the margin learned from the calibration frames' noise: fixed
+    // hsv floors fail under daylight and neon light (see docs/vision.md).
+    SegmentationParams segment = [] {
+        SegmentationParams s;
+        s.method = "contrast";
+        return s;
+    }();
     // Two frames in a row: single-frame outliers of the moments (speckle, a
     // JPEG block over a tile) must not stop the rover.
     detail::CommonParams common = [] {
@@ -304,6 +311,7 @@ private:
     Deviation deviation(const Model& m, const Features& f) const;
     double score(const Model& m, const Features& f) const;
     void learnModels(const std::vector<std::vector<Features>>& seen);
+    Deviation medianSpread(const std::vector<Deviation>& spreads) const;
 
     cv::Mat hist_;
     std::array<std::uint8_t, 180> hueLut_{};  // back-projection value per hue
@@ -448,6 +456,7 @@ void CamShiftDetector::learnModels(const std::vector<std::vector<Features>>& see
                          tileMass.end());
         typical = tileMass[tileMass.size() / 2];
     }
+    std::vector<Deviation> spreads(windows);
     for (size_t i = 0; i < windows; ++i) {
         Model& m = models_[i];
         // Tiles at the pattern's corners hold few spots: their shape is noise,
@@ -456,19 +465,58 @@ void CamShiftDetector::learnModels(const std::vector<std::vector<Features>>& see
         m.massScale = std::max(m.mean.mass, 0.4 * (i == 0 ? m.mean.mass : typical));
         m.massScale = std::max(m.massScale, 1.0);
         // Mean absolute deviation over the calibration frames: their own variation.
-        Deviation spread;
         for (const auto& frame : seen) {
             const Deviation d = deviation(m, frame[i]);
-            spread.centre += d.centre / static_cast<double>(seen.size());
-            spread.size += d.size / static_cast<double>(seen.size());
-            spread.angle += d.angle / static_cast<double>(seen.size());
-            spread.mass += d.mass / static_cast<double>(seen.size());
+            spreads[i].centre += d.centre / static_cast<double>(seen.size());
+            spreads[i].size += d.size / static_cast<double>(seen.size());
+            spreads[i].angle += d.angle / static_cast<double>(seen.size());
+            spreads[i].mass += d.mass / static_cast<double>(seen.size());
+        }
+    }
+    // A tile's own spread comes from a handful of frames and can be
+    // accidentally small; every tile sees the same segmentation noise, so no
+    // tile's spread is taken below the median tile's.
+    const Deviation pooled = medianSpread(spreads);
+    for (size_t i = 0; i < windows; ++i) {
+        Model& m = models_[i];
+        Deviation spread = spreads[i];
+        if (i > 0) {
+            spread.centre = std::max(spread.centre, pooled.centre);
+            spread.size = std::max(spread.size, pooled.size);
+            spread.angle = std::max(spread.angle, pooled.angle);
+            spread.mass = std::max(spread.mass, pooled.mass);
         }
         m.thr.centre = std::max(params_.centreChange * spread.centre, params_.minCentreChange);
         m.thr.size = std::max(params_.sizeChange * spread.size, params_.minSizeChange);
         m.thr.angle = std::max(params_.angleChange * spread.angle, params_.minAngleChange);
         m.thr.mass = std::max(params_.massChange * spread.mass, params_.minMassChange);
     }
+}
+
+// Component-wise median of the tiles' spreads (the whole pattern, [0], and
+// sparse corner tiles left out).
+Deviation CamShiftDetector::medianSpread(const std::vector<Deviation>& spreads) const
+{
+    std::array<std::vector<double>, 4> v;
+    for (size_t i = 1; i < spreads.size(); ++i) {
+        if (models_[i].sparse) {
+            continue;
+        }
+        v[0].push_back(spreads[i].centre);
+        v[1].push_back(spreads[i].size);
+        v[2].push_back(spreads[i].angle);
+        v[3].push_back(spreads[i].mass);
+    }
+    std::array<double, 4> med{};
+    for (size_t k = 0; k < v.size(); ++k) {
+        if (v[k].empty()) {
+            continue;
+        }
+        const auto mid = v[k].begin() + static_cast<long>(v[k].size() / 2);
+        std::nth_element(v[k].begin(), mid, v[k].end());
+        med[k] = *mid;
+    }
+    return {med[0], med[1], med[2], med[3]};
 }
 
 Status CamShiftDetector::learn(std::span<const cv::Mat> frames)

@@ -18,6 +18,9 @@ namespace activelight::vision {
 namespace {
 
 struct FlowParams {
+    // rgb, not contrast: the contrast rule calibrates flow on daylight and
+    // neon scenes too, but its speckle there makes LK features deviate on
+    // clear ground (docs/results.md, "Segmentation for flow and template").
     SegmentationParams segment = [] {
         SegmentationParams s;
         s.method = "rgb";

@@ -318,11 +318,102 @@ Status BackProjectSegmenter::learn(std::span<const cv::Mat> frames)
     return Status::ok();
 }
 
+// Laser light added to the ground raises red above green and blue more than
+// the ground's own colour does nearby, whatever the ambient light: the
+// redness is compared with the ground's nearby (its lowest redness over the
+// window, which the spots between the gaps do not raise, so the result does
+// not depend on how dense the pattern is there), and the margin is a
+// multiple of the noise the reference frames show (robust: median and
+// median absolute deviation over all their pixels, mostly ground).
+class ContrastSegmenter final : public SegmenterBase {
+public:
+    using SegmenterBase::SegmenterBase;
+
+    Status learn(std::span<const cv::Mat> frames) override
+    {
+        std::array<double, 512> hist{};  // score + 256
+        double total = 0.0;
+        for (const auto& f : frames) {
+            if (f.type() != CV_8UC3 || f.empty()) {
+                return Status::error("contrast segmentation: reference frames must be BGR 8UC3");
+            }
+            score(f);
+            for (int y = 0; y < score_.rows; ++y) {
+                const std::int16_t* row = score_.ptr<std::int16_t>(y);
+                for (int x = 0; x < score_.cols; ++x) {
+                    const int bin = std::clamp(row[x] + 256, 0, 511);
+                    hist[static_cast<size_t>(bin)] += 1.0;
+                }
+            }
+            total += static_cast<double>(score_.total());
+        }
+        if (total <= 0.0) {
+            return Status::ok();
+        }
+        const auto quantile = [&](const std::array<double, 512>& h, double q) {
+            double seen = 0.0;
+            for (size_t i = 0; i < h.size(); ++i) {
+                seen += h[i];
+                if (seen >= q * total) {
+                    return static_cast<double>(i);
+                }
+            }
+            return static_cast<double>(h.size() - 1);
+        };
+        const double median = quantile(hist, 0.5);
+        std::array<double, 512> dev{};
+        for (size_t i = 0; i < hist.size(); ++i) {
+            const auto d = static_cast<size_t>(std::abs(static_cast<double>(i) - median));
+            dev[std::min<size_t>(d, 511)] += hist[i];
+        }
+        // At least one grey level of noise: JPEG can flatten the ground
+        // completely, and a zero spread would make every speck laser.
+        const double sigma = std::max(1.0, 1.4826 * quantile(dev, 0.5));
+        level_ = (median - 256.0) + params_.contrastK * sigma;
+        learned_ = true;
+        return Status::ok();
+    }
+
+private:
+    void segmentRoi(const cv::Mat& bgr, cv::Mat& out) override
+    {
+        score(bgr);
+        // Before learning: assume two grey levels of noise around zero.
+        const double level = learned_ ? level_ : 2.0 * params_.contrastK;
+        cv::compare(score_, level, out, cv::CMP_GT);
+        white_.apply(params_, bgr, out);
+    }
+
+    // Redness minus the ground's redness nearby (16-bit, the image's size).
+    void score(const cv::Mat& bgr)
+    {
+        red_.create(bgr.size(), CV_16S);
+        for (int y = 0; y < bgr.rows; ++y) {
+            const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
+            std::int16_t* o = red_.ptr<std::int16_t>(y);
+            for (int x = 0; x < bgr.cols; ++x, px += 3) {
+                o[x] = static_cast<std::int16_t>(px[2] - std::max(px[0], px[1]));
+            }
+        }
+        const int k = params_.contrastBlock;
+        cv::morphologyEx(red_, ambient_, cv::MORPH_OPEN,
+                         cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)),
+                         cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+        cv::subtract(red_, ambient_, score_);
+    }
+
+    cv::Mat red_;
+    cv::Mat ambient_;
+    cv::Mat score_;
+    double level_ = 0.0;
+    bool learned_ = false;
+};
+
 }  // namespace
 
 std::vector<std::string> segmenterNames()
 {
-    return {"threshold", "adaptive", "rgb", "hsv", "backproject"};
+    return {"threshold", "adaptive", "rgb", "hsv", "backproject", "contrast"};
 }
 
 std::vector<ParamDescriptor> describeSegmentationParams(const SegmentationParams& defaults)
@@ -360,9 +451,11 @@ Expected<std::unique_ptr<Segmenter>> createSegmenter(const SegmentationParams& p
         s = std::make_unique<HsvSegmenter>(params);
     } else if (m == "backproject") {
         s = std::make_unique<BackProjectSegmenter>(params);
+    } else if (m == "contrast") {
+        s = std::make_unique<ContrastSegmenter>(params);
     } else {
         return Status::error("unknown segmentation method '" + m +
-                             "' (known: threshold, adaptive, rgb, hsv, backproject)");
+                             "' (known: threshold, adaptive, rgb, hsv, backproject, contrast)");
     }
     return s;
 }

@@ -65,6 +65,13 @@ void addSegmentationParams(ParamTable<P>& t, Access seg)
     t.add(integer("segment.backproject.threshold", g, "Probability threshold", 1, 255, "",
                   "backproject: laser probability (x255) a pixel needs"),
           [seg](P& p) -> auto& { return seg(p).bpThreshold; });
+    t.add(integer("segment.contrast.block", g, "Ambient window", 3, 99, "px",
+                  "contrast: odd size of the window in which the ground's own redness is found"),
+          [seg](P& p) -> auto& { return seg(p).contrastBlock; });
+    t.add(number("segment.contrast.k", g, "Above ambient", 1.0, 20.0, 0.5, "x noise",
+                 "contrast: how many times the reference frames' redness noise a laser "
+                 "pixel exceeds its local ambient by"),
+          [seg](P& p) -> auto& { return seg(p).contrastK; });
     t.add(flag("segment.white.enabled", g, "White cores",
                "count saturated (white) pixels next to laser pixels as laser"),
           [seg](P& p) -> auto& { return seg(p).whiteCores; });
@@ -80,6 +87,10 @@ void addSegmentationParams(ParamTable<P>& t, Access seg)
         if (s.adaptiveBlock % 2 == 0) {
             errors.push_back({"segment.adaptive.block_size",
                               "'segment.adaptive.block_size' must be odd, in [3, 99] px"});
+        }
+        if (s.contrastBlock % 2 == 0) {
+            errors.push_back({"segment.contrast.block",
+                              "'segment.contrast.block' must be odd, in [3, 99] px"});
         }
         if (s.hueLow == s.hueHigh) {
             errors.push_back({"segment.hsv.hue_high",

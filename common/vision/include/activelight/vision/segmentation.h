@@ -17,7 +17,7 @@ namespace activelight::vision {
 // Every method's parameters. A detector embeds one of these and exposes it
 // under the names given in the comments (its own defaults may differ).
 struct SegmentationParams {
-    std::string method = "hsv";  // segment.method: threshold|adaptive|rgb|hsv|backproject
+    std::string method = "hsv";  // segment.method: threshold|adaptive|rgb|hsv|backproject|contrast
 
     // threshold: red channel > level.
     bool thresholdAuto = true;   // segment.threshold.auto: learn level from reference frames
@@ -46,6 +46,14 @@ struct SegmentationParams {
     int bpSatBins = 8;           // segment.backproject.sat_bins
     int bpThreshold = 100;       // segment.backproject.threshold, 0..255
 
+    // contrast: redness (red minus the brighter of green and blue) above the
+    // lowest redness within block x block px (the ground nearby) by more than
+    // the median plus k times the noise (median absolute deviation) of that
+    // difference over the reference frames: follows the ambient light's
+    // level and colour instead of fixed colour floors.
+    int contrastBlock = 15;      // segment.contrast.block, odd, px
+    double contrastK = 4.0;      // segment.contrast.k, x noise
+
     // Saturated laser cores look white or pale: pixels whose brightest channel
     // is >= whiteMin within whiteReach px of a laser pixel count as laser
     // (rgb, hsv, backproject).
@@ -54,7 +62,7 @@ struct SegmentationParams {
     int whiteReach = 3;          // segment.white.reach, px
 };
 
-// "threshold", "adaptive", "rgb", "hsv", "backproject".
+// "threshold", "adaptive", "rgb", "hsv", "backproject", "contrast".
 std::vector<std::string> segmenterNames();
 
 // The "segment.*" descriptors (defaults taken from `defaults`), the values of
