@@ -2,7 +2,7 @@
 # (fuzz/CMakeLists.txt) and the g++ replay tests (tests/fuzz/CMakeLists.txt),
 # so both compile exactly the same harness code.
 set(ACTIVELIGHT_FUZZ_DIR ${CMAKE_CURRENT_LIST_DIR})
-set(ACTIVELIGHT_FUZZ_HARNESSES framing merlin agent_config scenario clip_meta clip_labels)
+set(ACTIVELIGHT_FUZZ_HARNESSES framing merlin agent_config scenario clip_meta clip_labels profile)
 
 # Adds harness `name`'s source and libraries to `target`.
 function(activelight_fuzz_harness target name)
@@ -30,6 +30,10 @@ function(activelight_fuzz_harness target name)
     target_link_libraries(${target} PRIVATE activelight_base yaml-cpp nlohmann_json::nlohmann_json)
   elseif(name STREQUAL "clip_meta" OR name STREQUAL "clip_labels")
     target_link_libraries(${target} PRIVATE activelight_media nlohmann_json::nlohmann_json)
+  elseif(name STREQUAL "profile")
+    # The profile parser validates every section against the named detector's
+    # descriptors, so it needs the whole vision library (and OpenCV).
+    target_link_libraries(${target} PRIVATE activelight_vision)
   else()
     message(FATAL_ERROR "unknown fuzz harness '${name}'")
   endif()

@@ -98,6 +98,45 @@ TEST(Profile, RejectsUnknownDetectorsKeysAndLayouts)
               std::string::npos);
 }
 
+TEST(Profile, NonTextJsonFieldsAreErrorsNamingTheKey)
+{
+    // json::value() throws for a type mismatch; these must be clear errors.
+    for (const std::string key : {"format", "name", "description"}) {
+        SCOPED_TRACE(key);
+        std::string text = R"({"version": 1, "detectors": {}, )";
+        if (key != "format") {
+            text += R"("format": "activelight-profile", )";
+        }
+        text += "\"" + key + "\": [1]}";
+        auto p = parseProfile(text, "json", "x.json");
+        ASSERT_FALSE(p);
+        EXPECT_NE(p.error().find("x.json"), std::string::npos) << p.error();
+        EXPECT_NE(p.error().find("'" + key + "'"), std::string::npos) << p.error();
+    }
+}
+
+TEST(Profile, NamesAndDescriptionsAreUtf8Text)
+{
+    const std::string head = "format: activelight-profile\nversion: 1\ndetectors: {}\n";
+    auto latin1 = parseProfile(head + "name: \"sable\"\ndescription: d\xE9sert\n", "yaml", "x.yaml");
+    ASSERT_FALSE(latin1);
+    EXPECT_NE(latin1.error().find("x.yaml"), std::string::npos);
+    EXPECT_NE(latin1.error().find("'description'"), std::string::npos) << latin1.error();
+    auto control = parseProfile(head + "name: \"a\\x01b\"\n", "yaml", "x.yaml");
+    ASSERT_FALSE(control);
+    EXPECT_NE(control.error().find("'name'"), std::string::npos) << control.error();
+
+    auto multiLine = parseProfile(head + "name: d\xC3\xA9sert\ndescription: \"two\\nlines\"\n", "yaml", "x.yaml");
+    ASSERT_TRUE(multiLine) << multiLine.error();
+    EXPECT_EQ(multiLine->name, "d\xC3\xA9sert");
+    EXPECT_EQ(multiLine->description, "two\nlines");
+
+    // A profile built in code with bytes that are not UTF-8 is an error, not a throw.
+    Profile bad = sample();
+    bad.name = "\xFF";
+    EXPECT_FALSE(formatProfile(bad, "json"));
+}
+
 TEST(Profile, ReportsMissingAndMisnamedFiles)
 {
     EXPECT_FALSE(loadProfile("/nonexistent/profile.yaml"));

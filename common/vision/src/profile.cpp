@@ -8,10 +8,12 @@
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
+#include <cstdint>
 #include <cstdlib>
 #include <exception>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 namespace activelight::vision {
 
@@ -69,21 +71,90 @@ ParamValue fromYamlScalar(const std::string& text)
     return ParamValue{text};
 }
 
+// Profile names and descriptions are shown by the console and written back
+// as JSON, which must be UTF-8: well-formed UTF-8 without control characters
+// (a description may have line breaks and tabs).
+bool isProfileText(const std::string& text, bool multiLine)
+{
+    for (std::size_t i = 0; i < text.size();) {
+        const auto c = static_cast<unsigned char>(text[i]);
+        if (c < 0x80) {
+            const bool allowedControl = multiLine && (c == '\n' || c == '\t');
+            if ((c < 0x20 || c == 0x7F) && !allowedControl) {
+                return false;
+            }
+            ++i;
+            continue;
+        }
+        // Lead byte: length and the smallest code point it may encode (no overlongs).
+        std::size_t extra = 0;
+        std::uint32_t cp = 0;
+        if (c >= 0xC2 && c <= 0xDF) {
+            extra = 1;
+            cp = c & 0x1FU;
+        } else if (c >= 0xE0 && c <= 0xEF) {
+            extra = 2;
+            cp = c & 0x0FU;
+        } else if (c >= 0xF0 && c <= 0xF4) {
+            extra = 3;
+            cp = c & 0x07U;
+        } else {
+            return false;
+        }
+        if (i + extra >= text.size()) {  // truncated sequence
+            return false;
+        }
+        for (std::size_t k = 1; k <= extra; ++k) {
+            const auto cc = static_cast<unsigned char>(text[i + k]);
+            if ((cc & 0xC0U) != 0x80U) {
+                return false;
+            }
+            cp = (cp << 6U) | (cc & 0x3FU);
+        }
+        const bool overlong = (extra == 2 && cp < 0x800) || (extra == 3 && cp < 0x10000);
+        if (overlong || (cp >= 0xD800 && cp <= 0xDFFF) || cp > 0x10FFFF || (cp >= 0x80 && cp < 0xA0)) {
+            return false;  // overlong, surrogate, beyond Unicode, or a C1 control
+        }
+        i += extra + 1;
+    }
+    return true;
+}
+
+// An optional text key: absent reads as "", any other type is an error
+// (json::value() would throw instead).
+Expected<std::string> jsonText(const nlohmann::json& doc, const char* key, const std::string& origin)
+{
+    const auto it = doc.find(key);
+    if (it == doc.end()) {
+        return std::string();
+    }
+    if (!it->is_string()) {
+        return Status::error(origin + ": key '" + key + "' must be a string");
+    }
+    return it->get<std::string>();
+}
+
 Expected<Profile> fromJsonText(const std::string& text, const std::string& origin)
 {
     const auto doc = nlohmann::json::parse(text, nullptr, false);
     if (doc.is_discarded() || !doc.is_object()) {
         return Status::error(origin + ": not a JSON object");
     }
-    if (doc.value("format", std::string()) != kFormat) {
+    const auto format = jsonText(doc, "format", origin);
+    if (!format || *format != kFormat) {
         return Status::error(origin + ": key 'format' must be \"" + std::string(kFormat) + "\"");
     }
     if (!doc.contains("version") || !doc["version"].is_number_integer() || doc["version"] != 1) {
         return Status::error(origin + ": key 'version' must be 1");
     }
     Profile p;
-    p.name = doc.value("name", std::string());
-    p.description = doc.value("description", std::string());
+    for (auto [key, field] : {std::pair{"name", &p.name}, std::pair{"description", &p.description}}) {
+        auto value = jsonText(doc, key, origin);
+        if (!value) {
+            return value.status();
+        }
+        *field = std::move(*value);
+    }
     if (!doc.contains("detectors") || !doc["detectors"].is_object()) {
         return Status::error(origin + ": key 'detectors' must map detector names to parameters");
     }
@@ -191,6 +262,14 @@ Expected<Profile> parseProfile(const std::string& text, const std::string& forma
     if (!parsed) {
         return parsed;
     }
+    if (!isProfileText(parsed->name, false)) {
+        return Status::error(origin + ": key 'name' must be UTF-8 text without control characters");
+    }
+    if (!isProfileText(parsed->description, true)) {
+        return Status::error(origin +
+                             ": key 'description' must be UTF-8 text without control characters "
+                             "other than line breaks and tabs");
+    }
     if (auto errors = validateProfile(*parsed); !errors.empty()) {
         std::string all;
         for (const auto& e : errors) {
@@ -217,7 +296,11 @@ Expected<std::string> formatProfile(const Profile& profile, const std::string& f
                 section[key] = toJson(v);
             }
         }
-        return doc.dump(2) + "\n";
+        try {
+            return doc.dump(2) + "\n";
+        } catch (const nlohmann::json::exception& e) {  // text that is not UTF-8
+            return Status::error(std::string("profile cannot be written as JSON: ") + e.what());
+        }
     }
     if (format == "yaml") {
         YAML::Emitter out;

@@ -1,0 +1,4 @@
+format: activelight-profile
+version: 1
+name: "a\x01b"
+detectors: {}

@@ -1,0 +1,5 @@
+format: activelight-profile
+version: 1
+name: x
+detectors:
+  nosuch: {a: 1}
