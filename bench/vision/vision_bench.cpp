@@ -93,6 +93,7 @@ BENCHMARK_CAPTURE(segmentBench, adaptive, "adaptive")->Arg(320)->Arg(640)->Unit(
 BENCHMARK_CAPTURE(segmentBench, rgb, "rgb")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(segmentBench, hsv, "hsv")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(segmentBench, backproject, "backproject")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(segmentBench, contrast, "contrast")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK(shiftBench)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -130,13 +130,15 @@ bool PatternShiftEstimator::windowCentroid(const cv::Mat& mask, cv::Point offset
     std::int64_t sy = 0;
     for (int y = w.y; y < w.y + w.height; ++y) {
         const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
-        std::int64_t rowN = 0;
+        // Branch-free so the compiler can vectorise it.
+        int rowN = 0;
+        int rowX = 0;
         for (int x = w.x; x < w.x + w.width; ++x) {
-            if (row[x] != 0) {
-                ++rowN;
-                sx += x;
-            }
+            const int on = row[x] != 0 ? 1 : 0;
+            rowN += on;
+            rowX += on * x;
         }
+        sx += rowX;
         n += rowN;
         sy += rowN * y;
     }

@@ -377,22 +377,34 @@ public:
 private:
     void segmentRoi(const cv::Mat& bgr, cv::Mat& out) override
     {
-        score(bgr);
+        const bool anyWhite = score(bgr, params_.whiteCores ? &white_.white(bgr.size()) : nullptr);
         // Before learning: assume two grey levels of noise around zero.
         const double level = learned_ ? level_ : 2.0 * params_.contrastK;
         cv::compare(score_, level, out, cv::CMP_GT);
-        white_.apply(params_, bgr, out);
+        if (anyWhite) {
+            white_.grow(params_, out);
+        }
     }
 
-    // Redness minus the ground's redness nearby (16-bit, the image's size).
-    void score(const cv::Mat& bgr)
+    // Redness minus the ground's redness nearby (16-bit, the image's size);
+    // with `white`, also marks saturated pixels there (true when any).
+    bool score(const cv::Mat& bgr, cv::Mat* white = nullptr)
     {
         red_.create(bgr.size(), CV_16S);
+        const int whiteLevel = params_.whiteMin;
+        int anyWhite = 0;
         for (int y = 0; y < bgr.rows; ++y) {
             const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
             std::int16_t* o = red_.ptr<std::int16_t>(y);
+            std::uint8_t* w = white != nullptr ? white->ptr<std::uint8_t>(y) : nullptr;
             for (int x = 0; x < bgr.cols; ++x, px += 3) {
-                o[x] = static_cast<std::int16_t>(px[2] - std::max(px[0], px[1]));
+                const int gb = std::max(px[0], px[1]);
+                o[x] = static_cast<std::int16_t>(px[2] - gb);
+                if (w != nullptr) {
+                    const int on = std::max<int>(gb, px[2]) >= whiteLevel ? 255 : 0;
+                    w[x] = static_cast<std::uint8_t>(on);
+                    anyWhite |= on;
+                }
             }
         }
         const int k = params_.contrastBlock;
@@ -400,6 +412,7 @@ private:
                          cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)),
                          cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
         cv::subtract(red_, ambient_, score_);
+        return anyWhite != 0;
     }
 
     cv::Mat red_;
