@@ -102,8 +102,15 @@ ConsoleServer::ConsoleServer(ServerConfig config, std::string roverName, ServerH
     if (config_.tls.enabled) {
         auto ssl = std::make_unique<QSslServer>();
         connect(ssl.get(), &QSslServer::errorOccurred, this,
-                [this](QSslSocket* socket, QAbstractSocket::SocketError) {
-                    onTlsFailure(socket, socket->errorString());
+                [this](QSslSocket* socket, QAbstractSocket::SocketError error) {
+                    // QSslServer aborts a handshake that outlives its timeout without a
+                    // specific error; the socket is already closed then.
+                    const bool timedOut = error == QAbstractSocket::SocketTimeoutError ||
+                                          error == QAbstractSocket::UnknownSocketError;
+                    onTlsFailure(socket, timedOut ? QStringLiteral("no TLS handshake within %1 ms "
+                                                                   "(server.tls.handshake_timeout_ms)")
+                                                        .arg(config_.tls.handshakeTimeoutMs)
+                                                  : socket->errorString());
                 });
         connect(ssl.get(), &QSslServer::handshakeInterruptedOnError, this,
                 [this](QSslSocket* socket, const QSslError& error) { onTlsFailure(socket, error.errorString()); });
@@ -190,10 +197,14 @@ Status ConsoleServer::setUpTls()
 
 void ConsoleServer::onTlsFailure(QTcpSocket* socket, const QString& what)
 {
-    // The socket still belongs to QSslServer, which drops it after this.
+    // The socket never reached nextPendingConnection(): nobody else owns it,
+    // so it is released here (deleteLater is harmless if QSslServer deletes it first).
     ++stats_.tlsHandshakeFailures;
-    spdlog::warn("server: TLS handshake with {}:{} failed: {}", socket->peerAddress().toString().toStdString(),
-                 socket->peerPort(), what.toStdString());
+    const QString peer = socket->peerAddress().isNull()
+                             ? QStringLiteral("a console")
+                             : QStringLiteral("%1:%2").arg(socket->peerAddress().toString()).arg(socket->peerPort());
+    spdlog::warn("server: TLS handshake with {} failed: {}", peer.toStdString(), what.toStdString());
+    socket->deleteLater();
 }
 
 std::uint16_t ConsoleServer::port() const { return server_->serverPort(); }
