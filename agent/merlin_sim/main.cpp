@@ -147,6 +147,15 @@ void writeAll(int fd, const std::string& data)
     }
 }
 
+// A line's quiet time inside a packet after which the packet counts as cut short.
+constexpr std::int64_t kInterByteTimeoutUs = 20'000;
+
+void applyPacket(const merlin::Packet& packet, RoverModel& model, Logger& log)
+{
+    const bool applied = model.onPacket(packet, steadyUs());
+    log.line(describe(packet) + (applied ? "" : " ignored"));
+}
+
 // Reads what is available; returns false when the device went away.
 bool readPackets(int fd, merlin::PacketParser& parser, RoverModel& model, Logger& log)
 {
@@ -159,10 +168,22 @@ bool readPackets(int fd, merlin::PacketParser& parser, RoverModel& model, Logger
         return true;
     }
     for (const auto& packet : parser.feed(std::string_view(buf, static_cast<std::size_t>(n)))) {
-        const bool applied = model.onPacket(packet, steadyUs());
-        log.line(describe(packet) + (applied ? "" : " ignored"));
+        applyPacket(packet, model, log);
     }
     return true;
+}
+
+// One line whenever the parser threw something away, with its running totals.
+void logParserStats(const merlin::ParserStats& now, merlin::ParserStats& logged, Logger& log)
+{
+    if (now.garbageBytes == logged.garbageBytes && now.crcErrors == logged.crcErrors &&
+        now.badLength == logged.badLength && now.unknownType == logged.unknownType) {
+        return;
+    }
+    logged = now;
+    log.line("parser garbage=" + std::to_string(now.garbageBytes) + " crc_errors=" + std::to_string(now.crcErrors) +
+             " bad_length=" + std::to_string(now.badLength) + " unknown_type=" + std::to_string(now.unknownType) +
+             " packets=" + std::to_string(now.packets));
 }
 
 int run(const Options& opt)
@@ -178,14 +199,20 @@ int run(const Options& opt)
     const auto telemetryPeriodUs = static_cast<std::int64_t>(1e6 / opt.telemetryHz);
     std::int64_t nextTelemetry = steadyUs();
     std::uint16_t txSeq = 0;
+    std::int64_t lastRxUs = 0;
+    merlin::ParserStats loggedStats;
     int fd = -1;
     log.line("start device=" + opt.device);
     while (gStop == 0) {
         if (fd < 0) {
             fd = openSerial(opt.device);
             if (fd < 0) {
-                model.advance(steadyUs());
-                std::this_thread::sleep_for(std::chrono::milliseconds(100));
+                // The watchdog is a timer on the C167, not tied to the UART:
+                // it trips on time (and is logged) while the line is gone too.
+                if (model.advance(steadyUs())) {
+                    log.line("watchdog trip motors=0");
+                }
+                std::this_thread::sleep_for(std::chrono::milliseconds(5));
                 continue;
             }
             parser.reset();
@@ -194,13 +221,24 @@ int run(const Options& opt)
         pollfd pfd{fd, POLLIN, 0};
         const int waitMs = static_cast<int>(std::clamp<std::int64_t>((nextTelemetry - steadyUs()) / 1000, 0, 5));
         ::poll(&pfd, 1, waitMs);
-        if ((pfd.revents & (POLLIN | POLLHUP | POLLERR)) != 0 && !readPackets(fd, parser, model, log)) {
-            log.line("closed device=" + opt.device);
-            ::close(fd);
-            fd = -1;
-            continue;
+        if ((pfd.revents & (POLLIN | POLLHUP | POLLERR)) != 0) {
+            if (!readPackets(fd, parser, model, log)) {
+                log.line("closed device=" + opt.device);
+                ::close(fd);
+                fd = -1;
+                continue;
+            }
+            lastRxUs = steadyUs();
         }
         const std::int64_t now = steadyUs();
+        if (parser.pendingBytes() > 0 && now - lastRxUs > kInterByteTimeoutUs) {
+            // The line went quiet inside a packet: it was truncated (or its
+            // header was garbage); rescan the held bytes (docs/merlin-protocol.md).
+            for (const auto& packet : parser.abandonPartial()) {
+                applyPacket(packet, model, log);
+            }
+        }
+        logParserStats(parser.stats(), loggedStats, log);
         if (model.advance(now)) {
             log.line("watchdog trip motors=0");
         }
