@@ -79,6 +79,20 @@ TEST_F(SupervisorFixture, DeadmanZeroesAfterTimeout)
     EXPECT_TRUE(has(out, StopReason::Deadman));
 }
 
+TEST_F(SupervisorFixture, DeadmanGapNeedsAFreshCommandEvenUnobserved)
+{
+    // No evaluation during the gap (a frozen agent): the next forward command
+    // alone does not restart the rover; a neutral one re-arms it.
+    driveForward();
+    clock_.advanceMs(400);
+    freshFrame();
+    auto out = driveForward();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::AwaitingCommand));
+    sup_.onDrive(0.0, 0.0, true);
+    EXPECT_FALSE(driveForward().isZero());
+}
+
 TEST_F(SupervisorFixture, DeadmanReleasedIsZero)
 {
     sup_.onDrive(1.0, 0.0, false);

@@ -114,7 +114,15 @@ void Supervisor::onDrive(double speedMps, double steeringRad, bool deadmanHeld)
         steeringRad = 0.0;
         deadmanHeld = false;
     }
-    lastDriveUs_ = clock_.nowUs();
+    const std::int64_t now = clock_.nowUs();
+    // A gap in the commands longer than the deadman is a stop even when no
+    // evaluation ran during it (the agent was frozen, or held-back commands
+    // arrive in one burst): the held command must not restart the rover.
+    if (lastDriveUs_ && !awaiting_ && now - *lastDriveUs_ > static_cast<std::int64_t>(params_.deadmanMs) * 1000) {
+        awaiting_ = true;
+        stoppedSign_ = deadmanHeld_ ? signOf(cmdSpeed_) : 0;
+    }
+    lastDriveUs_ = now;
     cmdSpeed_ = speedMps;
     cmdSteering_ = steeringRad;
     deadmanHeld_ = deadmanHeld;
