@@ -233,7 +233,9 @@ TEST(Recorder, RefusesBadNamesAndExistingFolders)
     EXPECT_NE(s.message().find("exists already"), std::string::npos) << s.message();
     EXPECT_TRUE(recorder.start("", 5.0)) << "an empty name is timestamped";
     EXPECT_EQ(recorder.state().clipName.rfind("rec-", 0), 0U) << recorder.state().clipName;
+    EXPECT_TRUE(fs::is_directory(recorder.state().clipDir)) << "created at start";
     EXPECT_TRUE(recorder.stop());
+    EXPECT_FALSE(fs::exists(recorder.state().clipDir)) << "a recording without frames leaves no folder";
 }
 
 TEST(Recorder, UnwritableFolderIsAClearErrorAndTheRecorderStaysUsable)

@@ -203,6 +203,11 @@ void Recorder::closeLocked()
         }
         labels_ = nullptr;
     }
+    if (recording_ && frames_ == 0) {
+        // Nothing arrived: do not leave an empty folder that looks like a clip.
+        std::error_code ec;
+        std::filesystem::remove(dir_, ec);  // only removes an empty folder
+    }
     if (recording_) {
         spdlog::info("recorder: stopped {} after {} frames", dir_, frames_);
     }
