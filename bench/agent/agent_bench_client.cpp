@@ -1,7 +1,8 @@
 // Console-side measurement client for bench/agent/run_agent_bench.sh:
 // connects to an agent, receives frame bundles for a while and prints the
-// bundle rate, skipped frames, the agent's own capture-to-send median, and
-// the capture-to-receive latency (same host, same clock).
+// bundle rate, skipped frames, the agent's own capture-to-send median, the
+// capture-to-receive latency (same host, same clock) and the medians of the
+// agent's stage timings (slot wait, decode, detect, encode).
 #include "activelight/net/framing.h"
 #include "activelight.pb.h"
 
@@ -99,6 +100,8 @@ int main(int argc, char** argv)
     std::vector<double> latencyMs;
     std::vector<double> agentSendMs;
     std::vector<double> agentCpu;
+    // The agent's own stage timings per bundle: where its CPU goes.
+    std::vector<double> waitMs, decodeMs, detectMs, encodeMs;
     std::uint64_t bundles = 0;
     std::uint64_t skipped = 0;
     std::uint64_t dropped0 = 0;
@@ -125,6 +128,11 @@ int main(int argc, char** argv)
                 ++bundles;
                 skipped += env->frame_bundle().frames_skipped();
                 latencyMs.push_back(static_cast<double>(now - static_cast<std::int64_t>(env->frame_bundle().capture_time_us())) / 1000.0);
+                const auto& t = env->frame_bundle().timings();
+                waitMs.push_back(t.capture_ms());
+                decodeMs.push_back(t.decode_ms());
+                detectMs.push_back(t.detect_ms());
+                encodeMs.push_back(t.encode_ms());
             } else if (env->has_status()) {
                 const auto& st = env->status();
                 if (st.capture_to_send_ms_median() > 0.0) {
@@ -141,11 +149,12 @@ int main(int argc, char** argv)
     }
     std::printf("bundles=%llu rate_hz=%.2f frames_skipped=%llu slot_drops=%llu "
                 "capture_to_receive_ms_median=%.2f p99=%.2f agent_capture_to_send_ms_median=%.2f "
-                "agent_reported_cpu_percent_median=%.2f\n",
+                "agent_reported_cpu_percent_median=%.2f stage_median_ms(wait/decode/detect/encode)=%.2f/%.2f/%.2f/%.2f\n",
                 static_cast<unsigned long long>(bundles), static_cast<double>(bundles) / seconds,
                 static_cast<unsigned long long>(skipped), static_cast<unsigned long long>(dropped1 - dropped0),
                 percentile(latencyMs, 0.5), percentile(latencyMs, 0.99), percentile(agentSendMs, 0.5),
-                percentile(agentCpu, 0.5));
+                percentile(agentCpu, 0.5), percentile(waitMs, 0.5), percentile(decodeMs, 0.5),
+                percentile(detectMs, 0.5), percentile(encodeMs, 0.5));
     ::close(fd);
     return 0;
 }
