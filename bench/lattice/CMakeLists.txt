@@ -6,3 +6,9 @@ activelight_target_defaults(lattice_bench)
 target_include_directories(lattice_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/lattice)
 target_link_libraries(lattice_bench PRIVATE activelight_vision opencv_imgproc opencv_imgcodecs opencv_video
   benchmark::benchmark)
+
+# Diagnostic replay of a clip through the lattice detector (per-frame dot
+# counts, hazard dots, annotated frames); not a benchmark, a development tool.
+add_executable(lattice_probe lattice_probe.cpp)
+activelight_target_defaults(lattice_probe)
+target_link_libraries(lattice_probe PRIVATE activelight_vision activelight_media opencv_imgcodecs opencv_imgproc)

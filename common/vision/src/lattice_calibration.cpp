@@ -66,6 +66,15 @@ void predictMissing(LatticeModel& model, std::vector<std::uint8_t> known)
     }
 }
 
+float medianOf(std::vector<float> v)
+{
+    if (v.empty()) {
+        return 0.0F;
+    }
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+}
+
 float medianRowSpacing(const LatticeModel& model)
 {
     std::vector<float> s;
@@ -154,6 +163,89 @@ Expected<LatticeModel> initialModel(std::span<const cv::Mat> frames, const Latti
     return model;
 }
 
+
+// One pass over the calibration frames: each dot's reference becomes the
+// robust mean of its motion-compensated positions (zero motion = the frames'
+// mean pose), its reliability the fraction of frames it was found in.
+Status referencePass(const CalibrationInput& input, LatticeModel& model, std::vector<cv::Point2f>& motions,
+                     cv::Point2f& motion)
+{
+    const size_t n = model.dots.size();
+    std::vector<std::vector<cv::Point2f>> seen(n);
+    std::vector<float> peak(n, 0.0F);
+    motions.clear();
+    FrameMatch match;
+    // Calibration frames show flat ground by definition: any displacement
+    // beyond the scatter is a wrong match, so it costs as much as leaving a
+    // stray peak unmatched.
+    LatticeSettings flat = input.settings;
+    flat.match.displacedCost = std::max(flat.match.displacedCost, 0.5F * flat.match.skipCost);
+    flat.match.followRuns = false;
+    for (const cv::Mat& frame : input.frames) {
+        motion = meanShiftMotion(frame, model, motion);
+        motion = matchWithMotion(frame, model, flat, motion, match);
+        motions.push_back(motion);
+        for (size_t i = 0; i < n; ++i) {
+            if (match.found[i]) {
+                seen[i].push_back(match.measured[i] - motion);
+                peak[i] += match.peak[i];
+            }
+        }
+    }
+    const auto frames = static_cast<float>(input.frames.size());
+    cv::Point2f meanMotion(0.0F, 0.0F);
+    for (const auto& m : motions) {
+        meanMotion += m * (1.0F / frames);
+    }
+    for (auto& m : motions) {
+        m -= meanMotion;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        DotModel& dot = model.dots[i];
+        std::vector<cv::Point2f>& p = seen[i];
+        dot.detectRate = static_cast<float>(p.size()) / frames;
+        dot.valid = dot.valid && dot.detectRate >= 0.5F;
+        if (p.empty()) {
+            continue;
+        }
+        // Median, then the mean of the measurements within a third of the
+        // row spacing of it (wrong-row matches lie a whole row away).
+        std::vector<float> xs;
+        std::vector<float> ys;
+        for (const auto& q : p) {
+            xs.push_back(q.x);
+            ys.push_back(q.y);
+        }
+        const cv::Point2f median(medianOf(xs), medianOf(ys));
+        const float gate = std::max(1.0F, 0.35F * dot.rowSpacing);
+        cv::Point2f sum(0.0F, 0.0F);
+        int used = 0;
+        for (const auto& q : p) {
+            if (std::hypot(q.x - median.x, q.y - median.y) <= gate) {
+                sum += q;
+                ++used;
+            }
+        }
+        const cv::Point2f centre = used > 0 ? sum * (1.0F / static_cast<float>(used)) : median;
+        double sq = 0.0;
+        for (const auto& q : p) {
+            if (std::hypot(q.x - median.x, q.y - median.y) <= gate) {
+                sq += static_cast<double>((q.y - centre.y) * (q.y - centre.y));
+            }
+        }
+        // Floor: a few frames of a steady dot say little about its scatter.
+        dot.positionNoise = std::max(0.25F, static_cast<float>(std::sqrt(sq / std::max(1, used - 1))));
+        dot.ref = centre + meanMotion;
+        dot.detectRate = static_cast<float>(used) / frames;
+        dot.valid = dot.valid && dot.detectRate >= 0.5F;
+        dot.peak = std::max(peak[i] / static_cast<float>(p.size()), 1e-3F);
+    }
+    if (std::count_if(model.dots.begin(), model.dots.end(), [](const DotModel& d) { return d.valid; }) < 9) {
+        return Status::error("lattice: fewer than 9 laser dots were seen reliably in the reference frames");
+    }
+    return Status::ok();
+}
+
 }  // namespace
 
 Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
@@ -170,48 +262,21 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     const cv::Mat& first = input.frames[chosen];
     prepareSearch(model, input.settings, first, cv::Point2f(0.0F, 0.0F));
 
-    // Every frame against the first: mean position, reliability and peak per dot.
-    const size_t n = model.dots.size();
-    std::vector<cv::Point2f> sum(n, cv::Point2f(0.0F, 0.0F));
-    std::vector<int> count(n, 0);
-    std::vector<float> peak(n, 0.0F);
+    // Every frame against the current reference, twice: a dot matched one row
+    // off in some frames must not pull its reference between two spots, so
+    // each reference is the mean of the measurements near their median.
     std::vector<cv::Point2f> motions;
-    FrameMatch match;
     cv::Point2f motion(0.0F, 0.0F);
-    for (const cv::Mat& frame : input.frames) {
-        motion = meanShiftMotion(frame, model, motion);
-        motion = matchWithMotion(frame, model, input.settings, motion, match);
-        motions.push_back(motion);
-        for (size_t i = 0; i < n; ++i) {
-            if (match.found[i]) {
-                sum[i] += match.measured[i] - motion;
-                peak[i] += match.peak[i];
-                ++count[i];
-            }
+    for (int pass = 0; pass < 2; ++pass) {
+        if (pass > 0) {
+            prepareSearch(model, input.settings, first, motions[chosen]);
         }
-    }
-    const auto frames = static_cast<float>(input.frames.size());
-    // Zero motion is the calibration frames' mean pose, not the first frame's.
-    cv::Point2f meanMotion(0.0F, 0.0F);
-    for (const auto& m : motions) {
-        meanMotion += m * (1.0F / frames);
-    }
-    for (auto& m : motions) {
-        m -= meanMotion;
-    }
-    for (size_t i = 0; i < n; ++i) {
-        DotModel& dot = model.dots[i];
-        dot.detectRate = static_cast<float>(count[i]) / frames;
-        dot.valid = dot.valid && dot.detectRate >= 0.5F;
-        if (count[i] > 0) {
-            dot.ref = sum[i] * (1.0F / static_cast<float>(count[i])) + meanMotion;
-            dot.peak = std::max(peak[i] / static_cast<float>(count[i]), 1e-3F);
+        if (auto status = referencePass(input, model, motions, motion); !status) {
+            return status;
         }
-    }
-    if (std::count_if(model.dots.begin(), model.dots.end(), [](const DotModel& d) { return d.valid; }) < 9) {
-        return Status::error("lattice: fewer than 9 laser dots were seen reliably in the reference frames");
     }
     prepareSearch(model, input.settings, first, motions[chosen]);
+
     if (input.rig != nullptr) {
         if (auto status = applyRigCalibration(model, *input.rig, first.size()); !status) {
             return status;
@@ -219,6 +284,8 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     }
 
     CalibrationResult result;
+    const size_t n = model.dots.size();
+    FrameMatch match;
     for (const cv::Mat& frame : input.frames) {
         motion = meanShiftMotion(frame, model, motion);
         motion = matchWithMotion(frame, model, input.settings, motion, match);

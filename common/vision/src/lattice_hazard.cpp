@@ -271,17 +271,27 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
     const float hi = res[res.size() - 1 - trim];
     const float lo = res[trim];
     const float spread = hi - lo;
-    if (spread <= p.rangeThreshold) {
+    // Pure measurement noise spreads the trimmed heights of a few hundred dots
+    // over about six sigma; the rule is only meaningful beyond that, so its
+    // threshold is at least twice noise_factor times the typical dot noise.
+    std::vector<float> noise;
+    for (size_t i = 0; i < g.noise.size(); ++i) {
+        if (g.valid[i] && g.state[i] == DotState::Found) {
+            noise.push_back(g.noise[i]);
+        }
+    }
+    const float threshold = std::max(p.rangeThreshold, 2.0F * p.noiseFactor * median(noise));
+    if (spread <= threshold) {
         return;
     }
     // The obstacle is whatever stands out from the plane, not the plane itself.
     for (size_t i = 0; i < g.height.size(); ++i) {
-        if (g.valid[i] && g.state[i] == DotState::Found && std::abs(out.residual[i]) >= 0.5F * p.rangeThreshold) {
+        if (g.valid[i] && g.state[i] == DotState::Found && std::abs(out.residual[i]) >= 0.5F * threshold) {
             out.hazard[i] = 1;
         }
     }
-    (std::abs(hi) >= std::abs(lo) ? ev.positive : ev.negative) += spread / p.rangeThreshold;
-    fire(out, "range", spread / p.rangeThreshold);
+    (std::abs(hi) >= std::abs(lo) ? ev.positive : ev.negative) += spread / threshold;
+    fire(out, "range", spread / threshold);
 }
 
 }  // namespace

@@ -108,7 +108,16 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
         }
         const float xSub = sw > 0.0 ? static_cast<float>(sx / sw) : static_cast<float>(xPeak);
         const float ySub = static_cast<float>(y) + offset;
-        peaks.push_back(Peak{ySub - motion.y, cv::Point2f(xSub, ySub), strength});
+        // One spot whose top is split by noise gives two maxima closer than
+        // any two dots of the column: keep the stronger.
+        const Peak peak{ySub - motion.y, cv::Point2f(xSub, ySub), strength};
+        if (!peaks.empty() && peak.t - peaks.back().t < 0.4F * path.rowGap[row]) {
+            if (peak.strength > peaks.back().strength) {
+                peaks.back() = peak;
+            }
+            continue;
+        }
+        peaks.push_back(peak);
     }
 }
 
@@ -157,9 +166,18 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
                 }
             }
             if (i < m && j < k) {
-                const float shift = std::abs(peaks[j].t - path.rowT[i]) / path.rowGap[i];
+                const float shiftPx = peaks[j].t - path.rowT[i];
+                const float shift = std::abs(shiftPx) / path.rowGap[i];
                 if (shift <= params.maxShiftRows) {
-                    const float c = here + params.shiftCost * shift;
+                    const DotModel& dot = model.dots[static_cast<size_t>(path.rows[i] * model.cols + column)];
+                    float z = shiftPx / (3.0F * dot.positionNoise);
+                    if (params.followRuns && i > 0 && j > 0 && move[i * w + j] == 2) {
+                        const DotModel& prev = model.dots[static_cast<size_t>(path.rows[i - 1] * model.cols + column)];
+                        const float change = shiftPx - (peaks[j - 1].t - path.rowT[i - 1]);
+                        const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
+                        z = std::abs(zChange) < std::abs(z) ? zChange : z;
+                    }
+                    const float c = here + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
                     if (c < cost[(i + 1) * w + j + 1]) {
                         cost[(i + 1) * w + j + 1] = c;
                         move[(i + 1) * w + j + 1] = 2;
@@ -218,6 +236,7 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
     out.found.assign(n, 0);
     out.peak.assign(n, 0.0F);
     out.lit.assign(n, 0);
+
     for (size_t d = 0; d < n; ++d) {
         out.measured[d] = model.dots[d].ref + motion;
     }
@@ -292,6 +311,51 @@ cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model)
     const cv::Mat patch = scoreImage(frameBgr(model.phaseBox), model.scorer);
     const cv::Point2d shift = cv::phaseCorrelate(model.phaseRef, patch, model.phaseWindow);
     return cv::Point2f(static_cast<float>(shift.x), static_cast<float>(shift.y)) + model.phaseOffset;
+}
+
+float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion)
+{
+    float sum = 0.0F;
+    for (const DotModel& dot : model.dots) {
+        if (!dot.valid) {
+            continue;
+        }
+        const int x = cvRound(dot.ref.x + motion.x);
+        const int y = cvRound(dot.ref.y + motion.y);
+        float best = -0.5F;
+        if (x >= 1 && y >= 1 && x + 1 < frameBgr.cols && y + 1 < frameBgr.rows) {
+            // The pixel and its four neighbours cover the sub-pixel position.
+            const int offsets[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+            float v = -std::numeric_limits<float>::max();
+            for (const auto& o : offsets) {
+                v = std::max(v, model.scorer.score(frameBgr.ptr<std::uint8_t>(y + o[1]) + 3 * (x + o[0])));
+            }
+            best = std::clamp(v / dot.peak, -0.5F, 1.0F);
+        }
+        sum += best;
+    }
+    return sum;
+}
+
+cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin)
+{
+    const float here = latticeEvidence(frameBgr, model, motion);
+    float best = here + margin;
+    cv::Point2f chosen = motion;
+    for (int dr = -1; dr <= 1; ++dr) {
+        for (int dc = -1; dc <= 1; ++dc) {
+            if (dr == 0 && dc == 0) {
+                continue;
+            }
+            const cv::Point2f candidate = motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
+            const float e = latticeEvidence(frameBgr, model, candidate);
+            if (e > best) {
+                best = e;
+                chosen = candidate;
+            }
+        }
+    }
+    return chosen;
 }
 
 }  // namespace activelight::vision

@@ -170,6 +170,28 @@ void estimateEpipolarFromLattice(LatticeModel& model, bool raisedTowardNear)
         }
     }
     model.colSpacing = medianOf(lateral, 4.0F);
+    // Lattice steps in the near half, where the coarse motion is anchored.
+    std::vector<float> cx;
+    std::vector<float> cy;
+    std::vector<float> rx;
+    std::vector<float> ry;
+    const int nearRows = std::max(2, (rows + 1) / 2);
+    for (int r = 0; r < std::min(rows, nearRows); ++r) {
+        for (int c = 0; c < cols; ++c) {
+            if (c + 1 < cols) {
+                const cv::Point2f d = at(r, c + 1).ref - at(r, c).ref;
+                cx.push_back(d.x);
+                cy.push_back(d.y);
+            }
+            if (r + 1 < rows) {
+                const cv::Point2f d = at(r + 1, c).ref - at(r, c).ref;
+                rx.push_back(d.x);
+                ry.push_back(d.y);
+            }
+        }
+    }
+    model.colStep = cv::Point2f(medianOf(cx, model.colSpacing), medianOf(cy, 0.0F));
+    model.rowStep = cv::Point2f(medianOf(rx, 0.0F), medianOf(ry, -model.colSpacing));
     model.metric = false;
 }
 

@@ -22,6 +22,7 @@ struct DotModel {
     float peak = 1.0F;                // mean calibration peak score
     float detectRate = 0.0F;          // fraction of calibration frames the dot was found in
     float noise = 0.0F;               // height noise during calibration (height units)
+    float positionNoise = 0.5F;       // RMS scatter of its calibration positions, pixels
     // Metric mode: shift along `raised` (pixels, ascending) -> height (m) and
     // rover-frame forward distance (m) of the beam point.
     std::vector<float> shiftTable;
@@ -52,6 +53,11 @@ struct LatticeModel {
     int halfWindow = 2;
     float bandHalf = 1.5F;            // pixels either side of a column path
     float colSpacing = 4.0F;          // median lateral dot spacing, pixels
+    // One lattice step along the rows / columns in the near half of the
+    // pattern: a common motion off by one of these matches every dot to its
+    // neighbour (an alias), which only the pattern's edges tell apart.
+    cv::Point2f colStep{4.0F, 0.0F};
+    cv::Point2f rowStep{0.0F, -4.0F};
     std::vector<ColumnPath> columns;
     cv::Rect patternBox;              // reference pattern bounding box with margin
     cv::Rect nearBox;                 // the same for the near half of the rows (MeanShift)
@@ -68,6 +74,16 @@ struct MatchParams {
     float maxShiftRows = 4.0F;
     float shiftCost = 0.05F;      // per row spacing of shift
     float skipCost = 1.0F;
+    // A match whose displacement differs from the previous matched dot's on
+    // the path (or, first in a run, from zero) by more than the calibration
+    // scatter costs up to this much (half a skip): relief displaces runs of
+    // dots consistently, so a run pays once where it starts, while shifting
+    // flat-ground dots onto a stray peak pays at both ends.
+    float displacedCost = 0.5F;
+    // Also cheap: the displacement of the previous matched dot on the path.
+    // Keeps the edge dots of low relief right but lets flat-ground runs slip
+    // onto stray peaks more easily, so it is off by default.
+    bool followRuns = false;
 };
 
 struct FrameMatch {
@@ -104,5 +120,14 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
 std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeModel& model, cv::Rect box);
 cv::Point2f meanShiftMotion(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f start);
 cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model);
+
+// Laser evidence of the whole reference lattice placed at `motion`: per valid
+// dot the best score near its predicted position relative to its calibration
+// peak, clipped to [-0.5, 1], summed.
+float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion);
+
+// `motion` or the alias one lattice step away (rows and/or columns) that the
+// image supports better; `margin` is the evidence gain an alias must show.
+cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin);
 
 }  // namespace activelight::vision

@@ -37,10 +37,27 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
     if (!settings.refine) {
         return motion;
     }
+    refineWithMatch(frameBgr, model, settings, motion, match);
+    // A common motion off by a whole lattice step matches every dot to its
+    // neighbour and fits as well inside the pattern; only the edges, where
+    // one alias sees laser and the other background, tell them apart.
+    const float margin = 0.25F * static_cast<float>(std::min(model.rows, model.cols));
+    const cv::Point2f resolved = resolveAlias(frameBgr, model, motion, margin);
+    if (resolved != motion) {
+        motion = resolved;
+        matchFrame(frameBgr, model, motion, settings.match, match);
+        refineWithMatch(frameBgr, model, settings, motion, match);
+    }
+    return motion;
+}
+
+void refineWithMatch(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
+                     cv::Point2f& motion, FrameMatch& match)
+{
     for (int pass = 0; pass < 2; ++pass) {
         const auto refined = refineMotion(model, match, settings.robustScalePx);
         if (!refined) {
-            return motion;
+            return;
         }
         const bool moved = std::hypot(refined->x - motion.x, refined->y - motion.y) > 0.75F;
         motion = *refined;
@@ -49,7 +66,6 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
         }
         matchFrame(frameBgr, model, motion, settings.match, match);
     }
-    return motion;
 }
 
 HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion)

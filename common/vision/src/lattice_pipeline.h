@@ -44,6 +44,10 @@ void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<f
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
                             cv::Point2f motion, FrameMatch& match);
 
+// Robust refinement of `motion` from the matched dots, re-matching once if it moved.
+void refineWithMatch(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
+                     cv::Point2f& motion, FrameMatch& match);
+
 // Heights of the matched dots; dots off their epipolar line count as missing.
 HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion);
 

@@ -55,6 +55,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         integer("lattice.min_missing_near", L, "Missing near dots", 1, 20, 2, "Adjacent missing dots in a near row that alarm"),
         integer("lattice.min_missing_cluster", L, "Missing cluster", 1, 100, 3, "Connected missing dots anywhere that alarm"),
         integer("lattice.min_hazard_dots", L, "Hazard support", 1, 20, 2, "Connected dots a height or step finding needs"),
+        flag("lattice.follow_runs", L, "Follow displaced runs", false, "Matching: a dot displaced like its neighbour on the column is cheap (right heights on extended relief, more false alarms on textured ground)"),
         flag("lattice.fit_plane", L, "Fit ground plane", true, "Judge heights against a robust ground plane (slopes and rig pitch do not alarm)"),
         flag("lattice.confirm_weak", L, "Confirm weak evidence", true, "Evidence just above threshold must persist for two frames; strong evidence alarms at once"),
         choice("lattice.height_sign", L, "Raised dots move", {"toward_near", "toward_far"}, "toward_near", "Without a rig calibration: image direction of a rising surface (laser below camera: toward_near)"),
@@ -80,6 +81,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.method = asString(v.at("vibration.method"));
     s.match.spotThreshold = d("lattice.spot_threshold");
     s.match.maxShiftRows = d("lattice.max_shift_rows");
+    s.match.followRuns = asBool(v.at("lattice.follow_runs"));
     HazardParams common;
     common.noiseFactor = d("lattice.noise_factor");
     common.nearRows = i("lattice.near_rows");
