@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -72,6 +73,10 @@ int freeTcpPort()
 Process::Process(std::string name, std::vector<std::string> argv, const std::string& dir)
     : name_(std::move(name)), outPath_(dir + "/" + name_ + ".out"), errPath_(dir + "/" + name_ + ".err")
 {
+    // A restarted process reuses the names: drop the old output now, or a
+    // reader could take the previous run's lines (its port) for this one's.
+    ::unlink(outPath_.c_str());
+    ::unlink(errPath_.c_str());
     pid_ = ::fork();
     if (pid_ == 0) {
         ::setpgid(0, 0);
@@ -181,11 +186,15 @@ void Client::close()
     }
 }
 
+long Client::writeSome(const char* data, std::size_t size) { return ::send(fd_, data, size, MSG_NOSIGNAL); }
+
+long Client::readSome(char* data, std::size_t size) { return ::recv(fd_, data, size, 0); }
+
 bool Client::sendRaw(const std::string& bytes)
 {
     std::size_t done = 0;
     while (fd_ >= 0 && done < bytes.size()) {
-        const ssize_t n = ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
+        const long n = writeSome(bytes.data() + done, bytes.size() - done);
         if (n <= 0) {
             return false;
         }
@@ -226,11 +235,11 @@ std::optional<proto::Envelope> Client::receive(std::chrono::milliseconds timeout
             return std::nullopt;
         }
         pollfd pfd{fd_, POLLIN, 0};
-        if (::poll(&pfd, 1, static_cast<int>(left.count())) <= 0) {
+        if (!hasBufferedInput() && ::poll(&pfd, 1, static_cast<int>(left.count())) <= 0) {
             continue;
         }
         char chunk[65536];
-        const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
+        const long n = readSome(chunk, sizeof chunk);
         if (n <= 0) {
             peerClosed_ = true;
             close();
@@ -278,7 +287,7 @@ std::optional<proto::Hello> Client::handshake(const std::string& operatorName, c
     if (!key.empty()) {
         proto::Envelope auth;
         auth.mutable_auth()->set_operator_name(operatorName);
-        auth.mutable_auth()->set_hmac_sha256(net::hmacSha256(key, hello->hello().auth_nonce()));
+        auth.mutable_auth()->set_hmac_sha256(net::hmacSha256(key, hello->hello().auth_nonce() + channelBinding()));
         send(auth);
         auto result = receiveKind(proto::Envelope::kAuthResult, 10s);
         if (!result || !result->auth_result().ok()) {
@@ -415,14 +424,23 @@ AgentProcess::AgentProcess(const TempDir& dir, const std::string& source, const 
     if (yaml.find("operators") == std::string::npos) {
         args.emplace_back("--no-auth");
     }
+    const bool tls = yaml.find("tls:") != std::string::npos ||
+                     std::find(extraArgs.begin(), extraArgs.end(), "--tls-cert-dir") != extraArgs.end();
+    if (!tls) {
+        args.emplace_back("--insecure-plaintext");
+    }
     args.insert(args.end(), extraArgs.begin(), extraArgs.end());
     process = std::make_unique<Process>("agent", args, dir.path());
     static const std::regex portLine(R"(listening on port (\d+))");
+    static const std::regex fingerprintLine(R"(SHA-256 fingerprint ([0-9A-F:]{95}))");
     waitFor([&] {
         std::smatch m;
         const std::string err = process->stderrText();
         if (std::regex_search(err, m, portLine)) {
             port = std::stoi(m[1]);
+            if (std::regex_search(err, m, fingerprintLine)) {
+                fingerprint = m[1];
+            }
             return true;
         }
         return !process->running();

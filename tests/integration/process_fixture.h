@@ -59,13 +59,17 @@ private:
     std::string path_;
 };
 
-// Blocking console client over the real framing (common/net).
+// Blocking console client over the real framing (common/net), plaintext
+// (agents started with --insecure-plaintext); TlsClient (tls_client.h) is the
+// same over TLS.
 class Client {
 public:
     Client() = default;
-    ~Client();
-    bool connect(int port, std::chrono::milliseconds timeout = std::chrono::milliseconds(10000));
-    void close();
+    virtual ~Client();
+    Client(const Client&) = delete;
+    Client& operator=(const Client&) = delete;
+    virtual bool connect(int port, std::chrono::milliseconds timeout = std::chrono::milliseconds(10000));
+    virtual void close();
     bool send(proto::Envelope envelope);          // sets the next sequence number
     bool sendRaw(const std::string& bytes);       // exactly these bytes
     // Next envelope (any type) within `timeout`; nullopt on timeout or close.
@@ -84,8 +88,16 @@ public:
     std::uint64_t nextSequence() const { return sequence_ + 1; }
     void setSequence(std::uint64_t s) { sequence_ = s; }
 
-private:
+protected:
+    // Transport hooks: plain socket calls here, TLS records in TlsClient.
+    virtual long writeSome(const char* data, std::size_t size);
+    virtual long readSome(char* data, std::size_t size);
+    virtual bool hasBufferedInput() const { return false; }
+    // What the operator's HMAC covers besides the nonce (the agent certificate's SHA-256 on TLS).
+    virtual std::string channelBinding() const { return {}; }
     int fd_ = -1;
+
+private:
     std::uint64_t sequence_ = 0;
     std::uint64_t driveSequence_ = 0;
     std::string buffer_;
@@ -123,10 +135,14 @@ std::string testVideo();
 
 // Starts activelight-agent with a config written to dir/agent.yaml; waits for
 // its port line. `extraYaml` is appended to a loopback, no-auth base config.
+// The agent runs plaintext (--insecure-plaintext) unless `extraArgs` holds
+// --tls-cert-dir or the YAML has a tls section; then `fingerprint` is the
+// certificate fingerprint it logged.
 struct AgentProcess {
     AgentProcess(const TempDir& dir, const std::string& source, const std::string& serial,
                  const std::string& extraYaml = "", std::vector<std::string> extraArgs = {});
     int port = 0;
+    std::string fingerprint;
     std::unique_ptr<Process> process;
 };
 

@@ -345,14 +345,14 @@ Status AgentConfig::validate() const
     if (camera.reconnectMaxMs < camera.reconnectMinMs) {
         return Status::error("camera.reconnect_max_ms must be >= camera.reconnect_min_ms");
     }
-    if (!server.authRequired && !isLoopbackHost(server.listenHost)) {
-        return Status::error("server.auth: none is only allowed when server.listen is a loopback "
-                             "address, got '" + server.listenHost + "'");
-    }
     if (!server.tls.enabled && !isLoopbackHost(server.listenHost)) {
         return Status::error("server.tls.enabled: false (plaintext, --insecure-plaintext) is only "
                              "allowed when server.listen is a loopback address, got '" +
                              server.listenHost + "'");
+    }
+    if (!server.authRequired && !isLoopbackHost(server.listenHost)) {
+        return Status::error("server.auth: none is only allowed when server.listen is a loopback "
+                             "address, got '" + server.listenHost + "'");
     }
     if (server.authRequired && server.operators.empty()) {
         return Status::error("server.operators must list at least one operator when server.auth "
