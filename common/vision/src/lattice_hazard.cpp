@@ -285,10 +285,23 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
         return;
     }
     // The obstacle is whatever stands out from the plane, not the plane itself.
+    // As for the other rules, outliers confined to one column are a column
+    // matched a row off, not relief.
+    std::vector<size_t> marked;
+    int minCol = g.cols;
+    int maxCol = -1;
     for (size_t i = 0; i < g.height.size(); ++i) {
         if (g.valid[i] && g.state[i] == DotState::Found && std::abs(out.residual[i]) >= 0.5F * threshold) {
-            out.hazard[i] = 1;
+            marked.push_back(i);
+            minCol = std::min(minCol, static_cast<int>(i) % g.cols);
+            maxCol = std::max(maxCol, static_cast<int>(i) % g.cols);
         }
+    }
+    if (static_cast<int>(marked.size()) < p.minHazardDots || (p.minHazardDots > 1 && maxCol == minCol)) {
+        return;
+    }
+    for (size_t i : marked) {
+        out.hazard[i] = 1;
     }
     (std::abs(hi) >= std::abs(lo) ? ev.positive : ev.negative) += spread / threshold;
     fire(out, "range", spread / threshold);

@@ -10,6 +10,10 @@ namespace activelight::vision {
 
 namespace {
 
+// Fraction of the calibration frames a dot must have been found in for its
+// absence to count as evidence.
+constexpr float kReliableRate = 0.9F;
+
 std::optional<cv::Point2f> refineMotion(const LatticeModel& model, const FrameMatch& match, float robustScalePx)
 {
     thread_local std::vector<cv::Point2f> reference;
@@ -85,7 +89,10 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
     const float offLine = std::max(1.5F, 0.45F * model.colSpacing);
     for (size_t i = 0; i < n; ++i) {
         const DotModel& dot = model.dots[i];
-        grid.valid[i] = dot.valid ? 1 : 0;
+        // A dot the calibration frames missed now and then is not evidence
+        // when it is missing (weak spots under bright ambient light flicker
+        // below the threshold); found, its height still counts.
+        grid.valid[i] = dot.valid && (match.found[i] || dot.detectRate >= kReliableRate) ? 1 : 0;
         grid.u[i] = dot.groundX;
         grid.v[i] = dot.groundY;
         grid.noise[i] = dot.noise;
