@@ -9,6 +9,8 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include <string>
+
 namespace {
 
 using namespace activelight::vision;
@@ -22,7 +24,8 @@ Scene sceneOf(int width, bool obstacle)
     return s;
 }
 
-void detectorBench(benchmark::State& state, const char* name)
+// `segmentation`: a segment.method other than the detector's default, or null.
+void detectorBench(benchmark::State& state, const char* name, const char* segmentation = nullptr)
 {
     cv::setNumThreads(1);
     const int width = static_cast<int>(state.range(0));
@@ -32,6 +35,11 @@ void detectorBench(benchmark::State& state, const char* name)
         return;
     }
     auto& d = *created;
+    if (segmentation != nullptr &&
+        !d->setParams({{"segment.method", std::string(segmentation)}}).empty()) {
+        state.SkipWithError("segment.method rejected");
+        return;
+    }
     Scene flatScene = sceneOf(width, false);
     flatScene.shift = {0.0F, 0.0F};
     const auto calibration = calibrationFrames(flatScene);
@@ -85,6 +93,7 @@ void shiftBench(benchmark::State& state)
 }  // namespace
 
 BENCHMARK_CAPTURE(detectorBench, camshift, "camshift")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(detectorBench, camshift_hsv, "camshift", "hsv")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, template, "template")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, boundary, "boundary")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, flow, "flow")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);

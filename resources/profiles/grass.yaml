@@ -5,8 +5,9 @@ version: 1
 name: grass
 description: Grass; green ground, uneven
 detectors:
+  # camshift keeps its contrast segmentation: the learned histogram's fixed
+  # floors lose the pattern on 10 of the 28 grass clips (docs/results.md).
   camshift:
-    segment.method: backproject
     vibration.max_shift: 0.18
   template:
     segment.method: backproject

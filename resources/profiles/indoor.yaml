@@ -6,7 +6,7 @@ name: indoor
 description: Indoor floor, dark or dim lighting (the thesis' default test condition)
 detectors:
   camshift:
-    segment.method: hsv
+    segment.method: contrast
   template:
     segment.method: rgb
   boundary:

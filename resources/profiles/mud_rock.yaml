@@ -5,9 +5,9 @@ version: 1
 name: mud_rock
 description: Mud and rock; dark rough ground, strong vibration
 detectors:
+  # camshift keeps its contrast segmentation (hsv floors fail on 5 of 28
+  # mud_rock clips, docs/results.md).
   camshift:
-    segment.method: hsv
-    segment.hsv.sat_min: 100
     vibration.max_shift: 0.25
     detector.persistence: 2
   template:

@@ -5,10 +5,10 @@ version: 1
 name: road
 description: Asphalt or concrete, daylight; grey bright ground
 detectors:
+  # camshift keeps its contrast segmentation: these floors fail on all 11
+  # daylight and neon road clips (docs/results.md); contrast needs no floors.
   camshift:
-    segment.method: hsv
-    segment.hsv.sat_min: 110
-    segment.hsv.val_min: 120
+    segment.method: contrast
   template:
     segment.method: hsv
     segment.hsv.sat_min: 110

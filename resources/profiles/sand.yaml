@@ -5,13 +5,10 @@ version: 1
 name: sand
 description: Sand; reddish bright ground close to the laser's hue
 detectors:
+  # camshift keeps its contrast segmentation: the narrow hue window and high
+  # floors fail on 10 of 28 sand clips (docs/results.md).
   camshift:
-    segment.method: backproject
-    segment.hsv.hue_low: 170
-    segment.hsv.hue_high: 6
-    segment.hsv.sat_min: 130
-    segment.hsv.val_min: 140
-    segment.backproject.threshold: 150
+    segment.method: contrast
   template:
     segment.method: backproject
     segment.hsv.hue_low: 170

@@ -26,16 +26,12 @@ public:
     // Hue 0..179 of the BGR pixel (b, g, r) with brightest channel v.
     int hue(int b, int g, int r, int v, int diff) const
     {
-        int h = 0;
-        if (v == r) {
-            h = g - b;
-        } else if (v == g) {
-            h = b - r + 2 * diff;
-        } else {
-            h = r - g + 4 * diff;
-        }
+        // Selected with masks, not branches, as OpenCV does.
+        const int vr = v == r ? -1 : 0;
+        const int vg = v == g ? -1 : 0;
+        int h = (vr & (g - b)) + (~vr & ((vg & (b - r + 2 * diff)) + (~vg & (r - g + 4 * diff))));
         h = (h * hdiv_[diff] + kHalf) >> kShift;
-        return h < 0 ? h + 180 : h;
+        return h + (h < 0 ? 180 : 0);
     }
 
     // Hue of a BGR pixel given by pointer.
