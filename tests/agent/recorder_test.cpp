@@ -110,7 +110,7 @@ TEST(Recorder, WritesAClipThatFollowsTheClipFormat)
 {
     TempRoot root;
     Recorder recorder(root.path(), 4, "sim://demo \"quoted\"");
-    ASSERT_TRUE(recorder.start("run1", 10.0));
+    ASSERT_TRUE(recorder.start("run1", 10.0, 65, 40));
     std::vector<std::string> jpegs;
     for (int i = 0; i < 8; ++i) {
         const bool obstacle = i >= 5;
@@ -132,6 +132,8 @@ TEST(Recorder, WritesAClipThatFollowsTheClipFormat)
     EXPECT_EQ((*reader)->meta().width, 320);
     EXPECT_EQ((*reader)->meta().height, 240);
     EXPECT_EQ((*reader)->meta().calibrationFrames, 4);
+    EXPECT_EQ((*reader)->meta().jpegQuality, 65) << "the camera's settings";
+    EXPECT_EQ((*reader)->meta().colourLevel, 40);
     std::string jpeg;
     for (const auto& expected : jpegs) {
         auto more = (*reader)->nextJpeg(jpeg);
@@ -227,6 +229,8 @@ TEST(Recorder, RefusesBadNamesAndExistingFolders)
         EXPECT_FALSE(s) << bad;
         EXPECT_NE(s.message().find("plain folder name"), std::string::npos) << s.message();
     }
+    EXPECT_FALSE(recorder.start("q", 5.0, 0, 100)) << "quality below 1";
+    EXPECT_FALSE(recorder.start("q", 5.0, 70, 101)) << "colour level above 100";
     fs::create_directories(root.path() + "/taken");
     const Status s = recorder.start("taken", 5.0);
     ASSERT_FALSE(s);

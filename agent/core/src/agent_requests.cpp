@@ -128,7 +128,11 @@ proto::RecordState Agent::startRecording(const std::string& name)
     // video.avi has a constant rate: the measured one (files may differ from camera.fps).
     const double measured = capture_->measuredFps();
     const double fps = measured > 0.5 ? std::round(measured * 10.0) / 10.0 : camera_.fps;
-    Status s = recorder_->start(name, fps);
+    // meta.json carries the camera's settings where the agent sets them
+    // (Axis compression c is JPEG quality 100 - c); else the defaults.
+    const bool settable = capture_->supportsSettings();
+    const int quality = settable ? std::clamp(100 - camera_.compression, 1, 100) : 70;
+    Status s = recorder_->start(name, fps, quality, settable ? camera_.colourLevel : 100);
     proto::RecordState state = recordState();
     if (!s) {
         state.set_error(s.message());

@@ -67,8 +67,12 @@ Recorder::~Recorder()
     closeLocked();
 }
 
-Status Recorder::start(const std::string& name, double fps)
+Status Recorder::start(const std::string& name, double fps, int jpegQuality, int colourLevel)
 {
+    if (jpegQuality < 1 || jpegQuality > 100 || colourLevel < 0 || colourLevel > 100) {
+        return Status::error("recording: JPEG quality " + std::to_string(jpegQuality) + " (1-100) or colour level " +
+                             std::to_string(colourLevel) + " (0-100) out of range");
+    }
     if (name.find('/') != std::string::npos || name.find('\\') != std::string::npos ||
         name == "." || name == ".." || name.size() > 128) {
         return Status::error("clip name '" + name + "' must be a plain folder name (no '/', at most 128 characters)");
@@ -93,6 +97,8 @@ Status Recorder::start(const std::string& name, double fps)
     name_ = clip;
     dir_ = dir;
     fps_ = fps > 0.0 ? fps : 5.0;
+    jpegQuality_ = jpegQuality;
+    colourLevel_ = colourLevel;
     frames_ = 0;
     firstCaptureUs_ = 0;
     error_.clear();
@@ -104,6 +110,8 @@ Status Recorder::openLocked(int width, int height)
 {
     media::ClipMeta meta;
     meta.fps = fps_;
+    meta.jpegQuality = jpegQuality_;
+    meta.colourLevel = colourLevel_;
     meta.width = width;
     meta.height = height;
     meta.calibrationFrames = calibrationFrames_;

@@ -32,7 +32,8 @@ public:
 
     // `name` empty = timestamped; names may not contain path separators.
     // The clip opens with the first frame (its size decides meta.json).
-    Status start(const std::string& name, double fps);
+    // `jpegQuality` and `colourLevel` are the camera's, for meta.json.
+    Status start(const std::string& name, double fps, int jpegQuality = 70, int colourLevel = 100);
     Status stop();
     RecorderStateInfo state() const;
     bool recording() const
@@ -57,6 +58,8 @@ private:
     std::string name_;
     std::string dir_;
     double fps_ = 5.0;
+    int jpegQuality_ = 70;
+    int colourLevel_ = 100;
     std::unique_ptr<media::ClipWriter> writer_;
     std::FILE* detections_ = nullptr;
     std::FILE* labels_ = nullptr;  // written row by row: SIGKILL-safe, unlike ClipWriter::addLabel
