@@ -11,7 +11,11 @@ using M = proto::Envelope::MessageCase;
 
 std::string faultConfig(const std::string& extraYaml)
 {
+    // camshift stays uncalibrated on the featureless test video, so detection
+    // never stops the rover behind a fault's back.
     return R"(
+detector:
+  name: camshift
 safety:
   require_detector: false
 camera:
@@ -117,11 +121,14 @@ void AgentFaultTest::connectOperator(Client& client, const std::string& key, int
     ASSERT_TRUE(client.connect(port != 0 ? port : agent_->port));
     ASSERT_TRUE(client.handshake("operator", key).has_value()) << agentLog();
     ASSERT_TRUE(client.takeControl());
+    std::optional<proto::Envelope> last;
     ASSERT_TRUE(waitFor([&] {
         auto st = client.receiveKind(M::kStatus, 200ms);
+        last = st ? st : last;
         return st && st->status().merlin_link() == proto::LINK_STATE_UP &&
                st->status().camera().state() == proto::LINK_STATE_UP;
-    }, 20s)) << agentLog();
+    }, 20s)) << (last ? last->status().ShortDebugString() : std::string("no Status")) << "\nagent exit status "
+             << agent_->process->wait(std::chrono::milliseconds(0)).value_or(-1) << "\n" << agentLog();
 }
 
 bool AgentFaultTest::driveUntil(Client& client, double speed,
