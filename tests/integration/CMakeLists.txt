@@ -28,10 +28,12 @@ activelight_target_defaults(activelight-test-driver)
 target_link_libraries(activelight-test-driver PRIVATE activelight_net activelight_proto CLI11::CLI11)
 add_executable(agent_fault_tests
   process_fixture.cpp
+  tls_client.cpp
   fault_fixture.cpp
   fault_proxy.cpp
   agent_fault_test.cpp
-  agent_fault_network_test.cpp)
+  agent_fault_network_test.cpp
+  agent_fault_tls_test.cpp)
 activelight_target_defaults(agent_fault_tests)
 find_package(OpenSSL REQUIRED COMPONENTS SSL Crypto)
 target_link_libraries(agent_fault_tests PRIVATE activelight_net activelight_proto OpenSSL::SSL OpenSSL::Crypto
