@@ -322,6 +322,11 @@ TEST_F(AgentFaultNetwork, ReplayedControlStreamIsRejected)
     const auto helloA = a.handshake("alice", kKeyBytes);
     ASSERT_TRUE(helloA.has_value()) << agentLog();
     ASSERT_TRUE(a.takeControl());
+    ASSERT_TRUE(waitFor([&] {
+        auto st = a.receiveKind(M::kStatus, 200ms);
+        return st && st->status().merlin_link() == proto::LINK_STATE_UP &&
+               st->status().camera().state() == proto::LINK_STATE_UP;
+    }, 20s)) << agentLog();
     ASSERT_TRUE(rearmAndDrive(a, 0.5).has_value()) << agentLog();
     drivePeriods(a, 0.5, 3);
     const std::int64_t closed = systemUs();
