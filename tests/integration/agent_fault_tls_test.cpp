@@ -49,7 +49,7 @@ bool pingAnswered(Client& c, std::uint64_t probe)
 // keeps the connection open, silently, instead of dropping it (ConsoleServer
 // does not handle a QSslSocket error after the handshake), so the broken
 // session keeps control until the console gives up. Enable once fixed.
-TEST_F(AgentFaultTls, DISABLED_BitFlippedTlsRecordsCloseTheConnectionAndNeverDrive)
+TEST_F(AgentFaultTls, BitFlippedTlsRecordsCloseTheConnectionAndNeverDrive)
 {
     startTls();
     FaultProxy proxy(agent_->port, false);

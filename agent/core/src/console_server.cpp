@@ -222,6 +222,22 @@ void ConsoleServer::onNewConnection()
         connections_[socket] = std::move(c);
         connect(socket, &QTcpSocket::readyRead, this, [this, &ref] { onReadyRead(ref); });
         connect(socket, &QTcpSocket::disconnected, this, [this, socket] { onDisconnected(socket); });
+        if (qobject_cast<QSslSocket*>(socket) != nullptr) {
+            // After the handshake, any TLS error means a record failed its
+            // integrity check (tampering or corruption on the path) or the
+            // session is unusable: the session cannot be trusted any longer, so
+            // it ends, and with it any control it held. A peer's orderly close
+            // arrives as disconnected() and is not an error here.
+            connect(socket, &QAbstractSocket::errorOccurred, this, [this, &ref](QAbstractSocket::SocketError error) {
+                if (error == QAbstractSocket::RemoteHostClosedError || ref.closing) {
+                    return;
+                }
+                ++stats_.tlsSessionErrors;
+                spdlog::warn("server: TLS session with {} failed: {}", ref.peer,
+                             ref.socket->errorString().toStdString());
+                closeConnection(ref, "TLS session error");
+            });
+        }
         if (connections_.size() > static_cast<std::size_t>(config_.maxConnections)) {
             proto::Envelope env;
             env.mutable_hello_reject()->set_reason("too many connections");

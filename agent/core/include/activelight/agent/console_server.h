@@ -45,6 +45,7 @@ struct ServerStats {
     std::uint64_t loginTimeouts = 0;          // closed: not authenticated in server.login_timeout_ms
     std::uint64_t configSetsRateLimited = 0;  // ConfigSets refused by server.config_set_rate_per_s
     std::uint64_t tlsHandshakeFailures = 0;   // not TLS, bad handshake or handshake timeout
+    std::uint64_t tlsSessionErrors = 0;       // closed: a corrupted, forged or unreadable TLS record
 };
 
 // The bytes the operator's HMAC covers: the Hello nonce, followed on a TLS
