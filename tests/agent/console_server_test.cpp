@@ -77,6 +77,9 @@ public:
 // A console over QSslSocket (or QTcpSocket for plaintext) with the real framing.
 class Peer {
 public:
+    // Not copyable or movable: the socket's signal handler refers to this Peer.
+    Peer(const Peer&) = delete;
+    Peer& operator=(const Peer&) = delete;
     explicit Peer(bool tls) : tls_(tls)
     {
         if (tls) {
@@ -85,6 +88,10 @@ public:
             c.setPeerVerifyMode(QSslSocket::VerifyNone);
             c.setProtocol(QSsl::TlsV1_2OrLater);
             ssl->setSslConfiguration(c);
+            // A server that rejects at once (connection cap) closes right after the
+            // handshake, and a closed QSslSocket no longer reports isEncrypted():
+            // remember that the handshake completed.
+            QObject::connect(ssl, &QSslSocket::encrypted, [this] { handshakeDone_ = true; });
             socket_.reset(ssl);
         } else {
             socket_ = std::make_unique<QTcpSocket>();
@@ -94,7 +101,7 @@ public:
     {
         if (auto* ssl = qobject_cast<QSslSocket*>(socket_.get())) {
             ssl->connectToHostEncrypted(QStringLiteral("127.0.0.1"), port);
-            return spinUntil([ssl] { return ssl->isEncrypted(); });
+            return spinUntil([this, ssl] { return handshakeDone_ || ssl->isEncrypted(); });
         }
         socket_->connectToHost(QStringLiteral("127.0.0.1"), port);
         return spinUntil([this] { return socket_->state() == QAbstractSocket::ConnectedState; });
@@ -181,6 +188,7 @@ public:
 
 private:
     bool tls_;
+    bool handshakeDone_ = false;
     std::unique_ptr<QTcpSocket> socket_;
     net::FrameDecoder decoder_{net::kAgentToConsoleMaxPayload};
     std::uint64_t sequence_ = 0;
