@@ -248,7 +248,17 @@ TEST_F(AgentFaultNetwork, ConnectionChurnAndSlowDripLeaveMemoryAndOtherConsolesA
     for (auto kb : rss) {
         trace += std::to_string(kb) + " ";
     }
-    EXPECT_LE(rss.back() - rss[1], 4 * 1024) << "VmRSS (kB) every 100 connections: " << trace;
+#if defined(__SANITIZE_ADDRESS__)
+    // AddressSanitizer keeps freed memory in its quarantine (up to 256 MB), so
+    // resident memory grows with every connection's buffers there; the leak
+    // check of that build covers what this bound covers elsewhere.
+    constexpr bool kRssIsMeaningful = false;
+#else
+    constexpr bool kRssIsMeaningful = true;
+#endif
+    if (kRssIsMeaningful) {
+        EXPECT_LE(rss.back() - rss[1], 4 * 1024) << "VmRSS (kB) every 100 connections: " << trace;
+    }
     reportMeasured("1000 connections: VmRSS (kB) every 100: " + trace + "(growth after 200: " +
                    std::to_string(rss.back() - rss[1]) + " kB)");
     // The slow drip was cut off by the partial-message timeout, long before
