@@ -15,15 +15,7 @@ namespace {
 using namespace std::chrono_literals;
 using M = proto::Envelope::MessageCase;
 
-const std::string kKey = "00112233445566778899aabbccddeeff";
-const std::string kKeyBytes("\x00\x11\x22\x33\x44\x55\x66\x77\x88\x99\xaa\xbb\xcc\xdd\xee\xff", 16);
-
-const std::string kAuthConfig = R"(
-server:
-  auth: hmac
-  operators:
-    - {name: alice, key: )" + kKey + R"(}
-)";
+const std::string kAuthConfig = operatorsYaml("alice");
 
 class AgentProtocol : public ::testing::Test {
 protected:

@@ -19,14 +19,11 @@ namespace {
 using namespace std::chrono_literals;
 using M = proto::Envelope::MessageCase;
 
-const std::string kKey = "00112233445566778899aabbccddeeff";
-const std::string kKeyBytes("\x00\x11\x22\x33\x44\x55\x66\x77\x88\x99\xaa\xbb\xcc\xdd\xee\xff", 16);
 
 // Forward motion without a calibrated detector: detection is not under test.
 std::string authConfig(const std::string& serverExtra = "")
 {
-    return "safety:\n  require_detector: false\nserver:\n  auth: hmac\n  operators:\n    - {name: alice, key: " +
-           kKey + "}\n" + serverExtra;
+    return "safety:\n  require_detector: false\n" + operatorsYaml("alice") + serverExtra;
 }
 
 class AgentTls : public ::testing::Test {

@@ -27,6 +27,11 @@ namespace activelight::itest {
 
 using namespace std::chrono_literals;
 
+std::string operatorsYaml(const std::string& name)
+{
+    return "server:\n  auth: hmac\n  operators:\n    - {name: " + name + ", key: " + kKey + "}\n";
+}
+
 std::int64_t systemUs()
 {
     return std::chrono::duration_cast<std::chrono::microseconds>(

@@ -14,6 +14,13 @@
 
 namespace activelight::itest {
 
+// The operator key every integration test configures: hex for the agent's
+// config file, the raw bytes for the client's HMAC.
+inline const std::string kKey = "00112233445566778899aabbccddeeff";
+inline const std::string kKeyBytes("\x00\x11\x22\x33\x44\x55\x66\x77\x88\x99\xaa\xbb\xcc\xdd\xee\xff", 16);
+// Agent config: HMAC authentication with `name` as the one operator (key kKey).
+std::string operatorsYaml(const std::string& name);
+
 std::int64_t systemUs();
 std::string readFile(const std::string& path);
 // Polls `pred` every 10 ms until it holds or `timeout` passes.
