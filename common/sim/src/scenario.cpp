@@ -2,6 +2,8 @@
 // values are errors naming the key), serialisation and lookup by name.
 #include "activelight/sim/scenario.h"
 
+#include "activelight/base/utf8.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -346,37 +348,7 @@ Status parseSection(MapReader& parent, const std::string& key, const std::string
 bool isPlainUtf8(const std::string& text)
 {
     constexpr std::size_t kMaxBytes = 200;
-    if (text.size() > kMaxBytes) {
-        return false;
-    }
-    for (std::size_t i = 0; i < text.size();) {
-        const auto c = static_cast<unsigned char>(text[i]);
-        int extra = 0;
-        if (c < 0x20 || c == 0x7F) {
-            return false;
-        }
-        if (c < 0x80) {
-            extra = 0;
-        } else if ((c & 0xE0) == 0xC0 && c >= 0xC2) {
-            extra = 1;
-        } else if ((c & 0xF0) == 0xE0) {
-            extra = 2;
-        } else if ((c & 0xF8) == 0xF0 && c <= 0xF4) {
-            extra = 3;
-        } else {
-            return false;
-        }
-        if (i + static_cast<std::size_t>(extra) >= text.size()) {
-            return false;
-        }
-        for (int k = 1; k <= extra; ++k) {
-            if ((static_cast<unsigned char>(text[i + static_cast<std::size_t>(k)]) & 0xC0) != 0x80) {
-                return false;
-            }
-        }
-        i += static_cast<std::size_t>(extra) + 1;
-    }
-    return true;
+    return text.size() <= kMaxBytes && isUtf8Text(text);
 }
 
 Status parseTop(const YAML::Node& root, const std::string& source, Scenario& s)

@@ -2,6 +2,7 @@
 // and validation against the detectors' parameter descriptors.
 #include "activelight/vision/profile.h"
 
+#include "activelight/base/utf8.h"
 #include "activelight/vision/detector.h"
 
 #include <nlohmann/json.hpp>
@@ -76,48 +77,7 @@ ParamValue fromYamlScalar(const std::string& text)
 // (a description may have line breaks and tabs).
 bool isProfileText(const std::string& text, bool multiLine)
 {
-    for (std::size_t i = 0; i < text.size();) {
-        const auto c = static_cast<unsigned char>(text[i]);
-        if (c < 0x80) {
-            const bool allowedControl = multiLine && (c == '\n' || c == '\t');
-            if ((c < 0x20 || c == 0x7F) && !allowedControl) {
-                return false;
-            }
-            ++i;
-            continue;
-        }
-        // Lead byte: length and the smallest code point it may encode (no overlongs).
-        std::size_t extra = 0;
-        std::uint32_t cp = 0;
-        if (c >= 0xC2 && c <= 0xDF) {
-            extra = 1;
-            cp = c & 0x1FU;
-        } else if (c >= 0xE0 && c <= 0xEF) {
-            extra = 2;
-            cp = c & 0x0FU;
-        } else if (c >= 0xF0 && c <= 0xF4) {
-            extra = 3;
-            cp = c & 0x07U;
-        } else {
-            return false;
-        }
-        if (i + extra >= text.size()) {  // truncated sequence
-            return false;
-        }
-        for (std::size_t k = 1; k <= extra; ++k) {
-            const auto cc = static_cast<unsigned char>(text[i + k]);
-            if ((cc & 0xC0U) != 0x80U) {
-                return false;
-            }
-            cp = (cp << 6U) | (cc & 0x3FU);
-        }
-        const bool overlong = (extra == 2 && cp < 0x800) || (extra == 3 && cp < 0x10000);
-        if (overlong || (cp >= 0xD800 && cp <= 0xDFFF) || cp > 0x10FFFF || (cp >= 0x80 && cp < 0xA0)) {
-            return false;  // overlong, surrogate, beyond Unicode, or a C1 control
-        }
-        i += extra + 1;
-    }
-    return true;
+    return isUtf8Text(text, TextPolicy{.allowControls = false, .allowLineBreaks = multiLine});
 }
 
 // An optional text key: absent reads as "", any other type is an error
