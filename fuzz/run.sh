@@ -5,7 +5,23 @@
 # only) plus a work corpus in $FUZZ_WORK (default /dev/shm/activelight-fuzz/NAME)
 # that keeps what the fuzzer found. A crash leaves crash-* / leak-* files in
 # $FUZZ_WORK/artifacts and makes the script exit non-zero. Logs: $FUZZ_WORK/NAME.log.
+# Each harness gets its own -max_len (see max_len below; FUZZ_MAX_LEN overrides
+# it for every harness). MAX_SECONDS 0 means no time limit.
 set -euo pipefail
+
+# Longest input libFuzzer generates per harness. Without -max_len libFuzzer
+# takes the largest seed (at least 4096 bytes). The MERLIN parser never holds
+# more than one 56-byte packet, so 512 bytes (nine packets, garbage between
+# them) reach every parser state; clip_meta's 60 KB deep-nesting seed would
+# otherwise raise its limit to 60 KB although readMeta rejects nesting beyond
+# 64 levels (about 130 bytes). Text formats keep 4096 bytes: room for every
+# key of a file at once.
+max_len() {
+  case $1 in
+    merlin) echo 512 ;;
+    *) echo 4096 ;;
+  esac
+}
 
 if [ $# -lt 4 ]; then
   echo "usage: $0 BUILD_DIR RUNS MAX_SECONDS HARNESS..." >&2
@@ -21,8 +37,12 @@ for harness in "$@"; do
   bin="$build/bin/activelight-fuzz-$harness"
   [ -x "$bin" ] || { echo "$0: $bin not built" >&2; exit 2; }
   mkdir -p "$work/$harness"
-  echo "== $harness: $bin -runs=$runs -max_total_time=$seconds"
-  if ! "$bin" -runs="$runs" -max_total_time="$seconds" -print_final_stats=1 \
+  len=${FUZZ_MAX_LEN:-$(max_len "$harness")}
+  echo "== $harness: $bin -runs=$runs -max_total_time=$seconds -max_len=$len"
+  start=$(date +%s)
+  # Wall, user and system seconds of the run (the machine may be shared).
+  TIMEFORMAT="== $harness: real %R s, user %U s, sys %S s"
+  if ! time "$bin" -runs="$runs" -max_total_time="$seconds" -max_len="$len" -print_final_stats=1 \
       -artifact_prefix="$work/artifacts/$harness-" \
       "$work/$harness" "$src/corpus/$harness" > "$work/$harness.log" 2>&1; then
     echo "== $harness: FAILED (see $work/$harness.log)"
@@ -30,5 +50,7 @@ for harness in "$@"; do
   fi
   grep -E '^(Done|stat::number_of_executed_units|stat::average_exec_per_sec|stat::peak_rss_mb)' \
     "$work/$harness.log" || true
+  grep -E '^#[0-9]+' "$work/$harness.log" | tail -n 1 || true
+  echo "== $harness: corpus $(find "$work/$harness" -type f | wc -l) files, $(( $(date +%s) - start )) s"
 done
 exit $status
