@@ -75,6 +75,25 @@ TEST(CamShiftDetector, NeedsTwoDeformedFramesInARowByDefault)
     EXPECT_EQ(second.kind, ObstacleKind::Negative);
 }
 
+// Persistence follows the deformation: two deformed frames in a row count
+// only when the second one's deformation lies where the first one's did (the
+// same or a neighbouring tile), so deformations that appear in a different
+// place every frame, as segmentation noise does, are not an obstacle.
+TEST(CamShiftDetector, PersistenceNeedsTheDeformationInOnePlace)
+{
+    const auto boxAt = [](int row0, int col0) {
+        Scene s;
+        s.block = {row0, row0 + 3, col0, col0 + 3, -0.7F, false};
+        return s;
+    };
+    // hsv: the synthetic ground's red texture is not read as deformation.
+    auto d = calibratedDetector("camshift", {{"segment.method", std::string("hsv")}});
+    EXPECT_FALSE(d->detect(render(boxAt(12, 1))).obstacle);
+    EXPECT_FALSE(d->detect(render(boxAt(12, 15))).obstacle) << "elsewhere than the last frame's";
+    EXPECT_TRUE(d->detect(render(boxAt(12, 15))).obstacle);
+    EXPECT_TRUE(d->detect(render(boxAt(11, 15))).obstacle) << "a deformation moving on";
+}
+
 TEST(CamShiftDetector, NotReadyBeforeCalibration)
 {
     auto d = createDetector("camshift");

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <utility>
 
 namespace activelight::vision {
 
@@ -312,6 +313,9 @@ private:
     double score(const Model& m, const Features& f) const;
     void learnModels(const std::vector<std::vector<Features>>& seen);
     Deviation medianSpread(const std::vector<Deviation>& spreads) const;
+    // Whether a window deformed now touches one deformed in the last frame
+    // (the same or a neighbouring tile; the whole pattern touches all).
+    bool continuesLastFrame(const std::vector<std::uint8_t>& deformed) const;
 
     cv::Mat hist_;
     std::array<std::uint8_t, 180> hueLut_{};  // back-projection value per hue
@@ -322,6 +326,10 @@ private:
     std::vector<Model> models_;
     std::vector<Features> now_;
     std::vector<Features> tileScratch_;
+    // Windows deformed in the previous frame ([0] the whole pattern), for
+    // persistence: a run continues only where the deformation was.
+    std::vector<std::uint8_t> lastDeformed_;
+    std::vector<std::uint8_t> deformedNow_;
 };
 
 void CamShiftDetector::probability(const cv::Mat& frame)
@@ -519,8 +527,38 @@ Deviation CamShiftDetector::medianSpread(const std::vector<Deviation>& spreads) 
     return {med[0], med[1], med[2], med[3]};
 }
 
+bool CamShiftDetector::continuesLastFrame(const std::vector<std::uint8_t>& deformed) const
+{
+    const auto any = [](const std::vector<std::uint8_t>& v) {
+        return std::find(v.begin(), v.end(), std::uint8_t{1}) != v.end();
+    };
+    if (lastDeformed_.size() != deformed.size() || !any(lastDeformed_) || !any(deformed)) {
+        return false;
+    }
+    if (deformed[0] != 0 || lastDeformed_[0] != 0) {
+        return true;
+    }
+    const int n = params_.tiles;
+    for (int t = 0; t < n * n; ++t) {
+        if (deformed[static_cast<size_t>(t) + 1] == 0) {
+            continue;
+        }
+        const int tx = t % n;
+        const int ty = t / n;
+        for (int y = std::max(0, ty - 1); y <= std::min(n - 1, ty + 1); ++y) {
+            for (int x = std::max(0, tx - 1); x <= std::min(n - 1, tx + 1); ++x) {
+                if (lastDeformed_[static_cast<size_t>(y * n + x) + 1] != 0) {
+                    return true;
+                }
+            }
+        }
+    }
+    return false;
+}
+
 Status CamShiftDetector::learn(std::span<const cv::Mat> frames)
 {
+    lastDeformed_.clear();
     // Laser hue histogram from the reference pattern's pixels.
     const cv::Rect roi = stage_.roi();
     const int channel = 0;
@@ -577,15 +615,19 @@ void CamShiftDetector::decide(const cv::Mat& frame, cv::Point2f s, detail::Stopw
     const cv::Point roiOrigin = stage_.roi().tl();
     double worst = 0.0;
     cv::Rect2d region;
+    std::vector<std::uint8_t>& deformed = deformedNow_;
+    deformed.assign(models_.size(), 0);
     for (size_t i = 0; i < models_.size(); ++i) {
         const double sc = score(models_[i], now_[i]);
         worst = std::max(worst, sc);
+        deformed[i] = sc >= 1.0 ? 1 : 0;
         if (sc >= 1.0 && i > 0) {
             const cv::Rect2d t = tiles_.tile(static_cast<int>(i) - 1) + cv::Point2d(s.x, s.y);
             region = region.area() > 0.0 ? (region | t) : t;
         }
     }
-    settle(d, worst);
+    settle(d, worst, continuesLastFrame(deformed));
+    std::swap(lastDeformed_, deformedNow_);
     const cv::Rect frameArea(0, 0, frame.cols, frame.rows);
     if (d.obstacle) {
         if (region.area() <= 0.0) {

@@ -137,12 +137,14 @@ std::string sideOf(float x, cv::Rect pattern);
 // the box moved by the estimated vibration shift.
 void setShiftedPatternPose(Detection& d, cv::Rect box, cv::Point2f shift);
 
-// Counts consecutive deformed frames; true once `needed` are reached.
+// Counts consecutive deformed frames; true once `needed` are reached. A
+// deformed frame that does not `continue` the run (its deformation lies
+// elsewhere than the previous frame's) starts a new run.
 class Persistence {
 public:
-    bool update(bool deformed, int needed)
+    bool update(bool deformed, int needed, bool continues = true)
     {
-        run_ = deformed ? run_ + 1 : 0;
+        run_ = deformed ? (continues ? run_ + 1 : 1) : 0;
         return run_ >= needed;
     }
     void reset() { run_ = 0; }

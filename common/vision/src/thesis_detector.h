@@ -85,10 +85,12 @@ protected:
 
     // Applies persistence to this frame's worst deformation score (>= 1 is
     // deformed): sets d.obstacle and d.confidence; true when deformed.
-    bool settle(Detection& d, double worst)
+    // `continues`: whether this frame's deformation lies where the previous
+    // frame's did (detectors that locate it; false starts a new run).
+    bool settle(Detection& d, double worst, bool continues = true)
     {
         const bool deformed = worst >= 1.0;
-        d.obstacle = persistence_.update(deformed, params_.common.persistence);
+        d.obstacle = persistence_.update(deformed, params_.common.persistence, continues);
         d.confidence = static_cast<float>(deformed ? std::min(1.0, 0.5 + 0.25 * (worst - 1.0))
                                                    : 0.5 * worst);
         return deformed;
