@@ -6,7 +6,8 @@ add_executable(lattice_tests
   lattice_spots_test.cpp
   lattice_index_test.cpp
   lattice_hazard_test.cpp
-  lattice_detector_test.cpp)
+  lattice_detector_test.cpp
+  lattice_motion_test.cpp)
 activelight_target_defaults(lattice_tests)
 target_link_libraries(lattice_tests PRIVATE activelight_vision opencv_imgcodecs opencv_imgproc GTest::gtest_main)
 include(GoogleTest)

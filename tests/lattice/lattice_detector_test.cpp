@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <string>
 
 namespace activelight::vision {
 namespace {
@@ -159,6 +160,49 @@ TEST(LatticeDetector, RemovesKnownVibrationShifts)
     const Detection d = detectScene(rig, test::withBox(test::flatGround(), 2.6, 2.9, -0.15, 0.15, 0.15),
                                     RenderOptions{.shift = cv::Point2f(2.0F, -2.0F)});
     EXPECT_TRUE(d.obstacle);
+}
+
+// RMS height of the found dots (metres above the fitted plane).
+double flatHeightRms(const Detection& d)
+{
+    double sum = 0.0;
+    int count = 0;
+    for (size_t i = 0; i < d.dots.height.size(); ++i) {
+        if (d.dots.state[i] == DotState::Found) {
+            sum += static_cast<double>(d.dots.height[i]) * d.dots.height[i];
+            ++count;
+        }
+    }
+    return count > 0 ? std::sqrt(sum / count) : 1e9;
+}
+
+TEST(LatticeDetector, RemovesPitchRollAndBounceOfTheRig)
+{
+    // The whole rig shaken as on rough ground: besides moving the pattern,
+    // pitch and bounce change the row spacing (far rows move more than near
+    // ones) and roll tilts the rows. Flat ground must still read flat.
+    Rig rig = calibratedRig(320, true);
+    struct Shake {
+        double pitchDeg;
+        double rollDeg;
+        double bounceM;
+    };
+    for (const Shake s : {Shake{1.5, 0.0, 0.0}, Shake{-1.5, 0.0, 0.0}, Shake{1.0, 1.0, 0.0}, Shake{-0.8, -1.2, 0.03},
+                          Shake{0.0, 0.0, -0.05}}) {
+        const RigCalibration shaken = test::shakeRig(rig.rig, s.pitchDeg * M_PI / 180.0, s.rollDeg * M_PI / 180.0, s.bounceM);
+        const Detection d = rig.detector->detect(test::renderScene(shaken, test::flatGround(), RenderOptions{.seed = 11}));
+        const std::string what = "pitch " + std::to_string(s.pitchDeg) + " roll " + std::to_string(s.rollDeg) +
+                                 " bounce " + std::to_string(s.bounceM);
+        EXPECT_FALSE(d.obstacle) << what;
+        EXPECT_GE(std::count(d.dots.state.begin(), d.dots.state.end(), DotState::Found), 380) << what;
+        EXPECT_LE(flatHeightRms(d), 0.02) << what;
+    }
+    // A shaken frame with an obstacle is still an obstacle.
+    const RigCalibration shaken = test::shakeRig(rig.rig, 1.2 * M_PI / 180.0, -0.8 * M_PI / 180.0, 0.0);
+    const Detection d = rig.detector->detect(
+        test::renderScene(shaken, test::withBox(test::flatGround(), 2.6, 2.9, -0.15, 0.15, 0.15), RenderOptions{}));
+    EXPECT_TRUE(d.obstacle);
+    EXPECT_EQ(d.kind, ObstacleKind::Positive);
 }
 
 TEST(LatticeDetector, CalibratedFlatHeightsAreAccurate)

@@ -105,6 +105,27 @@ RigCalibration makeRig(int width, int height)
     return rig;
 }
 
+RigCalibration shakeRig(const RigCalibration& rig, double pitchRad, double rollRad, double bounceM)
+{
+    const double cp = std::cos(pitchRad);
+    const double sp = std::sin(pitchRad);
+    const double cr = std::cos(rollRad);
+    const double sr = std::sin(rollRad);
+    // Nose down: a point ahead (+x) goes down (-z).
+    const cv::Matx33d pitch(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
+    const cv::Matx33d roll(1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr);
+    const cv::Matx33d rotation = roll * pitch;
+    const cv::Vec3d lift(0.0, 0.0, bounceM);
+    RigCalibration out = rig;
+    out.roverFromCamera = rotation * rig.roverFromCamera;
+    out.cameraPosition = rotation * rig.cameraPosition + lift;
+    out.laserOrigin = rotation * rig.laserOrigin + lift;
+    for (auto& d : out.beamDirections) {
+        d = rotation * d;
+    }
+    return out;
+}
+
 namespace {
 
 // First point along the beam that reaches the surface; nullopt when none within 6 m.

@@ -37,6 +37,12 @@ struct RenderOptions {
 // laser 0.9 m high, 20x20 beams landing on [2, 3] m x [-0.5, 0.5] m.
 RigCalibration makeRig(int width, int height);
 
+// The rig rigidly rotated about the rover frame's origin (on the ground below
+// the front edge): `pitchRad` about the y axis (positive: nose down), then
+// `rollRad` about the x axis, and lifted by `bounceM` - the shaking of a rover
+// on rough ground, which moves camera and laser together.
+RigCalibration shakeRig(const RigCalibration& rig, double pitchRad, double rollRad, double bounceM);
+
 // Renders the scene; `truthHeight` (if given) receives each beam's hit height
 // (NaN where the beam has no visible return), row-major.
 cv::Mat renderScene(const RigCalibration& rig, const HeightField& field, const RenderOptions& options,

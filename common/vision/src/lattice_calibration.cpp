@@ -187,7 +187,8 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
         motions.push_back(motion);
         for (size_t i = 0; i < n; ++i) {
             if (match.found[i]) {
-                seen[i].push_back(match.measured[i] - motion);
+                // Motion-compensated: the deformation is removed as well.
+                seen[i].push_back(match.measured[i] - (expectedPosition(model, i, motion, match.deform) - model.dots[i].ref));
                 peak[i] += match.peak[i];
             }
         }
@@ -293,7 +294,7 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
         const HazardGrid grid = heightGrid(model, match, motion);
         for (size_t i = 0; i < n; ++i) {
             if (grid.state[i] == DotState::Found) {
-                shifts[i] = (match.measured[i] - model.dots[i].ref - motion).dot(model.dots[i].raised);
+                shifts[i] = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(model.dots[i].raised);
             }
         }
         result.shifts.push_back(std::move(shifts));

@@ -25,6 +25,14 @@ std::vector<float>& pathProfile()
     return profile;
 }
 
+// Reference position along the path (t, the motion-compensated image y) of
+// every profile sample.
+std::vector<float>& pathPositions()
+{
+    thread_local std::vector<float> positions;
+    return positions;
+}
+
 // Offset of a Gaussian's peak from the middle of three samples (a0 highest);
 // a two-sample plateau (saturated core) gives its middle.
 float peakOffset(float am, float a0, float ap)
@@ -40,25 +48,53 @@ float peakOffset(float am, float a0, float ap)
     return std::clamp(0.5F * (lm - lp) / denominator, -0.5F, 0.5F);
 }
 
+// x of the path at reference position t (linear between its samples).
+float pathXAt(const ColumnPath& path, float t)
+{
+    const float s = std::clamp(t - static_cast<float>(path.yStart), 0.0F, static_cast<float>(path.x.size() - 1));
+    const auto k = static_cast<size_t>(s);
+    if (k + 1 >= path.x.size()) {
+        return path.x.back();
+    }
+    const float f = s - static_cast<float>(k);
+    return path.x[k] + f * (path.x[k + 1] - path.x[k]);
+}
+
 // Local maxima along the path of the brightest score across the band (one
 // sample per image row): sub-pixel y from a three-point Gaussian fit, which
 // neighbouring dots of a packed column do not pull, sub-pixel x from the
-// centroid across the band.
+// centroid across the band. The path is placed by the common motion: a
+// reference point p lies at p + motion + deform * (p - origin) in the image.
 void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const ColumnPath& path,
-                   int column, cv::Point2f motion, const MatchParams& params, std::vector<Peak>& peaks)
+                   int column, cv::Point2f motion, const cv::Matx22f& deform, const MatchParams& params,
+                   std::vector<Peak>& peaks)
 {
-    const int n = static_cast<int>(path.x.size());
     const int band = static_cast<int>(std::ceil(model.bandHalf));
-    const int dy = cvRound(motion.y);
+    const cv::Point2f o = model.deformOrigin;
+    const float yScale = 1.0F + deform(1, 1);
+    auto imageY = [&](float t) {
+        return t + motion.y + deform(1, 0) * (pathXAt(path, t) - o.x) + deform(1, 1) * (t - o.y);
+    };
+    const auto tFirst = static_cast<float>(path.yStart);
+    const float tLast = tFirst + static_cast<float>(path.x.size()) - 1.0F;
+    const int yFirst = cvCeil(imageY(tFirst));
+    const int n = std::max(0, cvFloor(imageY(tLast)) - yFirst + 1);
     std::vector<float>& profile = pathProfile();
+    std::vector<float>& position = pathPositions();
     thread_local std::vector<float> floor;
     thread_local std::vector<int> where;
     profile.assign(static_cast<size_t>(n), 0.0F);
+    position.assign(static_cast<size_t>(n), 0.0F);
     floor.assign(static_cast<size_t>(n), 0.0F);
     where.assign(static_cast<size_t>(n), -1);
+    float t = tFirst;
     for (int s = 0; s < n; ++s) {
-        const int y = path.yStart + s + dy;
-        const int xc = cvRound(path.x[static_cast<size_t>(s)] + motion.x);
+        const int y = yFirst + s;
+        // Inverse of imageY from the previous sample's x (x changes slowly along a path).
+        t = (static_cast<float>(y) - motion.y - deform(1, 0) * (pathXAt(path, t) - o.x) + deform(1, 1) * o.y) / yScale;
+        position[static_cast<size_t>(s)] = t;
+        const float xr = pathXAt(path, t);
+        const int xc = cvRound(xr + motion.x + deform(0, 0) * (xr - o.x) + deform(0, 1) * (t - o.y));
         if (y < 0 || y >= frame.rows || xc - band < 0 || xc + band >= frame.cols) {
             continue;
         }
@@ -83,7 +119,7 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
         if (where[us] < 0 || profile[us] < profile[us - 1] || profile[us] <= profile[us + 1]) {
             continue;
         }
-        const float yRef = static_cast<float>(path.yStart + s);
+        const float yRef = position[us];
         while (row + 1 < path.rows.size() && std::abs(path.rowT[row + 1] - yRef) < std::abs(path.rowT[row] - yRef)) {
             ++row;
         }
@@ -94,7 +130,7 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
             continue;
         }
         const float offset = peakOffset(profile[us - 1] - level, strength, profile[us + 1] - level);
-        const int y = path.yStart + s + dy;
+        const int y = yFirst + s;
         const int xPeak = where[us];
         const std::uint8_t* pixels = frame.ptr<std::uint8_t>(y);
         double sw = 0.0;
@@ -110,7 +146,7 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
         const float ySub = static_cast<float>(y) + offset;
         // One spot whose top is split by noise gives two maxima closer than
         // any two dots of the column: keep the stronger.
-        const Peak peak{ySub - motion.y, cv::Point2f(xSub, ySub), strength};
+        const Peak peak{yRef + offset / yScale, cv::Point2f(xSub, ySub), strength};
         if (!peaks.empty() && peak.t - peaks.back().t < 0.4F * path.rowGap[row]) {
             if (peak.strength > peaks.back().strength) {
                 peaks.back() = peak;
@@ -210,16 +246,17 @@ void markLit(const LatticeModel& model, const ColumnPath& path, int column, cons
              FrameMatch& out)
 {
     const std::vector<float>& profile = pathProfile();
+    const std::vector<float>& position = pathPositions();
     for (size_t i = 0; i < path.rows.size(); ++i) {
         const auto d = static_cast<size_t>(path.rows[i] * model.cols + column);
         if (out.found[d]) {
             continue;
         }
-        const float half = 0.5F * path.rowGap[i];
-        const int lo = std::max(0, cvFloor(path.rowT[i] - half) - path.yStart);
-        const int hi = std::min(static_cast<int>(profile.size()) - 1, cvCeil(path.rowT[i] + half) - path.yStart);
+        const float half = 0.5F * path.rowGap[i] + 0.5F;
+        const auto lo = std::lower_bound(position.begin(), position.end(), path.rowT[i] - half) - position.begin();
+        const auto hi = std::upper_bound(position.begin(), position.end(), path.rowT[i] + half) - position.begin();
         float best = 0.0F;
-        for (int s = lo; s <= hi; ++s) {
+        for (auto s = lo; s < hi; ++s) {
             best = std::max(best, profile[static_cast<size_t>(s)]);
         }
         out.lit[d] = best >= params.spotThreshold * model.dots[d].peak ? 1 : 0;
@@ -228,17 +265,24 @@ void markLit(const LatticeModel& model, const ColumnPath& path, int column, cons
 
 }  // namespace
 
+cv::Point2f expectedPosition(const LatticeModel& model, size_t dot, cv::Point2f motion, const cv::Matx22f& deform)
+{
+    const cv::Point2f ref = model.dots[dot].ref;
+    return ref + motion + deform * (ref - model.deformOrigin);
+}
+
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
-                const MatchParams& params, FrameMatch& out)
+                const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform)
 {
     const size_t n = model.dots.size();
     out.measured.resize(n);
     out.found.assign(n, 0);
     out.peak.assign(n, 0.0F);
     out.lit.assign(n, 0);
+    out.deform = deform;
 
     for (size_t d = 0; d < n; ++d) {
-        out.measured[d] = model.dots[d].ref + motion;
+        out.measured[d] = expectedPosition(model, d, motion, deform);
     }
     thread_local std::vector<Peak> peaks;
     for (int c = 0; c < model.cols; ++c) {
@@ -246,7 +290,7 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
         if (path.rows.empty()) {
             continue;
         }
-        findPathPeaks(frameBgr, model, path, c, motion, params, peaks);
+        findPathPeaks(frameBgr, model, path, c, motion, deform, params, peaks);
         assignPeaks(model, path, c, peaks, params, out);
         markLit(model, path, c, params, out);
     }
@@ -313,15 +357,18 @@ cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model)
     return cv::Point2f(static_cast<float>(shift.x), static_cast<float>(shift.y)) + model.phaseOffset;
 }
 
-float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion)
+float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
+                      const cv::Matx22f& deform)
 {
     float sum = 0.0F;
-    for (const DotModel& dot : model.dots) {
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        const DotModel& dot = model.dots[i];
         if (!dot.valid) {
             continue;
         }
-        const int x = cvRound(dot.ref.x + motion.x);
-        const int y = cvRound(dot.ref.y + motion.y);
+        const cv::Point2f p = expectedPosition(model, i, motion, deform);
+        const int x = cvRound(p.x);
+        const int y = cvRound(p.y);
         float best = -0.5F;
         if (x >= 1 && y >= 1 && x + 1 < frameBgr.cols && y + 1 < frameBgr.rows) {
             // The pixel and its four neighbours cover the sub-pixel position.
@@ -337,9 +384,77 @@ float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Po
     return sum;
 }
 
-cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin)
+std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
+                                         std::span<const cv::Point2f> measured,
+                                         std::span<const float> weights, cv::Point2f origin,
+                                         float scalePx, float priorPx)
 {
-    const float here = latticeEvidence(frameBgr, model, motion);
+    const auto seed = robustTranslation(reference, measured, weights, scalePx);
+    if (!seed) {
+        return std::nullopt;
+    }
+    RigMotion motion;
+    motion.shift = *seed;
+    const size_t n = std::min({reference.size(), measured.size(), weights.size()});
+    double sw = 0.0;
+    double sr = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+        if (weights[i] > 0.0F) {
+            const cv::Point2f u = reference[i] - origin;
+            sw += weights[i];
+            sr += weights[i] * static_cast<double>(u.dot(u));
+        }
+    }
+    if (priorPx <= 0.0F || sw <= 0.0 || sr <= 0.0) {
+        return motion;
+    }
+    const double h = std::max(scalePx, 1e-3F);
+    // Gaussian prior on each linear coefficient with the standard deviation
+    // that moves a dot at the RMS distance by `priorPx`, against residuals
+    // of about the robust scale: a ridge on the normal equations.
+    const double ridge = h * h * (sr / sw) / (static_cast<double>(priorPx) * priorPx);
+    for (int iteration = 0; iteration < 8; ++iteration) {
+        cv::Matx33d ata = cv::Matx33d::zeros();
+        cv::Vec3d bx(0, 0, 0);
+        cv::Vec3d by(0, 0, 0);
+        for (size_t i = 0; i < n; ++i) {
+            if (weights[i] <= 0.0F) {
+                continue;
+            }
+            const cv::Point2f d = measured[i] - reference[i];
+            const cv::Point2f r = d - motion.displacement(reference[i], origin);
+            const double q = static_cast<double>(r.dot(r)) / (h * h);
+            const double w = weights[i] / (1.0 + q);
+            const cv::Point2f u = reference[i] - origin;
+            const cv::Vec3d b(1.0, u.x, u.y);
+            ata += w * (b * b.t());
+            bx += w * d.x * b;
+            by += w * d.y * b;
+        }
+        ata(1, 1) += ridge;
+        ata(2, 2) += ridge;
+        cv::Vec3d x;
+        cv::Vec3d y;
+        if (!cv::solve(ata, bx, x, cv::DECOMP_CHOLESKY) || !cv::solve(ata, by, y, cv::DECOMP_CHOLESKY)) {
+            break;
+        }
+        RigMotion next;
+        next.shift = cv::Point2f(static_cast<float>(x[0]), static_cast<float>(y[0]));
+        next.linear = cv::Matx22f(static_cast<float>(x[1]), static_cast<float>(x[2]), static_cast<float>(y[1]),
+                                  static_cast<float>(y[2]));
+        const float change = std::hypot(next.shift.x - motion.shift.x, next.shift.y - motion.shift.y);
+        motion = next;
+        if (change < 1e-3F) {
+            break;
+        }
+    }
+    return motion;
+}
+
+cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin,
+                         const cv::Matx22f& deform)
+{
+    const float here = latticeEvidence(frameBgr, model, motion, deform);
     float best = here + margin;
     cv::Point2f chosen = motion;
     for (int dr = -1; dr <= 1; ++dr) {
@@ -348,7 +463,7 @@ cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv:
                 continue;
             }
             const cv::Point2f candidate = motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
-            const float e = latticeEvidence(frameBgr, model, candidate);
+            const float e = latticeEvidence(frameBgr, model, candidate, deform);
             if (e > best) {
                 best = e;
                 chosen = candidate;

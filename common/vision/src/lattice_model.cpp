@@ -373,8 +373,39 @@ cv::Rect dotBox(const LatticeModel& model, int rowLimit, cv::Point2f margin, cv:
 
 }  // namespace
 
+float deformationChange(const LatticeModel& model, const cv::Matx22f& a, const cv::Matx22f& b)
+{
+    const cv::Rect& box = model.patternBox;
+    const auto x0 = static_cast<float>(box.x);
+    const auto y0 = static_cast<float>(box.y);
+    const auto x1 = static_cast<float>(box.x + box.width);
+    const auto y1 = static_cast<float>(box.y + box.height);
+    float largest = 0.0F;
+    for (const cv::Point2f corner : {cv::Point2f(x0, y0), cv::Point2f(x1, y0), cv::Point2f(x0, y1), cv::Point2f(x1, y1)}) {
+        const cv::Point2f d = (a - b) * (corner - model.deformOrigin);
+        largest = std::max(largest, std::hypot(d.x, d.y));
+    }
+    return largest;
+}
+
+float motionFitWeight(const LatticeModel& model, size_t dot)
+{
+    const int nearRows = std::max(1, (model.rows * 3) / 5);
+    return static_cast<int>(dot) / model.cols < nearRows ? 1.0F : 0.25F;
+}
+
 void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv::Point2f referenceMotion)
 {
+    cv::Point2f weighted(0.0F, 0.0F);
+    float total = 0.0F;
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        if (model.dots[i].valid) {
+            const float w = motionFitWeight(model, i);
+            weighted += w * model.dots[i].ref;
+            total += w;
+        }
+    }
+    model.deformOrigin = total > 0.0F ? weighted * (1.0F / total) : cv::Point2f(0.0F, 0.0F);
     const float margin = std::max(8.0F, 2.0F * model.colSpacing);
     model.patternBox = dotBox(model, model.rows, cv::Point2f(margin, margin), referenceBgr.size());
     // MeanShift looks at the near half only: obstacles enter from the far end,

@@ -62,6 +62,9 @@ struct LatticeModel {
     cv::Rect patternBox;              // reference pattern bounding box with margin
     cv::Rect nearBox;                 // the same for the near half of the rows (MeanShift)
     cv::Point2f meanShiftRef{0.0F, 0.0F};  // pattern centroid at zero motion
+    // Centre of the common motion's linear deformation (RigMotion origin):
+    // the centroid of the dots weighted as in the motion fit.
+    cv::Point2f deformOrigin{0.0F, 0.0F};
     float maxMotionStep = 6.0F;       // largest MeanShift change per frame, pixels
     cv::Rect phaseBox;                // reference score patch for phase correlation
     cv::Mat phaseRef;                 // CV_32F
@@ -93,6 +96,9 @@ struct FrameMatch {
     // Unmatched dots whose stretch of the path is still lit: spots piled up
     // too close to resolve (a wall face), not a missing return.
     std::vector<std::uint8_t> lit;
+    // Linear deformation of the common motion this match was made with
+    // (about LatticeModel::deformOrigin; zero = a translation).
+    cv::Matx22f deform = cv::Matx22f::zeros();
 };
 
 // Epipolar directions and row spacings from the lattice itself (column
@@ -111,10 +117,25 @@ float rangeFromShift(const DotModel& dot, float shift);
 void buildColumnPaths(LatticeModel& model, float marginPx);
 void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv::Point2f referenceMotion);
 
+// Where dot `dot` lies under the common motion: its reference moved by
+// `motion` plus `deform` times its offset from the model's deformOrigin.
+cv::Point2f expectedPosition(const LatticeModel& model, size_t dot, cv::Point2f motion,
+                             const cv::Matx22f& deform = cv::Matx22f::zeros());
+
+// Largest difference between the displacements two deformations give over
+// the reference pattern's corners, pixels.
+float deformationChange(const LatticeModel& model, const cv::Matx22f& a, const cv::Matx22f& b);
+
+// Weights of the dots in the common-motion fit: far rows meet obstacles
+// first, so the near rows carry most of the weight and a large obstacle
+// cannot pass itself off as rig motion.
+float motionFitWeight(const LatticeModel& model, size_t dot);
+
 // Every dot of the frame matched along its column path (ordered dynamic
-// programming, so shifts of several rows keep their identities).
+// programming, so shifts of several rows keep their identities), the paths
+// placed by the common motion (translation `motion`, deformation `deform`).
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
-                const MatchParams& params, FrameMatch& out);
+                const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform = cv::Matx22f::zeros());
 
 // Coarse common motion of the pattern against the reference.
 std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeModel& model, cv::Rect box);
@@ -124,10 +145,12 @@ cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model);
 // Laser evidence of the whole reference lattice placed at `motion`: per valid
 // dot the best score near its predicted position relative to its calibration
 // peak, clipped to [-0.5, 1], summed.
-float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion);
+float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
+                      const cv::Matx22f& deform = cv::Matx22f::zeros());
 
 // `motion` or the alias one lattice step away (rows and/or columns) that the
 // image supports better; `margin` is the evidence gain an alias must show.
-cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin);
+cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin,
+                         const cv::Matx22f& deform = cv::Matx22f::zeros());
 
 }  // namespace activelight::vision

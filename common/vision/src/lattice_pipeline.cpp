@@ -14,22 +14,19 @@ namespace {
 // absence to count as evidence.
 constexpr float kReliableRate = 0.9F;
 
-std::optional<cv::Point2f> refineMotion(const LatticeModel& model, const FrameMatch& match, float robustScalePx)
+std::optional<RigMotion> refineMotion(const LatticeModel& model, const FrameMatch& match, const LatticeSettings& settings)
 {
     thread_local std::vector<cv::Point2f> reference;
     thread_local std::vector<float> weights;
     const size_t n = model.dots.size();
     reference.resize(n);
     weights.resize(n);
-    // Far rows meet obstacles first; the near rows carry most of the weight so
-    // a large obstacle cannot pass itself off as rig motion.
-    const int nearRows = std::max(1, (model.rows * 3) / 5);
     for (size_t i = 0; i < n; ++i) {
         reference[i] = model.dots[i].ref;
-        const bool near = static_cast<int>(i) / model.cols < nearRows;
-        weights[i] = (match.found[i] && model.dots[i].valid) ? (near ? 1.0F : 0.25F) : 0.0F;
+        weights[i] = (match.found[i] && model.dots[i].valid) ? motionFitWeight(model, i) : 0.0F;
     }
-    return robustTranslation(reference, match.measured, weights, robustScalePx);
+    return robustRigMotion(reference, match.measured, weights, model.deformOrigin, settings.robustScalePx,
+                           settings.deformPx);
 }
 
 }  // namespace
@@ -46,10 +43,10 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
     // neighbour and fits as well inside the pattern; only the edges, where
     // one alias sees laser and the other background, tell them apart.
     const float margin = 0.25F * static_cast<float>(std::min(model.rows, model.cols));
-    const cv::Point2f resolved = resolveAlias(frameBgr, model, motion, margin);
+    const cv::Point2f resolved = resolveAlias(frameBgr, model, motion, margin, match.deform);
     if (resolved != motion) {
         motion = resolved;
-        matchFrame(frameBgr, model, motion, settings.match, match);
+        matchFrame(frameBgr, model, motion, settings.match, match, match.deform);
         refineWithMatch(frameBgr, model, settings, motion, match);
     }
     return motion;
@@ -59,16 +56,18 @@ void refineWithMatch(const cv::Mat& frameBgr, const LatticeModel& model, const L
                      cv::Point2f& motion, FrameMatch& match)
 {
     for (int pass = 0; pass < 2; ++pass) {
-        const auto refined = refineMotion(model, match, settings.robustScalePx);
+        const auto refined = refineMotion(model, match, settings);
         if (!refined) {
             return;
         }
-        const bool moved = std::hypot(refined->x - motion.x, refined->y - motion.y) > 0.75F;
-        motion = *refined;
-        if (!moved) {
+        const float moved = std::max(std::hypot(refined->shift.x - motion.x, refined->shift.y - motion.y),
+                                     deformationChange(model, refined->linear, match.deform));
+        motion = refined->shift;
+        if (moved <= 0.75F) {
+            match.deform = refined->linear;
             break;
         }
-        matchFrame(frameBgr, model, motion, settings.match, match);
+        matchFrame(frameBgr, model, motion, settings.match, match, refined->linear);
     }
 }
 
@@ -99,7 +98,7 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
         if (!match.found[i] || !dot.valid) {
             continue;
         }
-        const cv::Point2f r = match.measured[i] - dot.ref - motion;
+        const cv::Point2f r = match.measured[i] - expectedPosition(model, i, motion, match.deform);
         const float along = r.dot(dot.raised);
         const float across = r.x * -dot.raised.y + r.y * dot.raised.x;
         if (std::abs(across) > offLine) {
@@ -166,7 +165,8 @@ void describeHazard(const LatticeModel& model, const HazardGrid& grid, const Haz
                     const int r = i / cols;
                     x = r > 0 ? 0.5F * (dot.groundX + model.dots[ui - static_cast<size_t>(cols)].groundX) : dot.groundX;
                 } else {
-                    const float along = (match.measured[ui] - dot.ref - out.pose.shift).dot(dot.raised);
+                    const float along =
+                        (match.measured[ui] - expectedPosition(model, ui, out.pose.shift, match.deform)).dot(dot.raised);
                     x = rangeFromShift(dot, along);
                 }
                 if (std::isfinite(x)) {

@@ -62,6 +62,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         choice("vibration.method", V, "Coarse motion", {"meanshift", "phase", "previous", "none"}, "meanshift", "Coarse common shift of the pattern before matching"),
         flag("vibration.refine", V, "Robust refinement", true, "Refine the common shift by a robust fit over the matched dots"),
         number("vibration.robust_scale_px", V, "Robust scale", 0.2, 10.0, 0.1, "px", 1.0, "Residual at which a dot's pull on the common shift is halved"),
+        number("vibration.deform_px", V, "Deformation prior", 0.0, 10.0, 0.1, "px", 0.0, "Prior size of the pitch/roll deformation of the pattern (displacement at the pattern's RMS radius) in the robust fit; 0 = translation only"),
     };
 }
 
@@ -78,6 +79,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.confirmWeak = asBool(v.at("lattice.confirm_weak"));
     s.refine = asBool(v.at("vibration.refine"));
     s.robustScalePx = d("vibration.robust_scale_px");
+    s.deformPx = d("vibration.deform_px");
     s.method = asString(v.at("vibration.method"));
     s.match.spotThreshold = d("lattice.spot_threshold");
     s.match.maxShiftRows = d("lattice.max_shift_rows");

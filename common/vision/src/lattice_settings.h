@@ -19,6 +19,7 @@ struct LatticeSettings {
     bool confirmWeak = true;
     bool refine = true;
     float robustScalePx = 1.0F;
+    float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     std::string method = "meanshift";
     MatchParams match;
     HazardParams metric;  // thresholds in metres (calibrated rig)

@@ -96,4 +96,31 @@ std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> refere
                                              std::span<const cv::Point2f> measured,
                                              std::span<const float> weights, float scalePx);
 
+
+// The rig's common motion as a translation plus a small linear deformation
+// about `origin`: a reference point p moves to
+// p + shift + linear * (p - origin). Pitch and bounce change the row spacing
+// (far rows move more than near ones), roll tilts the rows; a translation
+// alone leaves those as residuals that grow towards the pattern's edges.
+struct RigMotion {
+    cv::Point2f shift{0.0F, 0.0F};
+    cv::Matx22f linear = cv::Matx22f::zeros();
+
+    cv::Point2f displacement(cv::Point2f reference, cv::Point2f origin) const
+    {
+        return shift + linear * (reference - origin);
+    }
+};
+
+// Robust fit of a RigMotion (Cauchy-weighted IRLS with scale `scalePx`,
+// seeded by robustTranslation) of `measured` against `reference`; entries
+// with weight 0 are ignored. `priorPx` is the prior standard deviation of
+// the deformation's displacement at the weighted RMS distance from `origin`
+// (0 gives a translation only): the linear part is shrunk towards zero, so
+// a few dots (an obstacle) cannot pass themselves off as a deformation.
+std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
+                                         std::span<const cv::Point2f> measured,
+                                         std::span<const float> weights, cv::Point2f origin,
+                                         float scalePx, float priorPx);
+
 }  // namespace activelight::vision
