@@ -112,11 +112,26 @@ TEST(LatticeDetector, FlagsTrenchAsNegative)
         const Detection d = detectScene(rig, test::withTrench(test::flatGround(), 2.5, 2.8, 0.2));
         EXPECT_TRUE(d.obstacle) << "metric " << metric;
         EXPECT_EQ(d.kind, ObstacleKind::Negative) << "metric " << metric;
-        if (metric) {
-            // The trench's near edge is at 2.5 m; dots beside it may be marked too.
-            ASSERT_TRUE(d.distanceM.has_value());
-            EXPECT_GT(*d.distanceM, 2.0F);
-            EXPECT_LT(*d.distanceM, 2.65F);
+        EXPECT_FALSE(metric != d.distanceM.has_value()) << "metric " << metric;
+    }
+}
+
+TEST(LatticeDetector, TrenchDistanceIsItsNearEdge)
+{
+    // The obstacle distance of a trench is its near edge (where the rover
+    // would drop in), not the far wall the dots beyond the edge land on.
+    Rig rig = calibratedRig(320, true);
+    for (const double edge : {2.3, 2.5, 2.65}) {
+        for (const double depth : {0.1, 0.3}) {
+            const Detection d = detectScene(rig, test::withTrench(test::flatGround(), edge, edge + 0.3, depth));
+            EXPECT_TRUE(d.obstacle) << edge << " " << depth;
+            if (edge + 0.3 < 2.9) {
+                // (Dots piled up on a far wall at the pattern's far end read as a
+                // face: kind positive, docs/lattice.md.)
+                EXPECT_EQ(d.kind, ObstacleKind::Negative) << edge << " " << depth;
+            }
+            ASSERT_TRUE(d.distanceM.has_value()) << edge << " " << depth;
+            EXPECT_NEAR(*d.distanceM, edge, 0.15) << edge << " " << depth;
         }
     }
 }

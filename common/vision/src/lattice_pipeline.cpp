@@ -160,8 +160,10 @@ void describeHazard(const LatticeModel& model, const HazardGrid& grid, const Haz
             const bool strong = grid.state[ui] == DotState::Missing || std::abs(result.residual[ui]) >= heightThreshold;
             if (model.metric && strong) {
                 float x = 0.0F;
-                if (grid.state[ui] == DotState::Missing) {
-                    // No return: the edge lies between this dot and the one nearer the rover.
+                if (grid.state[ui] == DotState::Missing || result.residual[ui] < 0.0F) {
+                    // No return, or a return below the ground (a trench floor or
+                    // its far wall): the beam crossed ground level beyond an
+                    // edge that lies between this dot and the one nearer the rover.
                     const int r = i / cols;
                     x = r > 0 ? 0.5F * (dot.groundX + model.dots[ui - static_cast<size_t>(cols)].groundX) : dot.groundX;
                 } else {
