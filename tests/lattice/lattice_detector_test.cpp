@@ -270,6 +270,41 @@ TEST(LatticeDetector, CalibratedBoxHeightMatchesTruth)
     EXPECT_GE(accurate, compared * 9 / 10) << accurate << " of " << compared;
 }
 
+TEST(LatticeDetector, ReferenceLatticeIsSmoothUnderWeakJpegSpots)
+{
+    // Weak spots under JPEG blocking: in some calibration frames dots lock
+    // onto a block edge or the neighbouring row. The reference lattice must
+    // still be where the beams land on flat ground (up to the common pose).
+    for (const RenderOptions weak : {RenderOptions{.spotGain = 0.5, .jpegQuality = 60, .noiseSigma = 4.0},
+                                     RenderOptions{.spotGain = 0.7, .jpegQuality = 50, .noiseSigma = 3.0}}) {
+        Rig rig = calibratedRig(320, true, weak);
+        const Detection d = detectScene(rig, test::flatGround(), weak);
+        ASSERT_EQ(d.dots.reference.size(), rig.rig.beamDirections.size());
+        std::vector<cv::Point2f> offset;
+        for (size_t b = 0; b < rig.rig.beamDirections.size(); ++b) {
+            const cv::Vec3d& dir = rig.rig.beamDirections[b];
+            const cv::Vec3d ground = rig.rig.laserOrigin + dir * (-rig.rig.laserOrigin[2] / dir[2]);
+            cv::Point2d q;
+            ASSERT_TRUE(projectToImage(rig.rig, ground, q));
+            offset.push_back(d.dots.reference[b] - cv::Point2f(static_cast<float>(q.x), static_cast<float>(q.y)));
+        }
+        std::vector<float> xs;
+        std::vector<float> ys;
+        for (const auto& o : offset) {
+            xs.push_back(o.x);
+            ys.push_back(o.y);
+        }
+        std::nth_element(xs.begin(), xs.begin() + static_cast<long>(xs.size() / 2), xs.end());
+        std::nth_element(ys.begin(), ys.begin() + static_cast<long>(ys.size() / 2), ys.end());
+        const cv::Point2f pose(xs[xs.size() / 2], ys[ys.size() / 2]);
+        int off = 0;
+        for (const auto& o : offset) {
+            off += std::hypot(o.x - pose.x, o.y - pose.y) > 1.0F ? 1 : 0;
+        }
+        EXPECT_LE(off, 10) << "gain " << weak.spotGain << " jpeg " << weak.jpegQuality;
+    }
+}
+
 TEST(LatticeDetector, WorksAt640x480)
 {
     Rig rig = calibratedRig(640, true);

@@ -2,6 +2,8 @@
 // epipolar directions and per-dot reliability and noise from flat-ground frames.
 #include "lattice_pipeline.h"
 
+#include <opencv2/core.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -164,6 +166,121 @@ Expected<LatticeModel> initialModel(std::span<const cv::Mat> frames, const Latti
 }
 
 
+// A flat-ground reference lattice is a smooth image of the beam grid (a
+// projective map of a regular grid, bent a little by the lens and the
+// pattern optics): a cubic polynomial in (row, column), fitted robustly.
+// Under weak laser light the indexing and matching sometimes lock a few dots,
+// or a run of them, onto ground texture or a neighbouring row; those leave
+// the smooth surface by a good fraction of a row spacing.
+class LatticeSurface {
+public:
+    LatticeSurface(int rows, int cols) : rows_(rows), cols_(cols) {}
+
+    bool fit(const LatticeModel& model)
+    {
+        std::vector<cv::Point2f> refs;
+        std::vector<cv::Vec<double, kTerms>> basis;
+        std::vector<double> prior;
+        for (size_t i = 0; i < model.dots.size(); ++i) {
+            const DotModel& dot = model.dots[i];
+            if (dot.valid) {
+                refs.push_back(dot.ref);
+                basis.push_back(terms(static_cast<int>(i) / cols_, static_cast<int>(i) % cols_));
+                prior.push_back(std::max(0.05F, dot.detectRate));
+            }
+        }
+        if (refs.size() < 3 * kTerms) {
+            return false;
+        }
+        std::vector<double> weight = prior;
+        double scale = 1.0;
+        for (int iteration = 0; iteration < 10; ++iteration) {
+            cv::Matx<double, kTerms, kTerms> ata = cv::Matx<double, kTerms, kTerms>::zeros();
+            cv::Vec<double, kTerms> bx;
+            cv::Vec<double, kTerms> by;
+            for (size_t k = 0; k < refs.size(); ++k) {
+                ata += weight[k] * (basis[k] * basis[k].t());
+                bx += weight[k] * refs[k].x * basis[k];
+                by += weight[k] * refs[k].y * basis[k];
+            }
+            if (!cv::solve(ata, bx, cx_, cv::DECOMP_CHOLESKY) || !cv::solve(ata, by, cy_, cv::DECOMP_CHOLESKY)) {
+                return false;
+            }
+            std::vector<float> residual;
+            for (size_t k = 0; k < refs.size(); ++k) {
+                residual.push_back(static_cast<float>(cv::norm(cv::Point2d(refs[k]) - evaluate(basis[k]))));
+            }
+            // Robust scale: the median residual, floored at a tenth of a pixel
+            // (sub-pixel references fit that well where the surface is right).
+            scale = std::max(0.1, 1.4826 * medianOf(residual));
+            for (size_t k = 0; k < refs.size(); ++k) {
+                const double r = residual[k] / (2.0 * scale);
+                weight[k] = prior[k] / (1.0 + r * r);
+            }
+        }
+        scale_ = static_cast<float>(scale);
+        return true;
+    }
+
+    cv::Point2f at(int r, int c) const
+    {
+        const cv::Point2d p = evaluate(terms(r, c));
+        return {static_cast<float>(p.x), static_cast<float>(p.y)};
+    }
+
+    // Image distance between neighbouring rows of the surface at (r, c).
+    float rowSpacing(int r, int c) const
+    {
+        const cv::Point2d a = evaluate(terms(r, c, -0.5));
+        const cv::Point2d b = evaluate(terms(r, c, 0.5));
+        return static_cast<float>(cv::norm(b - a));
+    }
+
+    float scale() const { return scale_; }
+
+private:
+    static constexpr int kTerms = 10;
+
+    cv::Vec<double, kTerms> terms(int r, int c, double dr = 0.0) const
+    {
+        const double u = 2.0 * (r + dr) / std::max(1, rows_ - 1) - 1.0;
+        const double v = 2.0 * c / std::max(1, cols_ - 1) - 1.0;
+        return {1.0, u, v, u * u, u * v, v * v, u * u * u, u * u * v, u * v * v, v * v * v};
+    }
+
+    cv::Point2d evaluate(const cv::Vec<double, kTerms>& b) const { return {b.dot(cx_), b.dot(cy_)}; }
+
+    int rows_;
+    int cols_;
+    cv::Vec<double, kTerms> cx_;
+    cv::Vec<double, kTerms> cy_;
+    float scale_ = 0.0F;
+};
+
+// Dots whose reference left the lattice surface by more than 0.4 row
+// spacings were locked onto the wrong spot (a neighbouring row, two rows
+// swapped by the indexing, ground texture), and dots not seen reliably have
+// only an extrapolated reference: both take the surface's position and get
+// another chance, so the next pass measures them where the beam lands.
+void regulariseReferences(LatticeModel& model)
+{
+    LatticeSurface surface(model.rows, model.cols);
+    if (!surface.fit(model)) {
+        return;
+    }
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        DotModel& dot = model.dots[i];
+        const int r = static_cast<int>(i) / model.cols;
+        const int c = static_cast<int>(i) % model.cols;
+        const cv::Point2f expected = surface.at(r, c);
+        const float gate = std::max(3.0F * surface.scale(), 0.4F * surface.rowSpacing(r, c));
+        if (!dot.valid || std::hypot(dot.ref.x - expected.x, dot.ref.y - expected.y) > gate) {
+            dot.ref = expected;
+            dot.valid = true;
+        }
+    }
+}
+
 // One pass over the calibration frames: each dot's reference becomes the
 // robust mean of its motion-compensated positions (zero motion = the frames'
 // mean pose), its reliability the fraction of frames it was found in.
@@ -270,6 +387,7 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     cv::Point2f motion(0.0F, 0.0F);
     for (int pass = 0; pass < 2; ++pass) {
         if (pass > 0) {
+            regulariseReferences(model);
             prepareSearch(model, input.settings, first, motions[chosen]);
         }
         if (auto status = referencePass(input, model, motions, motion); !status) {
