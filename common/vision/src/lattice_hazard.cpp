@@ -21,7 +21,8 @@ bool hasHeight(DotState s)
     return s == DotState::Found || s == DotState::Interpolated;
 }
 
-float median(std::vector<float> values)
+// Reorders `values`.
+float medianInPlace(std::vector<float>& values)
 {
     if (values.empty()) {
         return 0.0F;
@@ -29,6 +30,11 @@ float median(std::vector<float> values)
     const size_t mid = values.size() / 2;
     std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
     return values[mid];
+}
+
+float median(std::vector<float> values)
+{
+    return medianInPlace(values);
 }
 
 // Weighted least squares of height = a + b*u + c*v on the inliers, seeded by
@@ -53,16 +59,25 @@ void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
     double b = 0.0;
     double c = 0.0;
     if (p.fitPlane) {
+        std::vector<float> absRes;
+        absRes.reserve(n);
         for (int iteration = 0; iteration < 4; ++iteration) {
-            std::vector<float> absRes;
+            absRes.clear();
             for (size_t i = 0; i < n; ++i) {
                 if (g.valid[i] && g.state[i] == DotState::Found) {
                     absRes.push_back(static_cast<float>(std::abs(g.height[i] - (a + b * g.u[i] + c * g.v[i]))));
                 }
             }
-            const float scale = 1.4826F * median(absRes);
+            const float scale = 1.4826F * medianInPlace(absRes);
             const float gate = std::max(3.0F * scale, 0.5F * p.heightThreshold);
-            cv::Matx33d ata = cv::Matx33d::zeros();
+            // The normal equations of (1, u, v), summed element by element
+            // (symmetric: six sums), without a 3x3 temporary per dot.
+            double suu = 0.0;
+            double suv = 0.0;
+            double svv = 0.0;
+            double su = 0.0;
+            double sv = 0.0;
+            double s1 = 0.0;
             cv::Vec3d atb(0, 0, 0);
             int used = 0;
             for (size_t i = 0; i < n; ++i) {
@@ -73,11 +88,21 @@ void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
                 if (std::abs(r) > gate) {
                     continue;
                 }
-                const cv::Vec3d row(1.0, g.u[i], g.v[i]);
-                ata += row * row.t();
-                atb += row * static_cast<double>(g.height[i]);
+                const double u = g.u[i];
+                const double v = g.v[i];
+                const auto h = static_cast<double>(g.height[i]);
+                s1 += 1.0;
+                su += u;
+                sv += v;
+                suu += u * u;
+                suv += u * v;
+                svv += v * v;
+                atb[0] += h;
+                atb[1] += u * h;
+                atb[2] += v * h;
                 ++used;
             }
+            const cv::Matx33d ata(s1, su, sv, su, suu, suv, sv, suv, svv);
             if (used < 6 || std::abs(cv::determinant(ata)) < 1e-12) {
                 break;
             }
