@@ -317,43 +317,48 @@ std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> refere
                                              std::span<const cv::Point2f> measured,
                                              std::span<const float> weights, float scalePx)
 {
-    std::vector<float> dx;
-    std::vector<float> dy;
+    // Called several times per frame: the buffers are kept per thread, so the
+    // steady state allocates nothing.
+    thread_local std::vector<float> dx;
+    thread_local std::vector<float> dy;
+    thread_local std::vector<float> wk;
+    thread_local std::vector<float> scratch;
+    dx.clear();
+    dy.clear();
+    wk.clear();
     const size_t n = std::min({reference.size(), measured.size(), weights.size()});
     for (size_t i = 0; i < n; ++i) {
         if (weights[i] > 0.0F) {
             dx.push_back(measured[i].x - reference[i].x);
             dy.push_back(measured[i].y - reference[i].y);
+            wk.push_back(weights[i]);
         }
     }
     if (dx.size() < 3) {
         return std::nullopt;
     }
-    auto median = [](std::vector<float> v) {
-        const size_t mid = v.size() / 2;
-        std::nth_element(v.begin(), v.begin() + static_cast<long>(mid), v.end());
-        return v[mid];
+    auto median = [](const std::vector<float>& v) {
+        scratch.assign(v.begin(), v.end());
+        const size_t mid = scratch.size() / 2;
+        std::nth_element(scratch.begin(), scratch.begin() + static_cast<long>(mid), scratch.end());
+        return scratch[mid];
     };
     cv::Point2f t(median(dx), median(dy));
     const float h = std::max(scalePx, 1e-3F);
+    const double h2 = static_cast<double>(h) * h;
+    const size_t m = dx.size();
     for (int iteration = 0; iteration < 6; ++iteration) {
         double sw = 0.0;
         double sx = 0.0;
         double sy = 0.0;
-        size_t k = 0;
-        for (size_t i = 0; i < n; ++i) {
-            if (weights[i] <= 0.0F) {
-                continue;
-            }
-            const float rx = dx[k] - t.x;
-            const float ry = dy[k] - t.y;
-            const float r = std::hypot(rx, ry) / h;
+        for (size_t k = 0; k < m; ++k) {
+            const double rx = dx[k] - t.x;
+            const double ry = dy[k] - t.y;
             // Cauchy weights: a dot several scales off (an obstacle) barely pulls.
-            const double w = weights[i] / (1.0 + static_cast<double>(r) * r);
+            const double w = wk[k] / (1.0 + (rx * rx + ry * ry) / h2);
             sw += w;
             sx += w * dx[k];
             sy += w * dy[k];
-            ++k;
         }
         if (sw <= 0.0) {
             break;
