@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
 
 namespace activelight::vision {
 namespace {
@@ -152,6 +153,31 @@ TEST(LatticeHazard, NoisyDotsGetHigherThresholds)
     HazardParams p;
     p.rangeThreshold = 0.2F;
     EXPECT_FALSE(evaluateHazards(g, p).obstacle);
+}
+
+TEST(LatticeHazard, RangeNeedsCoherentRelief)
+{
+    // A low bump and a hollow (each under the height and step thresholds)
+    // spread the heights past the max-min threshold: relief.
+    HazardGrid g = flatGrid(0.003F);
+    for (const auto& [r, c] : {std::pair{10, 4}, {10, 5}, {11, 4}, {11, 5}}) {
+        g.height[at(r, c)] = 0.055F;
+    }
+    for (const auto& [r, c] : {std::pair{14, 12}, {14, 13}, {15, 12}, {15, 13}}) {
+        g.height[at(r, c)] = -0.055F;
+    }
+    const auto relief = evaluateHazards(g, HazardParams{});
+    EXPECT_TRUE(relief.obstacle);
+    EXPECT_EQ(relief.rule, "range");
+    // The same heights on isolated dots scattered over the grid (weak spots
+    // matched to the wrong peak) are no obstacle.
+    HazardGrid s = flatGrid(0.003F);
+    int k = 0;
+    for (const auto& [r, c] : {std::pair{2, 3}, {5, 9}, {8, 15}, {11, 1}, {13, 7}, {16, 12}, {18, 4}, {19, 17}}) {
+        s.height[at(r, c)] = (k++ % 2 == 0) ? 0.055F : -0.055F;
+    }
+    const auto scattered = evaluateHazards(s, HazardParams{});
+    EXPECT_FALSE(scattered.obstacle) << scattered.rule;
 }
 
 TEST(LatticeHazard, MalformedGridIsQuiet)

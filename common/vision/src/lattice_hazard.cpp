@@ -309,24 +309,32 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
     if (spread <= threshold) {
         return;
     }
-    // The obstacle is whatever stands out from the plane, not the plane itself.
-    // As for the other rules, outliers confined to one column are a column
-    // matched a row off, not relief.
-    std::vector<size_t> marked;
-    int minCol = g.cols;
-    int maxCol = -1;
-    for (size_t i = 0; i < g.height.size(); ++i) {
-        if (g.valid[i] && g.state[i] == DotState::Found && std::abs(out.residual[i]) >= 0.5F * threshold) {
-            marked.push_back(i);
-            minCol = std::min(minCol, static_cast<int>(i) % g.cols);
-            maxCol = std::max(maxCol, static_cast<int>(i) % g.cols);
+    // The obstacle is whatever stands out from the plane, not the plane itself,
+    // and like any relief it is spatially coherent: connected dots over more
+    // than one column. Isolated outliers scattered over the grid (weak spots
+    // matched to a JPEG block edge or the neighbouring row) spread the
+    // trimmed heights as well, but are no obstacle.
+    auto outlier = [&](int i) {
+        const auto k = static_cast<size_t>(i);
+        return g.valid[k] && g.state[k] == DotState::Found && std::abs(out.residual[k]) >= 0.5F * threshold;
+    };
+    std::vector<int> marked;
+    for (const auto& comp : components(g.rows, g.cols, outlier)) {
+        int minCol = g.cols;
+        int maxCol = -1;
+        for (int i : comp) {
+            minCol = std::min(minCol, i % g.cols);
+            maxCol = std::max(maxCol, i % g.cols);
+        }
+        if (static_cast<int>(comp.size()) >= p.minHazardDots && (p.minHazardDots <= 1 || maxCol > minCol)) {
+            marked.insert(marked.end(), comp.begin(), comp.end());
         }
     }
-    if (static_cast<int>(marked.size()) < p.minHazardDots || (p.minHazardDots > 1 && maxCol == minCol)) {
+    if (marked.empty()) {
         return;
     }
-    for (size_t i : marked) {
-        out.hazard[i] = 1;
+    for (int i : marked) {
+        out.hazard[static_cast<size_t>(i)] = 1;
     }
     (std::abs(hi) >= std::abs(lo) ? ev.positive : ev.negative) += spread / threshold;
     fire(out, "range", spread / threshold);
