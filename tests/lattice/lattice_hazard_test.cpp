@@ -169,6 +169,13 @@ TEST(LatticeHazard, RangeNeedsCoherentRelief)
     const auto relief = evaluateHazards(g, HazardParams{});
     EXPECT_TRUE(relief.obstacle);
     EXPECT_EQ(relief.rule, "range");
+    // Dots that scattered that much during calibration (weak spots flickering
+    // between peaks) do not count at those heights.
+    g.noise.assign(g.height.size(), 0.003F);
+    for (const auto& [r, c] : {std::pair{10, 4}, {10, 5}, {11, 4}, {11, 5}, {14, 12}, {14, 13}, {15, 12}, {15, 13}}) {
+        g.noise[at(r, c)] = 0.02F;
+    }
+    EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);
     // The same heights on isolated dots scattered over the grid (weak spots
     // matched to the wrong peak) are no obstacle.
     HazardGrid s = flatGrid(0.003F);

@@ -316,7 +316,8 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
     // trimmed heights as well, but are no obstacle.
     auto outlier = [&](int i) {
         const auto k = static_cast<size_t>(i);
-        return g.valid[k] && g.state[k] == DotState::Found && std::abs(out.residual[k]) >= 0.5F * threshold;
+        return g.valid[k] && g.state[k] == DotState::Found &&
+               std::abs(out.residual[k]) >= dotThreshold(g, p, 0.5F * threshold, k);
     };
     std::vector<int> marked;
     for (const auto& comp : components(g.rows, g.cols, outlier)) {
