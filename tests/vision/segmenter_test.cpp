@@ -239,6 +239,56 @@ TEST(Segmenter, ContrastMarginFollowsTheNoise)
     EXPECT_GT(cv::countNonZero(found), 9 * cv::countNonZero(noisy.laser) / 10);
 }
 
+// The contrast rule is its definition, computed with whole-image OpenCV
+// operations: redness r - max(g, b), minus its opening over block x block px,
+// above the level (2 x k before learning), plus white pixels next to laser
+// ones; on random colours, in an ROI whose width is no multiple of 16.
+TEST(Segmenter, ContrastMatchesItsDefinitionOnRandomColours)
+{
+    cv::Mat image(61, 83, CV_8UC3);
+    cv::RNG(11).fill(image, cv::RNG::UNIFORM, cv::Scalar::all(0), cv::Scalar::all(256));
+    const cv::Rect roi(3, 2, 77, 57);
+    const cv::Mat part = image(roi);
+    std::vector<cv::Mat> bgr;
+    cv::split(part, bgr);
+    cv::Mat b;
+    cv::Mat g;
+    cv::Mat r;
+    bgr[0].convertTo(b, CV_16S);
+    bgr[1].convertTo(g, CV_16S);
+    bgr[2].convertTo(r, CV_16S);
+    const cv::Mat redness = r - cv::max(g, b);
+    SegmentationParams p;
+    p.method = "contrast";
+    cv::Mat ambient;
+    cv::morphologyEx(redness, ambient, cv::MORPH_OPEN,
+                     cv::getStructuringElement(cv::MORPH_RECT,
+                                               cv::Size(p.contrastBlock, p.contrastBlock)),
+                     cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+    cv::Mat laser;
+    cv::compare(redness - ambient, 2.0 * p.contrastK, laser, cv::CMP_GT);
+    for (const bool white : {false, true}) {
+        p.whiteCores = white;
+        cv::Mat expected = cv::Mat::zeros(image.size(), CV_8UC1);
+        cv::Mat inside = expected(roi);
+        laser.copyTo(inside);
+        if (white) {
+            cv::Mat bright;
+            cv::compare(cv::max(cv::max(bgr[0], bgr[1]), bgr[2]), p.whiteMin, bright, cv::CMP_GE);
+            cv::Mat near;
+            const int k = 2 * p.whiteReach + 1;
+            cv::dilate(laser, near, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+            inside |= bright & near;
+        }
+        auto s = createSegmenter(p);
+        ASSERT_TRUE(s);
+        cv::Mat mask;
+        (*s)->segment(image, roi, mask);
+        ASSERT_GT(cv::countNonZero(expected), 100);
+        EXPECT_EQ(mismatches(mask, expected), 0) << "white cores " << white;
+    }
+}
+
 TEST(Segmenter, ContrastBlockMustBeOdd)
 {
     SegmentationParams p;

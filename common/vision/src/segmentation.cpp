@@ -4,6 +4,7 @@
 #include "hsv_pixel.h"
 #include "segmentation_params.h"
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -397,7 +398,34 @@ private:
             const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
             std::int16_t* o = red_.ptr<std::int16_t>(y);
             std::uint8_t* w = white != nullptr ? white->ptr<std::uint8_t>(y) : nullptr;
-            for (int x = 0; x < bgr.cols; ++x, px += 3) {
+            int x = 0;
+#if CV_SIMD128
+            // 16 pixels at a time, the same arithmetic as the scalar loop below.
+            const cv::v_uint8x16 level = cv::v_setall_u8(static_cast<std::uint8_t>(whiteLevel));
+            cv::v_uint8x16 seen = cv::v_setzero_u8();
+            for (; x + 16 <= bgr.cols; x += 16, px += 48) {
+                cv::v_uint8x16 b;
+                cv::v_uint8x16 g;
+                cv::v_uint8x16 r;
+                cv::v_load_deinterleave(px, b, g, r);
+                const cv::v_uint8x16 gb = cv::v_max(g, b);
+                cv::v_uint16x8 rLo;
+                cv::v_uint16x8 rHi;
+                cv::v_uint16x8 gbLo;
+                cv::v_uint16x8 gbHi;
+                cv::v_expand(r, rLo, rHi);
+                cv::v_expand(gb, gbLo, gbHi);
+                cv::v_store(o + x, cv::v_reinterpret_as_s16(rLo) - cv::v_reinterpret_as_s16(gbLo));
+                cv::v_store(o + x + 8, cv::v_reinterpret_as_s16(rHi) - cv::v_reinterpret_as_s16(gbHi));
+                if (w != nullptr) {
+                    const cv::v_uint8x16 on = cv::v_max(gb, r) >= level;
+                    cv::v_store(w + x, on);
+                    seen = seen | on;
+                }
+            }
+            anyWhite |= cv::v_check_any(seen) ? 255 : 0;
+#endif
+            for (; x < bgr.cols; ++x, px += 3) {
                 const int gb = std::max(px[0], px[1]);
                 o[x] = static_cast<std::int16_t>(px[2] - gb);
                 if (w != nullptr) {
