@@ -305,6 +305,31 @@ TEST(LatticeDetector, ReferenceLatticeIsSmoothUnderWeakJpegSpots)
     }
 }
 
+TEST(LatticeDetector, DimFarRowsAreGrownFromTheRig)
+{
+    // The far four rows are too dim for the frame-wide spot search that
+    // indexes the lattice, but bright enough to match against their own
+    // calibration peak. Without a rig the model stops at the rows it
+    // indexed; with one it is grown to the rig's pattern and the dim rows
+    // are measured too.
+    const RenderOptions dim{.dimFromRow = 16, .dimGain = 0.14};
+    Rig uncalibrated = calibratedRig(320, false, dim);
+    EXPECT_LT(detectScene(uncalibrated, test::flatGround(), dim).dots.rows, 20);
+    Rig rig = calibratedRig(320, true, dim);
+    for (unsigned seed = 1; seed <= 3; ++seed) {
+        RenderOptions o = dim;
+        o.seed = 20U + seed;
+        const Detection d = detectScene(rig, test::flatGround(), o);
+        ASSERT_EQ(d.dots.rows, 20);
+        EXPECT_FALSE(d.obstacle) << "seed " << seed;
+        int farFound = 0;
+        for (size_t i = 16 * 20; i < d.dots.state.size(); ++i) {
+            farFound += d.dots.state[i] == DotState::Found ? 1 : 0;
+        }
+        EXPECT_GE(farFound, 40) << "seed " << seed;
+    }
+}
+
 TEST(LatticeDetector, WorksAt640x480)
 {
     Rig rig = calibratedRig(640, true);

@@ -202,11 +202,13 @@ cv::Mat renderScene(const RigCalibration& rig, const HeightField& field, const R
         if (truthHeight != nullptr) {
             (*truthHeight)[b] = (*hit)[2];
         }
+        const bool dim = options.dimFromRow >= 0 && static_cast<int>(b) / rig.cols >= options.dimFromRow;
+        const double gain = dim ? options.dimGain : 1.0;
         for (int y = static_cast<int>(px.y) - reach; y <= static_cast<int>(px.y) + reach; ++y) {
             for (int x = static_cast<int>(px.x) - reach; x <= static_cast<int>(px.x) + reach; ++x) {
                 if (x >= 0 && y >= 0 && x < rig.width && y < rig.height) {
                     const double d2 = (x - px.x) * (x - px.x) + (y - px.y) * (y - px.y);
-                    laser.at<float>(y, x) += static_cast<float>(std::exp(-d2 / (2 * sigma * sigma)));
+                    laser.at<float>(y, x) += static_cast<float>(gain * std::exp(-d2 / (2 * sigma * sigma)));
                 }
             }
         }

@@ -31,6 +31,8 @@ struct RenderOptions {
     int colourLevel = 100;          // 0 = grey, 100 = full colour
     double noiseSigma = 2.0;        // sensor noise, grey levels
     unsigned seed = 1;              // noise and texture
+    int dimFromRow = -1;            // beams of this row and farther: spotGain x dimGain (-1 = none)
+    double dimGain = 1.0;
 };
 
 // A rig like the thesis' rover: camera 1.3 m high looking 2.5 m ahead,

@@ -379,6 +379,9 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     LatticeModel model = std::move(*initial);
     const cv::Mat& first = input.frames[chosen];
     prepareSearch(model, input.settings, first, cv::Point2f(0.0F, 0.0F));
+    if (input.rig != nullptr && extendToRig(model, *input.rig, first.size())) {
+        prepareSearch(model, input.settings, first, cv::Point2f(0.0F, 0.0F));
+    }
 
     // Every frame against the current reference, twice: a dot matched one row
     // off in some frames must not pull its reference between two spots, so

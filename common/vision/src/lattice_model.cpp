@@ -195,7 +195,16 @@ void estimateEpipolarFromLattice(LatticeModel& model, bool raisedTowardNear)
     model.metric = false;
 }
 
-Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, cv::Size frameSize)
+namespace {
+
+// The rig with its intrinsics scaled to the frame size, and each beam's
+// flat-ground point projected into the image (far off-image when it has none).
+struct RigProjection {
+    RigCalibration rig;
+    std::vector<cv::Point2f> projected;
+};
+
+Expected<RigProjection> projectRig(const RigCalibration& original, cv::Size frameSize, const LatticeModel& model)
 {
     if (original.width <= 0 || original.height <= 0 || original.fx <= 0.0 || original.fy <= 0.0) {
         return Status::error("rig calibration: width, height, fx and fy must be positive");
@@ -208,7 +217,8 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, 
                              std::to_string(frameSize.width) + "x" + std::to_string(frameSize.height) +
                              " (different aspect ratio)");
     }
-    RigCalibration rig = original;
+    RigProjection out{original, {}};
+    RigCalibration& rig = out.rig;
     rig.fx *= sx;
     rig.fy *= sy;
     rig.cx *= sx;
@@ -218,21 +228,33 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, 
         return Status::error("rig calibration: beam_directions must hold rows*cols beams and the rig must have at least the " +
                              std::to_string(model.rows) + "x" + std::to_string(model.cols) + " dots seen");
     }
-    std::vector<cv::Point2f> projected(rig.beamDirections.size(), cv::Point2f(-1e6F, -1e6F));
-    for (size_t b = 0; b < projected.size(); ++b) {
+    out.projected.assign(rig.beamDirections.size(), cv::Point2f(-1e6F, -1e6F));
+    for (size_t b = 0; b < out.projected.size(); ++b) {
         const cv::Vec3d& d = rig.beamDirections[b];
         if (d[2] < -1e-6) {
             const cv::Vec3d g = rig.laserOrigin + d * (-rig.laserOrigin[2] / d[2]);
             cv::Point2d q;
             if (projectToImage(rig, g, q)) {
-                projected[b] = cv::Point2f(static_cast<float>(q.x), static_cast<float>(q.y));
+                out.projected[b] = cv::Point2f(static_cast<float>(q.x), static_cast<float>(q.y));
             }
         }
     }
-    // Which beams the seen dots are: the row/column offset that fits best.
-    float bestError = std::numeric_limits<float>::max();
-    int bestDr = 0;
-    int bestDc = 0;
+    return out;
+}
+
+// Which beams the seen dots are: the row/column offset whose projected
+// flat-ground pattern fits the references best up to a translation.
+struct BeamOffset {
+    int dr = 0;
+    int dc = 0;
+    cv::Point2f translation{0.0F, 0.0F};  // reference minus projection
+    float error = std::numeric_limits<float>::max();  // median residual, pixels
+};
+
+BeamOffset findBeamOffset(const LatticeModel& model, const RigProjection& projection)
+{
+    const RigCalibration& rig = projection.rig;
+    BeamOffset best;
     for (int dr = 0; dr <= rig.rows - model.rows; ++dr) {
         for (int dc = 0; dc <= rig.cols - model.cols; ++dc) {
             std::vector<float> ex;
@@ -241,7 +263,7 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, 
                 for (int c = 0; c < model.cols; ++c) {
                     const DotModel& dot = model.dots[static_cast<size_t>(r * model.cols + c)];
                     if (dot.valid) {
-                        const cv::Point2f p = projected[static_cast<size_t>((r + dr) * rig.cols + c + dc)];
+                        const cv::Point2f p = projection.projected[static_cast<size_t>((r + dr) * rig.cols + c + dc)];
                         ex.push_back(dot.ref.x - p.x);
                         ey.push_back(dot.ref.y - p.y);
                     }
@@ -254,13 +276,62 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, 
                 residual.push_back(std::hypot(ex[k] - mx, ey[k] - my));
             }
             const float error = medianOf(residual, std::numeric_limits<float>::max());
-            if (error < bestError) {
-                bestError = error;
-                bestDr = dr;
-                bestDc = dc;
+            if (error < best.error) {
+                best = BeamOffset{dr, dc, cv::Point2f(mx, my), error};
             }
         }
     }
+    return best;
+}
+
+}  // namespace
+
+bool extendToRig(LatticeModel& model, const RigCalibration& original, cv::Size frameSize)
+{
+    const auto projection = projectRig(original, frameSize, model);
+    if (!projection) {
+        return false;
+    }
+    const RigCalibration& rig = projection->rig;
+    if (model.rows == rig.rows && model.cols == rig.cols) {
+        return false;
+    }
+    const BeamOffset offset = findBeamOffset(model, *projection);
+    if (!(offset.error < 0.5F * model.colSpacing)) {
+        return false;
+    }
+    const cv::Rect image(0, 0, frameSize.width, frameSize.height);
+    std::vector<DotModel> dots(static_cast<size_t>(rig.rows * rig.cols));
+    for (int r = 0; r < rig.rows; ++r) {
+        for (int c = 0; c < rig.cols; ++c) {
+            const auto k = static_cast<size_t>(r * rig.cols + c);
+            const int mr = r - offset.dr;
+            const int mc = c - offset.dc;
+            if (mr >= 0 && mr < model.rows && mc >= 0 && mc < model.cols) {
+                dots[k] = model.dots[static_cast<size_t>(mr * model.cols + mc)];
+                continue;
+            }
+            dots[k].ref = projection->projected[k] + offset.translation;
+            dots[k].valid = image.contains(cv::Point(cvRound(dots[k].ref.x), cvRound(dots[k].ref.y)));
+        }
+    }
+    model.rows = rig.rows;
+    model.cols = rig.cols;
+    model.dots = std::move(dots);
+    return true;
+}
+
+Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, cv::Size frameSize)
+{
+    auto projection = projectRig(original, frameSize, model);
+    if (!projection) {
+        return projection.status();
+    }
+    const RigCalibration& rig = projection->rig;
+    const BeamOffset offset = findBeamOffset(model, *projection);
+    const float bestError = offset.error;
+    const int bestDr = offset.dr;
+    const int bestDc = offset.dc;
     if (!(bestError < 0.5F * model.colSpacing)) {
         return Status::error("rig calibration does not match the observed dot pattern (median error " +
                              std::to_string(bestError) + " px)");

@@ -110,6 +110,13 @@ void estimateEpipolarFromLattice(LatticeModel& model, bool raisedTowardNear);
 // beams by the offset that best fits the projected flat-ground pattern.
 Status applyRigCalibration(LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
 
+// A lattice indexed from fewer dots than the rig has (weak far rows or edge
+// columns) grown to the rig's full pattern: the unseen beams get their
+// projected flat-ground positions, shifted like the seen dots, as
+// candidate references, so spots just beyond the seen edge have their own
+// dots instead of pulling the edge dots. False when nothing changed.
+bool extendToRig(LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
+
 // Height (metres or row spacings) and forward distance for a shift along `raised`.
 float heightFromShift(const DotModel& dot, float shift, bool metric);
 float rangeFromShift(const DotModel& dot, float shift);
