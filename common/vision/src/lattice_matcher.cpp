@@ -179,44 +179,68 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         refPeak += model.dots[static_cast<size_t>(r * model.cols + column)].peak;
     }
     refPeak = std::max(refPeak / static_cast<float>(std::max<size_t>(1, m)), 1e-3F);
+    // Per-row and per-peak terms once, not per cell.
+    thread_local std::vector<float> skipRow;
+    thread_local std::vector<float> noise3;
+    thread_local std::vector<float> skipPeak;
+    thread_local std::vector<float> peakT;
+    skipRow.resize(m);
+    noise3.resize(m);
+    for (size_t i = 0; i < m; ++i) {
+        const DotModel& dot = model.dots[static_cast<size_t>(path.rows[i] * model.cols + column)];
+        skipRow[i] = params.skipCost * std::max(0.2F, dot.detectRate);
+        noise3[i] = 3.0F * dot.positionNoise;
+    }
+    skipPeak.resize(k);
+    peakT.resize(k);
+    for (size_t j = 0; j < k; ++j) {
+        skipPeak[j] = params.skipCost * std::min(1.0F, peaks[j].strength / refPeak);
+        peakT[j] = peaks[j].t;
+    }
+    constexpr float kUnreached = std::numeric_limits<float>::max();
     cost[0] = 0.0F;
     for (size_t i = 0; i <= m; ++i) {
+        float* row = cost.data() + i * w;
+        float* next = row + w;
+        std::uint8_t* moveRow = move.data() + i * w;
+        std::uint8_t* moveNext = moveRow + w;
+        const float rowT = i < m ? path.rowT[i] : 0.0F;
+        const float rowGap = i < m ? path.rowGap[i] : 1.0F;
         for (size_t j = 0; j <= k; ++j) {
-            const float here = cost[i * w + j];
-            if (here == std::numeric_limits<float>::max()) {
+            const float here = row[j];
+            if (here == kUnreached) {
                 continue;
             }
             if (i < m) {
-                const DotModel& dot = model.dots[static_cast<size_t>(path.rows[i] * model.cols + column)];
-                const float c = here + params.skipCost * std::max(0.2F, dot.detectRate);
-                if (c < cost[(i + 1) * w + j]) {
-                    cost[(i + 1) * w + j] = c;
-                    move[(i + 1) * w + j] = 0;
+                const float c = here + skipRow[i];
+                if (c < next[j]) {
+                    next[j] = c;
+                    moveNext[j] = 0;
                 }
             }
             if (j < k) {
-                const float c = here + params.skipCost * std::min(1.0F, peaks[j].strength / refPeak);
-                if (c < cost[i * w + j + 1]) {
-                    cost[i * w + j + 1] = c;
-                    move[i * w + j + 1] = 1;
+                const float c = here + skipPeak[j];
+                if (c < row[j + 1]) {
+                    row[j + 1] = c;
+                    moveRow[j + 1] = 1;
                 }
             }
             if (i < m && j < k) {
-                const float shiftPx = peaks[j].t - path.rowT[i];
-                const float shift = std::abs(shiftPx) / path.rowGap[i];
+                const float shiftPx = peakT[j] - rowT;
+                const float shift = std::abs(shiftPx) / rowGap;
                 if (shift <= params.maxShiftRows) {
-                    const DotModel& dot = model.dots[static_cast<size_t>(path.rows[i] * model.cols + column)];
-                    float z = shiftPx / (3.0F * dot.positionNoise);
-                    if (params.followRuns && i > 0 && j > 0 && move[i * w + j] == 2) {
+                    float z = shiftPx / noise3[i];
+                    if (params.followRuns && i > 0 && j > 0 && moveRow[j] == 2) {
+                        const DotModel& dot = model.dots[static_cast<size_t>(path.rows[i] * model.cols + column)];
                         const DotModel& prev = model.dots[static_cast<size_t>(path.rows[i - 1] * model.cols + column)];
                         const float change = shiftPx - (peaks[j - 1].t - path.rowT[i - 1]);
                         const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
                         z = std::abs(zChange) < std::abs(z) ? zChange : z;
                     }
                     const float c = here + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
-                    if (c < cost[(i + 1) * w + j + 1]) {
-                        cost[(i + 1) * w + j + 1] = c;
-                        move[(i + 1) * w + j + 1] = 2;
+                    if (c < next[j + 1]) {
+                        next[j + 1] = c;
+                        moveNext[j + 1] = 2;
                     }
                 }
             }
