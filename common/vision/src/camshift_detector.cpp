@@ -203,16 +203,11 @@ public:
                 any = true;
                 const Column& c = cols_[static_cast<size_t>(x - span.x)];
                 const double v = row[x];
-                for (int di = 0; di < 2; ++di) {
-                    const int i = c.i0 + di;
-                    if (i < 0 || i >= n_) {
-                        continue;
-                    }
-                    const double w = v * (di == 0 ? 1.0 - c.fx : c.fx);
-                    double* r = &rowAcc_[static_cast<size_t>(i) * 3];
-                    r[0] += w;
-                    r[1] += w * c.px;
-                    r[2] += w * c.px * c.px;
+                for (size_t di = 0; di < 2; ++di) {
+                    double* r = &rowAcc_[c.acc[di]];
+                    r[0] += v * c.w[di];
+                    r[1] += v * c.wx[di];
+                    r[2] += v * c.wxx[di];
                 }
             }
             if (!any) {
@@ -247,10 +242,14 @@ public:
     }
 
 private:
+    // The two tiles a column's tent touches: where their row sums are
+    // (rowAcc_ index) and the column's weight w, w x and w x^2 in each, x
+    // relative to the shifted pattern origin (weight 0 outside the grid).
     struct Column {
-        int i0 = 0;       // left tile of the two this column's tent touches
-        double fx = 0.0;  // weight of the right one
-        double px = 0.0;  // x relative to the shifted pattern origin
+        std::array<size_t, 2> acc{};
+        std::array<double, 2> w{};
+        std::array<double, 2> wx{};
+        std::array<double, 2> wxx{};
     };
 
     void columns(cv::Rect span, double ox)
@@ -258,10 +257,19 @@ private:
         cols_.resize(static_cast<size_t>(std::max(0, span.width)));
         for (int x = span.x; x < span.x + span.width; ++x) {
             Column& c = cols_[static_cast<size_t>(x - span.x)];
-            c.px = x - ox;
-            const double gx = c.px / tw_ - 0.5;
-            c.i0 = cvFloor(gx);
-            c.fx = gx - c.i0;
+            const double px = x - ox;
+            const double gx = px / tw_ - 0.5;
+            const int i0 = cvFloor(gx);
+            const double fx = gx - i0;
+            for (int di = 0; di < 2; ++di) {
+                const int i = i0 + di;
+                const bool inside = i >= 0 && i < n_;
+                const double w = inside ? (di == 0 ? 1.0 - fx : fx) : 0.0;
+                c.acc[static_cast<size_t>(di)] = inside ? static_cast<size_t>(i) * 3 : 0;
+                c.w[static_cast<size_t>(di)] = w;
+                c.wx[static_cast<size_t>(di)] = w * px;
+                c.wxx[static_cast<size_t>(di)] = w * px * px;
+            }
         }
         rowAcc_.assign(static_cast<size_t>(n_) * 3, 0.0);
     }

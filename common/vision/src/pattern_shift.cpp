@@ -2,6 +2,7 @@
 // on the laser mass) followed by a robust mode search over spot displacements.
 #include "activelight/vision/pattern_shift.h"
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -130,10 +131,44 @@ bool PatternShiftEstimator::windowCentroid(const cv::Mat& mask, cv::Point offset
     std::int64_t sy = 0;
     for (int y = w.y; y < w.y + w.height; ++y) {
         const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
-        // Branch-free so the compiler can vectorise it.
         int rowN = 0;
         int rowX = 0;
-        for (int x = w.x; x < w.x + w.width; ++x) {
+        int x = w.x;
+#if CV_SIMD128
+        // 16 pixels at a time: laser flags (0/1) and flag x column, summed
+        // exactly in integers (x < 65536 - 16, checked below).
+        if (w.x + w.width < 65520) {
+            const cv::v_uint8x16 zero = cv::v_setzero_u8();
+            const cv::v_uint8x16 one = cv::v_setall_u8(1);
+            const cv::v_uint16x8 sixteen = cv::v_setall_u16(16);
+            cv::v_uint16x8 xLo(0, 1, 2, 3, 4, 5, 6, 7);
+            cv::v_uint16x8 xHi(8, 9, 10, 11, 12, 13, 14, 15);
+            const cv::v_uint16x8 start = cv::v_setall_u16(static_cast<std::uint16_t>(x));
+            xLo += start;
+            xHi += start;
+            cv::v_uint32x4 accN = cv::v_setzero_u32();
+            cv::v_uint32x4 accX = cv::v_setzero_u32();
+            for (; x + 16 <= w.x + w.width; x += 16) {
+                const cv::v_uint8x16 on = (cv::v_load(row + x) != zero) & one;
+                cv::v_uint16x8 onLo;
+                cv::v_uint16x8 onHi;
+                cv::v_expand(on, onLo, onHi);
+                cv::v_uint32x4 a;
+                cv::v_uint32x4 b;
+                cv::v_expand(onLo + onHi, a, b);
+                accN += a + b;
+                cv::v_expand(onLo * xLo, a, b);
+                accX += a + b;
+                cv::v_expand(onHi * xHi, a, b);
+                accX += a + b;
+                xLo += sixteen;
+                xHi += sixteen;
+            }
+            rowN = static_cast<int>(cv::v_reduce_sum(accN));
+            rowX = static_cast<int>(cv::v_reduce_sum(accX));
+        }
+#endif
+        for (; x < w.x + w.width; ++x) {
             const int on = row[x] != 0 ? 1 : 0;
             rowN += on;
             rowX += on * x;
