@@ -13,11 +13,13 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 set(AGENT_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include/activelight/agent)
 add_library(activelight_agent_core STATIC
   ${AGENT_INCLUDE}/agent.h
+  ${AGENT_INCLUDE}/auth_limiter.h
   ${AGENT_INCLUDE}/console_server.h
   ${AGENT_INCLUDE}/tls_identity.h
   ${AGENT_INCLUDE}/merlin/link.h
   src/agent.cpp
   src/agent_requests.cpp
+  src/auth_limiter.cpp
   src/capture.cpp
   src/capture_sources.cpp
   src/config.cpp

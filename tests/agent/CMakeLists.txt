@@ -2,6 +2,7 @@
 # capture incl. an in-test Axis-style HTTP camera with Basic/Digest auth,
 # recorder).
 add_executable(agent_tests
+  auth_limiter_test.cpp
   merlin_protocol_test.cpp
   supervisor_test.cpp
   config_test.cpp

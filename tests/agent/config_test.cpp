@@ -145,6 +145,35 @@ TEST(AgentConfig, TransportSecurityKeysOutOfRangeNameKeyAndRange)
     expectError("server: {auth: none, tls: [1]}", "server.tls must be a mapping");
 }
 
+TEST(AgentConfig, FailedLoginLimitKeysParseAndAreChecked)
+{
+    auto defaults = parseConfig("server: {auth: none}", "ok.yaml");
+    ASSERT_TRUE(defaults) << defaults.error();
+    EXPECT_EQ(defaults->server.authLimit.maxFailures, 5);
+    EXPECT_EQ(defaults->server.authLimit.windowMs, 60000);
+    EXPECT_EQ(defaults->server.authLimit.blockMs, 30000);
+    EXPECT_EQ(defaults->server.authLimit.blockMaxMs, 900000);
+    auto config = parseConfig("server: {auth: none, auth_failures_max: 3, auth_failure_window_ms: 10000, "
+                              "auth_block_ms: 500, auth_block_max_ms: 4000}",
+                              "ok.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_EQ(config->server.authLimit.maxFailures, 3);
+    EXPECT_EQ(config->server.authLimit.windowMs, 10000);
+    EXPECT_EQ(config->server.authLimit.blockMs, 500);
+    EXPECT_EQ(config->server.authLimit.blockMaxMs, 4000);
+    expectError("server: {auth: none, auth_failures_max: 0}",
+                "server.auth_failures_max must be an integer in [1, 1000], got '0'");
+    expectError("server: {auth: none, auth_failures_max: many}", "server.auth_failures_max must be a number in [1, 1000]");
+    expectError("server: {auth: none, auth_failure_window_ms: 10}",
+                "server.auth_failure_window_ms must be an integer in [1000, 86400000], got '10'");
+    expectError("server: {auth: none, auth_block_ms: -1}",
+                "server.auth_block_ms must be an integer in [100, 86400000], got '-1'");
+    expectError("server: {auth: none, auth_block_max_ms: 1e12}",
+                "server.auth_block_max_ms must be an integer in [100, 86400000]");
+    expectError("server: {auth: none, auth_block_ms: 5000, auth_block_max_ms: 1000}",
+                "server.auth_block_max_ms must be >= server.auth_block_ms (5000), got 1000");
+}
+
 TEST(AgentConfig, PlaintextOnlyOnLoopback)
 {
     const std::string ops = "operators: [{name: a, key: 00112233445566778899aabbccddeeff}]";

@@ -10,6 +10,7 @@
 
 #include <QCoreApplication>
 #include <QCryptographicHash>
+#include <QHostAddress>
 #include <QSslConfiguration>
 #include <QSslSocket>
 #include <QTcpSocket>
@@ -97,11 +98,20 @@ public:
             socket_ = std::make_unique<QTcpSocket>();
         }
     }
+    // Source address of the next connect (any 127.0.0.0/8 address works on loopback).
+    void setSource(const QString& address) { source_ = address; }
     bool connect(quint16 port)
     {
+        if (!source_.isEmpty() && !socket_->bind(QHostAddress(source_))) {
+            return false;
+        }
         if (auto* ssl = qobject_cast<QSslSocket*>(socket_.get())) {
             ssl->connectToHostEncrypted(QStringLiteral("127.0.0.1"), port);
-            return spinUntil([this, ssl] { return handshakeDone_ || ssl->isEncrypted(); });
+            // Also ends when the server closes the connection without a handshake.
+            spinUntil([this, ssl] {
+                return handshakeDone_ || ssl->isEncrypted() || ssl->state() == QAbstractSocket::UnconnectedState;
+            });
+            return handshakeDone_ || ssl->isEncrypted();
         }
         socket_->connectToHost(QStringLiteral("127.0.0.1"), port);
         return spinUntil([this] { return socket_->state() == QAbstractSocket::ConnectedState; });
@@ -188,6 +198,7 @@ public:
 
 private:
     bool tls_;
+    QString source_;
     bool handshakeDone_ = false;
     std::unique_ptr<QTcpSocket> socket_;
     net::FrameDecoder decoder_{net::kAgentToConsoleMaxPayload};
@@ -379,6 +390,105 @@ TEST_F(ConsoleServerTest, ConfigSetRateLimitRejectsTheExcessAndKeepsTheConnectio
     auto pong = peer.receive(M::kPong);
     ASSERT_TRUE(pong.has_value());
     EXPECT_EQ(pong->pong().console_time_us(), 7U);
+}
+
+// A peer whose TCP connection is closed without a TLS handshake.
+bool refusedBeforeHandshake(quint16 port, const QString& source)
+{
+    Peer peer(true);
+    peer.setSource(source);
+    return !peer.connect(port) && peer.closedByServer();
+}
+
+TEST_F(ConsoleServerTest, FailedLoginsBlockTheAddressBeforeTheTlsHandshake)
+{
+    config_.authLimit.maxFailures = 2;
+    config_.authLimit.blockMs = 300;
+    config_.authLimit.blockMaxMs = 300;
+    start();
+    const std::string wrongKey(16, '\x5a');
+    for (const char* name : {"alice", "mallory"}) {  // wrong key, unknown operator: both count
+        Peer guess(true);
+        guess.setSource(QStringLiteral("127.0.0.2"));
+        ASSERT_TRUE(guess.connect(server_->port()));
+        auto result = guess.login(name, wrongKey);
+        ASSERT_TRUE(result.has_value());
+        EXPECT_FALSE(result->ok());
+        EXPECT_TRUE(guess.closedByServer());
+    }
+    EXPECT_EQ(server_->stats().authFailures, 2U);
+    EXPECT_EQ(server_->stats().addressBlocks, 1U);
+    EXPECT_EQ(server_->blockedAddresses(), 1U);
+    const std::uint64_t handshakeFailures = server_->stats().tlsHandshakeFailures;
+    EXPECT_TRUE(refusedBeforeHandshake(server_->port(), QStringLiteral("127.0.0.2")));
+    EXPECT_GE(server_->stats().connectionsRefused, 1U);
+    // Closed before Qt saw a TLS byte: no handshake was attempted, so none failed.
+    EXPECT_EQ(server_->stats().tlsHandshakeFailures, handshakeFailures);
+    EXPECT_EQ(server_->connections(), 0U);
+    // Another address is served meanwhile.
+    Peer operatorPeer(true);
+    operatorPeer.setSource(QStringLiteral("127.0.0.1"));
+    ASSERT_TRUE(operatorPeer.connect(server_->port()));
+    ASSERT_TRUE(operatorPeer.login("alice", kKey).value_or(proto::AuthResult{}).ok());
+    // When the block is over the address may log in again.
+    ASSERT_TRUE(spinUntil([&] { return server_->blockedAddresses() == 0; }));
+    Peer later(true);
+    later.setSource(QStringLiteral("127.0.0.2"));
+    ASSERT_TRUE(later.connect(server_->port()));
+    EXPECT_TRUE(later.login("alice", kKey).value_or(proto::AuthResult{}).ok());
+}
+
+TEST_F(ConsoleServerTest, ABlockClosesOtherSessionsOfTheAddressStillLoggingIn)
+{
+    config_.authLimit.maxFailures = 1;
+    config_.authLimit.blockMs = 60'000;
+    start();
+    Peer waiting(true);
+    waiting.setSource(QStringLiteral("127.0.0.3"));
+    ASSERT_TRUE(waiting.connect(server_->port()));
+    ASSERT_TRUE(waiting.receive(M::kHello).has_value());
+    Peer loggedIn(true);
+    loggedIn.setSource(QStringLiteral("127.0.0.3"));
+    ASSERT_TRUE(loggedIn.connect(server_->port()));
+    ASSERT_TRUE(loggedIn.login("alice", kKey).value_or(proto::AuthResult{}).ok());
+    Peer guess(true);
+    guess.setSource(QStringLiteral("127.0.0.3"));
+    ASSERT_TRUE(guess.connect(server_->port()));
+    EXPECT_FALSE(guess.login("alice", std::string(16, '\x01')).value_or(proto::AuthResult{}).ok());
+    EXPECT_TRUE(waiting.closedByServer());
+    // An operator already logged in from that address keeps the session.
+    EXPECT_FALSE(loggedIn.closedByServer(500));
+    EXPECT_TRUE(refusedBeforeHandshake(server_->port(), QStringLiteral("127.0.0.3")));
+}
+
+TEST_F(ConsoleServerTest, LoginTimeoutsCountAsFailedLogins)
+{
+    config_.loginTimeoutMs = 500;
+    config_.authLimit.maxFailures = 2;
+    config_.authLimit.blockMs = 60'000;
+    start();
+    for (int i = 0; i < 2; ++i) {
+        Peer idle(true);
+        idle.setSource(QStringLiteral("127.0.0.4"));
+        ASSERT_TRUE(idle.connect(server_->port()));
+        EXPECT_TRUE(idle.closedByServer());
+    }
+    EXPECT_EQ(server_->stats().loginTimeouts, 2U);
+    EXPECT_EQ(server_->stats().addressBlocks, 1U);
+    EXPECT_TRUE(refusedBeforeHandshake(server_->port(), QStringLiteral("127.0.0.4")));
+}
+
+TEST_F(ConsoleServerTest, ManySuccessfulLoginsFromOneAddressAreNeverBlocked)
+{
+    config_.authLimit.maxFailures = 1;
+    start();
+    for (int i = 0; i < 20; ++i) {
+        Peer peer(true);
+        ASSERT_TRUE(peer.connect(server_->port())) << i;
+        ASSERT_TRUE(peer.login("alice", kKey).value_or(proto::AuthResult{}).ok()) << i;
+    }
+    EXPECT_EQ(server_->stats().connectionsRefused, 0U);
+    EXPECT_EQ(server_->blockedAddresses(), 0U);
 }
 
 TEST_F(ConsoleServerTest, PlaintextModeStillAuthenticatesOverTheNonce)

@@ -166,6 +166,52 @@ TEST_F(AgentTls, LoginTimeoutClosesAnIdleTlsPeer)
     EXPECT_TRUE(pingAnswered(good));
 }
 
+TEST_F(AgentTls, FailedLoginsFromOneAddressAreRefusedBeforeTheHandshake)
+{
+    SerialRig rig(dir_);
+    start(authConfig("  auth_failures_max: 3\n  auth_block_ms: 2000\n  auth_block_max_ms: 2000\n"), rig.agentEnd);
+    const std::string wrongKey(16, '\x33');
+    for (int i = 0; i < 3; ++i) {
+        TlsClient guess;
+        guess.setSourceAddress("127.0.0.2");
+        ASSERT_TRUE(guess.connect(agent_->port)) << guess.handshakeError();
+        EXPECT_FALSE(guess.handshake(i == 1 ? "nobody" : "alice", wrongKey).has_value());
+        EXPECT_TRUE(guess.closedByPeer(5s));
+    }
+    // The fourth connection is accepted by the kernel and closed at once: no TLS.
+    TlsClient blocked;
+    blocked.setSourceAddress("127.0.0.2");
+    EXPECT_FALSE(blocked.connect(agent_->port, 2s));
+    EXPECT_TRUE(waitFor([&] { return agent_->process->stderrText().find("refused 1 connection") != std::string::npos; },
+                        5s))
+        << agent_->process->stderrText();
+    EXPECT_NE(agent_->process->stderrText().find("3 failed logins from 127.0.0.2"), std::string::npos)
+        << agent_->process->stderrText();
+    // The operator at another address logs in and drives meanwhile.
+    TlsClient op;
+    ASSERT_TRUE(op.connect(agent_->port)) << op.handshakeError();
+    ASSERT_TRUE(op.handshake("alice", kKeyBytes).has_value());
+    ASSERT_TRUE(op.takeControl());
+    ASSERT_TRUE(waitFor([&] {
+        auto st = op.receiveKind(M::kStatus, 200ms);
+        return st && st->status().merlin_link() == proto::LINK_STATE_UP &&
+               st->status().camera().state() == proto::LINK_STATE_UP;
+    }, 15s)) << agent_->process->stderrText();
+    op.drive(0.0, 0.0);
+    EXPECT_TRUE(waitFor([&] {
+        op.drive(0.3, 0.0);
+        op.receive(50ms);
+        return lastMotion(readSerialLog(rig.simLog)).has_value();
+    }, 10s)) << agent_->process->stderrText();
+    // After the block the address is served again.
+    EXPECT_TRUE(waitFor([&] {
+        TlsClient again;
+        again.setSourceAddress("127.0.0.2");
+        return again.connect(agent_->port, 1s) && again.handshake("alice", kKeyBytes).has_value();
+    }, 15s)) << agent_->process->stderrText();
+    EXPECT_TRUE(agent_->process->running());
+}
+
 TEST_F(AgentTls, ConfigSetRateLimitRejectsTheExcessAndTheConnectionSurvives)
 {
     start(authConfig("  config_set_burst: 2\n  config_set_rate_per_s: 0.1\n"));

@@ -94,6 +94,8 @@ public:
     bool drive(double speed, double steering, bool deadman = true);
     std::uint64_t nextSequence() const { return sequence_ + 1; }
     void setSequence(std::uint64_t s) { sequence_ = s; }
+    // IPv4 source address of the next connect (any of 127.0.0.0/8 on loopback).
+    void setSourceAddress(const std::string& ipv4) { source_ = ipv4; }
 
 protected:
     // Transport hooks: plain socket calls here, TLS records in TlsClient.
@@ -105,6 +107,7 @@ protected:
     int fd_ = -1;
 
 private:
+    std::string source_;
     std::uint64_t sequence_ = 0;
     std::uint64_t driveSequence_ = 0;
     std::string buffer_;

@@ -8,6 +8,8 @@
 #include <sys/socket.h>
 #include <sys/time.h>
 
+#include <csignal>
+
 namespace activelight::itest {
 
 TlsClient::TlsClient()
@@ -16,6 +18,9 @@ TlsClient::TlsClient()
     SSL_CTX_set_min_proto_version(ctx_, TLS1_2_VERSION);
     // Self-signed agent certificate: trust comes from comparing its fingerprint.
     SSL_CTX_set_verify(ctx_, SSL_VERIFY_NONE, nullptr);
+    // OpenSSL writes records with write(): a peer that closed the connection
+    // (an agent refusing a blocked address) must give EPIPE, not kill the test.
+    std::signal(SIGPIPE, SIG_IGN);
 }
 
 TlsClient::~TlsClient()

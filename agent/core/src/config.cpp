@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <set>
 #include <sstream>
 
@@ -122,7 +123,7 @@ private:
     static std::string fmt(double v)
     {
         std::ostringstream s;
-        s << v;
+        s << std::setprecision(12) << v;
         return s.str();
     }
 
@@ -206,6 +207,10 @@ void readServer(Section s, ServerConfig& c, std::string& error)
     s.getNumber("login_timeout_ms", c.loginTimeoutMs, 500, 60000);
     s.getNumber("config_set_rate_per_s", c.configSetRatePerS, 0.1, 1000.0);
     s.getNumber("config_set_burst", c.configSetBurst, 1, 1000);
+    s.getNumber("auth_failures_max", c.authLimit.maxFailures, 1, 1000);
+    s.getNumber("auth_failure_window_ms", c.authLimit.windowMs, 1000, 86'400'000);
+    s.getNumber("auth_block_ms", c.authLimit.blockMs, 100, 86'400'000);
+    s.getNumber("auth_block_max_ms", c.authLimit.blockMaxMs, 100, 86'400'000);
     Section tls(s.child("tls"), s.key("tls"), error);
     tls.getBool("enabled", c.tls.enabled);
     tls.getString("cert_dir", c.tls.certDir);
@@ -344,6 +349,11 @@ Status AgentConfig::validate() const
     }
     if (camera.reconnectMaxMs < camera.reconnectMinMs) {
         return Status::error("camera.reconnect_max_ms must be >= camera.reconnect_min_ms");
+    }
+    if (server.authLimit.blockMaxMs < server.authLimit.blockMs) {
+        return Status::error("server.auth_block_max_ms must be >= server.auth_block_ms (" +
+                             std::to_string(server.authLimit.blockMs) + "), got " +
+                             std::to_string(server.authLimit.blockMaxMs));
     }
     if (!server.tls.enabled && !isLoopbackHost(server.listenHost)) {
         return Status::error("server.tls.enabled: false (plaintext, --insecure-plaintext) is only "

@@ -15,9 +15,13 @@
 #include <QTcpSocket>
 #include <spdlog/spdlog.h>
 
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 
 namespace activelight::agent {
 
@@ -65,6 +69,48 @@ QList<QSslCipher> strongCiphers()
     return out;
 }
 
+// The key the failed-login limiter counts under: the IPv4 address (also when
+// IPv4-mapped), and for IPv6 the /64 prefix, since one host holds a whole /64.
+std::string sourceKey(const QHostAddress& address)
+{
+    bool v4 = false;
+    const quint32 ip4 = address.toIPv4Address(&v4);
+    if (v4) {
+        return QHostAddress(ip4).toString().toStdString();
+    }
+    Q_IPV6ADDR ip6 = address.toIPv6Address();
+    for (int i = 8; i < 16; ++i) {
+        ip6[i] = 0;
+    }
+    return QHostAddress(ip6).toString().toStdString() + "/64";
+}
+
+// A listening socket that asks `admit` about every accepted descriptor before
+// Qt wraps it: a refused one is closed at once, so a blocked address costs
+// neither a TLS handshake nor a socket object.
+template <class Base>
+class GatedServer final : public Base {
+public:
+    explicit GatedServer(std::function<bool(const QHostAddress&)> admit) : admit_(std::move(admit)) {}
+
+protected:
+    void incomingConnection(qintptr descriptor) override
+    {
+        sockaddr_storage peer{};
+        socklen_t length = sizeof peer;
+        const int fd = static_cast<int>(descriptor);
+        if (::getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &length) == 0 &&
+            !admit_(QHostAddress(reinterpret_cast<const sockaddr*>(&peer)))) {
+            ::close(fd);
+            return;
+        }
+        Base::incomingConnection(descriptor);
+    }
+
+private:
+    std::function<bool(const QHostAddress&)> admit_;
+};
+
 }  // namespace
 
 std::string authChallenge(const std::string& nonce, const std::string& certificateSha256)
@@ -90,6 +136,7 @@ struct ConsoleServer::Connection {
     std::uint64_t driveSequence = 0;
     std::uint32_t framesSkipped = 0;
     std::int64_t connectedUs = 0;
+    std::string source;               // sourceKey() of the peer address
     std::int64_t partialSinceUs = 0;  // when the decoder started holding a partial frame
     double configTokens = 0.0;        // ConfigSet token bucket (server.config_set_*)
     std::int64_t configTokensUs = 0;  // when configTokens was last refilled
@@ -97,10 +144,15 @@ struct ConsoleServer::Connection {
 
 ConsoleServer::ConsoleServer(ServerConfig config, std::string roverName, ServerHandler& handler,
                              QObject* parent)
-    : QObject(parent), config_(std::move(config)), roverName_(std::move(roverName)), handler_(handler)
+    : QObject(parent),
+      config_(std::move(config)),
+      roverName_(std::move(roverName)),
+      handler_(handler),
+      authLimiter_(config_.authLimit)
 {
+    auto gate = [this](const QHostAddress& address) { return admit(address); };
     if (config_.tls.enabled) {
-        auto ssl = std::make_unique<QSslServer>();
+        auto ssl = std::make_unique<GatedServer<QSslServer>>(gate);
         connect(ssl.get(), &QSslServer::errorOccurred, this,
                 [this](QSslSocket* socket, QAbstractSocket::SocketError error) {
                     // QSslServer aborts a handshake that outlives its timeout without a
@@ -116,7 +168,7 @@ ConsoleServer::ConsoleServer(ServerConfig config, std::string roverName, ServerH
                 [this](QSslSocket* socket, const QSslError& error) { onTlsFailure(socket, error.errorString()); });
         server_ = std::move(ssl);
     } else {
-        server_ = std::make_unique<QTcpServer>();
+        server_ = std::make_unique<GatedServer<QTcpServer>>(gate);
     }
     // pendingConnectionAvailable: for QSslServer only after the TLS handshake.
     connect(server_.get(), &QTcpServer::pendingConnectionAvailable, this, &ConsoleServer::onNewConnection);
@@ -209,12 +261,65 @@ void ConsoleServer::onTlsFailure(QTcpSocket* socket, const QString& what)
 
 std::uint16_t ConsoleServer::port() const { return server_->serverPort(); }
 
+std::size_t ConsoleServer::blockedAddresses() const { return authLimiter_.blockedAddresses(steadyUs()); }
+
+bool ConsoleServer::admit(const QHostAddress& address)
+{
+    const std::int64_t now = steadyUs();
+    const std::int64_t blockedMs = authLimiter_.blockedForMs(sourceKey(address), now);
+    if (blockedMs == 0) {
+        return true;
+    }
+    ++stats_.connectionsRefused;
+    ++refusalsUnlogged_;
+    if (now - refusalLogUs_ >= 1'000'000) {
+        spdlog::warn("server: refused {} connection(s) from blocked addresses (last {}, blocked for {} ms more "
+                     "after failed logins)",
+                     refusalsUnlogged_, address.toString().toStdString(), blockedMs);
+        refusalLogUs_ = now;
+        refusalsUnlogged_ = 0;
+    }
+    return false;
+}
+
+void ConsoleServer::onLoginFailed(Connection& c, const std::string& what)
+{
+    const std::int64_t blockMs = authLimiter_.recordFailure(c.source, steadyUs());
+    if (blockMs == 0) {
+        return;
+    }
+    ++stats_.addressBlocks;
+    spdlog::warn("server: {} failed logins from {} within {} ms (last: {}): refusing its connections for {} ms "
+                 "(server.auth_failures_max, server.auth_failure_window_ms, server.auth_block_ms)",
+                 config_.authLimit.maxFailures, c.source, config_.authLimit.windowMs, what, blockMs);
+    // Its other sessions still logging in are closed too: parallel connections
+    // must not multiply the guesses.
+    std::vector<Connection*> others;
+    for (auto& [socket, other] : connections_) {
+        if (other.get() != &c && !other->closing && !other->authenticated && other->source == c.source) {
+            others.push_back(other.get());
+        }
+    }
+    for (Connection* other : others) {
+        closeConnection(*other, "its address is blocked after failed logins");
+    }
+}
+
 void ConsoleServer::onNewConnection()
 {
     while (QTcpSocket* socket = server_->nextPendingConnection()) {
         auto c = std::make_unique<Connection>(socket);
         c->peer = socket->peerAddress().toString().toStdString() + ":" +
                   std::to_string(socket->peerPort());
+        c->source = sourceKey(socket->peerAddress());
+        if (authLimiter_.blockedForMs(c->source, steadyUs()) > 0) {
+            // Blocked while its TLS handshake ran: nothing is sent, not even Hello.
+            ++stats_.connectionsRefused;
+            spdlog::info("server: refused {}: its address is blocked after failed logins", c->peer);
+            socket->abort();
+            socket->deleteLater();
+            continue;
+        }
         socket->setReadBufferSize(kSocketReadBufferBytes);
         socket->setSocketOption(QAbstractSocket::LowDelayOption, 1);
         ++stats_.connectionsAccepted;
@@ -317,11 +422,16 @@ void ConsoleServer::checkStalledReads()
         closeConnection(*c, "no complete message within the timeout");
     }
     for (Connection* c : loginTimedOut) {
+        if (c->closing) {
+            continue;  // closed by onLoginFailed of another session from its address
+        }
         ++stats_.loginTimeouts;
         reject(*c, "login timeout: not authenticated within " + std::to_string(config_.loginTimeoutMs) +
                        " ms (server.login_timeout_ms)");
         closeConnection(*c, "not authenticated within the login timeout");
+        onLoginFailed(*c, "login timeout");
     }
+    authLimiter_.prune(now);
 }
 
 bool ConsoleServer::allowConfigSet(Connection& c)
@@ -478,12 +588,15 @@ void ConsoleServer::handleAuth(Connection& c, const proto::Auth& auth)
                                             auth.hmac_sha256());
     if (!ok) {
         ++stats_.messagesRejected;
+        ++stats_.authFailures;
         result->set_ok(false);
         result->set_reason("authentication failed");
         send(c, reply);
         closeConnection(c, "authentication failed for operator '" + auth.operator_name().substr(0, 64) + "'");
+        onLoginFailed(c, "authentication failed");
         return;
     }
+    authLimiter_.recordSuccess(c.source);
     c.authenticated = true;
     c.operatorName = auth.operator_name();
     result->set_ok(true);

@@ -3,6 +3,7 @@
 // allowed range, and the listen-address parser shared with the command line.
 #pragma once
 
+#include "activelight/agent/auth_limiter.h"
 #include "activelight/agent/supervisor.h"
 #include "activelight/base/status.h"
 
@@ -62,6 +63,7 @@ struct ServerConfig {
     int loginTimeoutMs = 5000;         // Hello + Auth must be done within this of connecting
     double configSetRatePerS = 10.0;   // sustained ConfigSet rate per connection (token bucket)
     int configSetBurst = 20;           // ConfigSets accepted at once before the rate applies
+    AuthLimitParams authLimit;         // failed logins per source address -> refused connections
 };
 
 struct MerlinConfig {

@@ -7,6 +7,7 @@
 // what the messages mean is decided by the ServerHandler.
 #pragma once
 
+#include "activelight/agent/auth_limiter.h"
 #include "activelight/agent/config.h"
 #include "activelight.pb.h"
 
@@ -19,6 +20,7 @@
 #include <memory>
 #include <string>
 
+class QHostAddress;
 class QTcpSocket;
 
 namespace activelight::agent {
@@ -46,6 +48,9 @@ struct ServerStats {
     std::uint64_t configSetsRateLimited = 0;  // ConfigSets refused by server.config_set_rate_per_s
     std::uint64_t tlsHandshakeFailures = 0;   // not TLS, bad handshake or handshake timeout
     std::uint64_t tlsSessionErrors = 0;       // closed: a corrupted, forged or unreadable TLS record
+    std::uint64_t authFailures = 0;           // wrong key or unknown operator (login timeouts not included)
+    std::uint64_t connectionsRefused = 0;     // from an address blocked after failed logins
+    std::uint64_t addressBlocks = 0;          // blocks started (server.auth_failures_max reached)
 };
 
 // The bytes the operator's HMAC covers: the Hello nonce, followed on a TLS
@@ -78,6 +83,8 @@ public:
     bool hasController() const { return controller_ != nullptr; }
     std::size_t connections() const { return connections_.size(); }
     const ServerStats& stats() const { return stats_; }
+    // Source addresses currently refused after failed logins.
+    std::size_t blockedAddresses() const;
     // Capture stamp -> bundle written to a socket, for the status median (ms).
     double takeSendLatencyMedianMs();
 
@@ -101,6 +108,10 @@ private:
     void setController(Connection* c);
     void closeConnection(Connection& c, const std::string& why);
     void checkStalledReads();
+    // Gate of the listening socket: false refuses a connection from `address`
+    // before any byte of it is read (before the TLS handshake).
+    bool admit(const QHostAddress& address);
+    void onLoginFailed(Connection& c, const std::string& what);
 
     ServerConfig config_;
     std::string roverName_;
@@ -110,6 +121,9 @@ private:
     std::map<QTcpSocket*, std::unique_ptr<Connection>> connections_;
     Connection* controller_ = nullptr;
     ServerStats stats_;
+    AuthFailureLimiter authLimiter_;
+    std::int64_t refusalLogUs_ = 0;      // last "refused" log line (at most one per second)
+    std::uint64_t refusalsUnlogged_ = 0;
     std::vector<double> sendLatencyMs_;
     std::string fingerprint_;
     std::string certificateSha256_;  // raw 32 bytes, for authChallenge
