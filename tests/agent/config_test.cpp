@@ -174,6 +174,17 @@ TEST(AgentConfig, FailedLoginLimitKeysParseAndAreChecked)
                 "server.auth_block_max_ms must be >= server.auth_block_ms (5000), got 1000");
 }
 
+TEST(AgentConfig, StallStopIsParsedAndChecked)
+{
+    auto config = parseConfig("server: {auth: none}\nsafety: {stall_stop_ms: 120}", "ok.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_EQ(config->safety.stallStopMs, 120);
+    EXPECT_EQ(SupervisorParams{}.stallStopMs, 150);
+    expectError("server: {auth: none}\nsafety: {stall_stop_ms: 20}",
+                "safety.stall_stop_ms must be an integer in [40, 2000], got '20'");
+    expectError("server: {auth: none}\nsafety: {stall_stop_ms: later}", "safety.stall_stop_ms must be a number");
+}
+
 TEST(AgentConfig, PlaintextOnlyOnLoopback)
 {
     const std::string ops = "operators: [{name: a, key: 00112233445566778899aabbccddeeff}]";

@@ -42,6 +42,18 @@ protected:
         sup_.onDrive(speed, 0.1, true);
         return sup_.evaluate();
     }
+    // `ms` of the agent running normally: an evaluation every 20 ms (its tick)
+    // with fresh frames, but no drive command.
+    DriveOutput runFor(int ms)
+    {
+        DriveOutput out;
+        for (int t = 0; t < ms; t += 20) {
+            clock_.advanceMs(std::min(20, ms - t));
+            freshFrame();
+            out = sup_.evaluate();
+        }
+        return out;
+    }
 
     FakeClock clock_;
     Supervisor sup_;
@@ -69,14 +81,110 @@ TEST_F(SupervisorFixture, LimitsSpeedAndSteering)
 TEST_F(SupervisorFixture, DeadmanZeroesAfterTimeout)
 {
     driveForward();
-    clock_.advanceMs(290);
-    freshFrame();
-    EXPECT_FALSE(sup_.evaluate().isZero());
-    clock_.advanceMs(20);
-    freshFrame();
-    const auto out = sup_.evaluate();
+    EXPECT_FALSE(runFor(300).isZero());
+    const auto out = runFor(20);
     EXPECT_TRUE(out.isZero());
     EXPECT_TRUE(has(out, StopReason::Deadman));
+    EXPECT_EQ(sup_.stalls(), 0U);
+}
+
+TEST_F(SupervisorFixture, AFreezeShorterThanTheDeadmanButLongerThanStallStopNeedsAFreshCommand)
+{
+    // Frozen 270 ms: the C167's watchdog (250 ms) tripped, the deadman (300
+    // ms) did not. The operator held forward throughout; the commands that
+    // queued up arrive in a burst when the agent runs again.
+    driveForward();
+    runFor(100);
+    driveForward();
+    clock_.advanceMs(270);
+    freshFrame();
+    auto out = sup_.evaluate();  // first evaluation after the freeze
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::AgentStalled));
+    EXPECT_EQ(sup_.stalls(), 1U);
+    EXPECT_EQ(sup_.lastStallMs(), 270);
+    for (int i = 0; i < 10; ++i) {
+        out = driveForward();
+        EXPECT_TRUE(out.isZero()) << i;
+        out = runFor(20);
+    }
+    EXPECT_TRUE(has(out, StopReason::AgentStalled));
+    sup_.onDrive(0.0, 0.0, true);  // a fresh (neutral) command re-arms
+    EXPECT_DOUBLE_EQ(driveForward().speedMps, 1.0);
+}
+
+TEST_F(SupervisorFixture, HeldCommandsDeliveredBeforeTheFirstEvaluationAfterAFreezeDoNotDrive)
+{
+    driveForward();
+    clock_.advanceMs(260);
+    freshFrame();
+    // The queued commands are read before any timer fires.
+    sup_.onDrive(1.0, 0.1, true);
+    sup_.onDrive(1.0, 0.1, true);
+    auto out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::AgentStalled));
+    EXPECT_TRUE(driveForward().isZero());
+}
+
+TEST_F(SupervisorFixture, AGapJustBelowStallStopKeepsDriving)
+{
+    driveForward();
+    const int stall = SupervisorParams{}.stallStopMs;
+    clock_.advanceMs(stall);
+    freshFrame();
+    EXPECT_FALSE(driveForward().isZero());
+    EXPECT_EQ(sup_.stalls(), 0U);
+    clock_.advanceMs(stall + 1);
+    freshFrame();
+    EXPECT_TRUE(driveForward().isZero());
+    EXPECT_EQ(sup_.stalls(), 1U);
+}
+
+TEST_F(SupervisorFixture, AStallWhileStoppedIsCountedAndStillNeedsAFreshCommand)
+{
+    sup_.onStop(false);
+    EXPECT_TRUE(sup_.evaluate().isZero());
+    clock_.advanceMs(500);
+    freshFrame();
+    auto out = driveForward();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_EQ(sup_.stalls(), 1U);
+    sup_.onDrive(0.0, 0.0, true);
+    EXPECT_DOUBLE_EQ(driveForward().speedMps, 1.0);
+}
+
+TEST_F(SupervisorFixture, AC167WatchdogTripNeedsAFreshCommand)
+{
+    EXPECT_FALSE(sup_.onC167WatchdogTrips(7));  // the first value is the baseline
+    EXPECT_FALSE(driveForward().isZero());
+    EXPECT_FALSE(sup_.onC167WatchdogTrips(7));
+    EXPECT_FALSE(driveForward().isZero());
+    EXPECT_TRUE(sup_.onC167WatchdogTrips(8));
+    auto out = sup_.evaluate();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::C167Watchdog));
+    out = driveForward();
+    EXPECT_TRUE(out.isZero());
+    EXPECT_TRUE(has(out, StopReason::C167Watchdog));
+    sup_.onDrive(0.0, 0.0, true);
+    EXPECT_DOUBLE_EQ(driveForward().speedMps, 1.0);
+    // A restarted C167 counts from zero again: also a change.
+    EXPECT_TRUE(sup_.onC167WatchdogTrips(0));
+    EXPECT_TRUE(driveForward().isZero());
+}
+
+TEST_F(SupervisorFixture, TheFirstCauseOfAStopIsTheOneShown)
+{
+    EXPECT_FALSE(sup_.onC167WatchdogTrips(1));
+    driveForward();
+    sup_.onDetection(true, true);
+    EXPECT_TRUE(sup_.evaluate().isZero());
+    sup_.onDetection(true, false);
+    EXPECT_TRUE(sup_.onC167WatchdogTrips(2));
+    const auto out = driveForward();
+    EXPECT_TRUE(has(out, StopReason::AwaitingCommand));
+    EXPECT_FALSE(has(out, StopReason::C167Watchdog));
 }
 
 TEST_F(SupervisorFixture, DeadmanGapNeedsAFreshCommandEvenUnobserved)
@@ -232,6 +340,9 @@ TEST(SupervisorParams, ValidateNamesTheKey)
     SupervisorParams p;
     p.deadmanMs = 10;
     EXPECT_NE(p.validate().message().find("safety.deadman_ms"), std::string::npos);
+    p = SupervisorParams{};
+    p.stallStopMs = 10;
+    EXPECT_NE(p.validate().message().find("safety.stall_stop_ms must be in [40, 2000], got 10"), std::string::npos);
     EXPECT_TRUE(SupervisorParams{}.validate().isOk());
 }
 

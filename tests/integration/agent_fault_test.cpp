@@ -79,6 +79,67 @@ TEST_F(AgentFault, SigstoppedAgentIsStoppedByTheC167WatchdogAndResumesAtZero)
     EXPECT_GT(firstMotionAfter(serial(), stopped)->us, *rearmed);
 }
 
+TEST_F(AgentFault, FreezeLongerThanTheC167WatchdogButShorterThanTheDeadmanDoesNotResume)
+{
+    // Frozen for 270 ms: the C167's watchdog (250 ms) trips, the agent's own
+    // deadman (300 ms) never sees a gap that long between two Drives, since
+    // the operator holds forward and the commands queue up in the socket.
+    // Without its stall check the agent would, on waking, send the held
+    // forward command again and the C167 would resume.
+    startRig();
+    Client op;
+    connectOperator(op);
+    ASSERT_TRUE(rearmAndDrive(op, 0.5)) << agentLog();
+    drivePeriods(op, 0.5, 3);
+
+    constexpr std::int64_t kFreezeUs = 265'000;
+    // The last Drive before the freeze goes out just before it, so that the
+    // gap between Drives the agent sees stays below its 300 ms deadman.
+    op.drive(0.5, 0.0);
+    std::this_thread::sleep_for(5ms);
+    const std::int64_t stopped = systemUs();
+    agent_->process->signal(SIGSTOP);
+    while (systemUs() < stopped + kFreezeUs) {
+        op.drive(0.5, 0.0);
+        std::this_thread::sleep_for(std::chrono::microseconds(
+            std::clamp<std::int64_t>(stopped + kFreezeUs - systemUs(), 0, 50'000)));
+    }
+    agent_->process->signal(SIGCONT);
+    const std::int64_t resumed = systemUs();
+    // The operator goes on holding forward for a second.
+    drivePeriods(op, 0.5, 10);
+    auto events = serial();
+    const auto trip = firstOfType(events, "watchdog", stopped);
+    ASSERT_TRUE(trip.has_value()) << "merlin-sim's watchdog did not trip during the freeze";
+    const auto lastBefore = lastRxBefore(events, trip->us);
+    ASSERT_TRUE(lastBefore.has_value());
+    EXPECT_NE(lastBefore->speed, 0.0) << "the rover was not moving when the agent froze";
+    const auto firstAfter = std::find_if(events.begin(), events.end(),
+                                         [&](const SerialEvent& e) { return e.us > trip->us && e.type != "watchdog"; });
+    ASSERT_NE(firstAfter, events.end()) << "the agent sent nothing after the freeze";
+    reportMeasured("freeze of " + ms(resumed - stopped) + " (SIGSTOP to SIGCONT): serial silent " +
+                   ms(firstAfter->us - lastBefore->us) + ", C167 watchdog " + ms(trip->us - lastBefore->us) +
+                   " after the last packet; first packet after it: " + firstAfter->type);
+    EXPECT_FALSE(firstMotionAfter(events, trip->us).has_value())
+        << "the held forward command restarted the rover after the C167's watchdog tripped\n"
+        << agentLog();
+    // The console is told it needs a fresh command (AGENT_STALLED, or
+    // AWAITING_COMMAND when the agent had not read the last Drive before the
+    // freeze and the deadman's gap check came first), and the stall was seen.
+    std::optional<proto::Status> held;
+    ASSERT_TRUE(driveUntil(op, 0.5, [&](const std::optional<proto::Status>& st) {
+        held = st;
+        return st && onlyAwaitingCommand(*st);
+    }, 10s)) << agentLog();
+    reportMeasured("after the freeze the Status says " +
+                   proto::StopReason_Name(held->drive().stop_reasons(0)));
+    EXPECT_NE(agentLog().find("was not scheduled for"), std::string::npos) << agentLog();
+    const auto rearmed = rearmAndDrive(op, 0.5);
+    ASSERT_TRUE(rearmed.has_value()) << agentLog();
+    EXPECT_GT(firstMotionAfter(serial(), trip->us)->us, *rearmed);
+    EXPECT_TRUE(agent_->process->running());
+}
+
 TEST_F(AgentFault, KilledConsoleProcessZeroesTheDrive)
 {
     startRig();

@@ -101,8 +101,14 @@ bool hasReason(const proto::Status& status, proto::StopReason reason)
 
 bool onlyAwaitingCommand(const proto::Status& status)
 {
-    return status.drive().stop_reasons_size() == 1 &&
-           status.drive().stop_reasons(0) == proto::STOP_REASON_AWAITING_COMMAND;
+    // Awaiting a fresh command, whatever stopped the rover first (a gap in the
+    // commands, a trip of the C167's watchdog, the agent's own stall).
+    if (status.drive().stop_reasons_size() != 1) {
+        return false;
+    }
+    const auto r = status.drive().stop_reasons(0);
+    return r == proto::STOP_REASON_AWAITING_COMMAND || r == proto::STOP_REASON_C167_WATCHDOG ||
+           r == proto::STOP_REASON_AGENT_STALLED;
 }
 
 void AgentFaultTest::SetUp() { ASSERT_FALSE(testVideo().empty()) << "ffmpeg could not make the test video"; }

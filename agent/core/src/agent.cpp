@@ -43,6 +43,10 @@ proto::StopReason toProto(StopReason reason)
             return proto::STOP_REASON_DETECTOR_NOT_READY;
         case StopReason::Shutdown:
             return proto::STOP_REASON_SHUTDOWN;
+        case StopReason::C167Watchdog:
+            return proto::STOP_REASON_C167_WATCHDOG;
+        case StopReason::AgentStalled:
+            return proto::STOP_REASON_AGENT_STALLED;
     }
     return proto::STOP_REASON_UNSPECIFIED;
 }
@@ -201,7 +205,13 @@ void Agent::evaluateAndSend(bool force)
     if (shutDown_) {
         return;
     }
+    const std::uint64_t stallsBefore = supervisor_.stalls();
     const DriveOutput out = supervisor_.evaluate();
+    if (supervisor_.stalls() != stallsBefore) {
+        spdlog::warn("supervisor: the agent was not scheduled for {} ms (safety.stall_stop_ms {}): the C167's "
+                     "watchdog may have tripped, so the drive stays zero until a fresh command",
+                     supervisor_.lastStallMs(), config_.safety.stallStopMs);
+    }
     const std::int64_t now = clock_.nowUs();
     const bool changed = out.speedMps != lastOutput_.speedMps || out.steeringRad != lastOutput_.steeringRad;
     const std::int64_t periodUs = 1'000'000 / config_.merlin.sendRateHz;
@@ -261,6 +271,10 @@ void Agent::onTelemetry(const merlin::Telemetry& t)
 {
     motion_.set(t.wheelSpeedMps, t.steeringRad);
     supervisor_.onUltrasonic(t.ultrasonicM);
+    if (supervisor_.onC167WatchdogTrips(t.watchdogTrips)) {
+        spdlog::warn("supervisor: the C167's watchdog tripped (trip {}): the drive stays zero until a fresh command",
+                     t.watchdogTrips);
+    }
     supervisor_.setLinkUp(link_->state() == merlin::LinkState::Up);
     evaluateAndSend(false);
     const std::int64_t now = clock_.nowUs();

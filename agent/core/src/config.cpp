@@ -262,6 +262,7 @@ void readSafety(Section s, SupervisorParams& p)
     s.getNumber("max_steering_rad", p.maxSteeringRad, 0.0, 1.0);
     s.getBool("require_detector", p.requireDetector);
     s.getNumber("ultrasonic_stop_m", p.ultrasonicStopM, 0.0, 5.0);
+    s.getNumber("stall_stop_ms", p.stallStopMs, 40, 2000);
     s.rejectUnknown();
 }
 

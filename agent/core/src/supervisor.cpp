@@ -57,6 +57,10 @@ const char* toString(StopReason reason)
             return "detector_not_ready";
         case StopReason::Shutdown:
             return "shutdown";
+        case StopReason::C167Watchdog:
+            return "c167_watchdog";
+        case StopReason::AgentStalled:
+            return "agent_stalled";
     }
     return "unknown";
 }
@@ -86,6 +90,9 @@ Status SupervisorParams::validate() const
     if (!(ultrasonicStopM >= 0.0 && ultrasonicStopM <= 5.0)) {
         return Status::error("safety.ultrasonic_stop_m must be in [0, 5], got " +
                              std::to_string(ultrasonicStopM));
+    }
+    if (stallStopMs < 40 || stallStopMs > 2000) {
+        return Status::error("safety.stall_stop_ms must be in [40, 2000], got " + std::to_string(stallStopMs));
     }
     return Status::ok();
 }
@@ -118,9 +125,8 @@ void Supervisor::onDrive(double speedMps, double steeringRad, bool deadmanHeld)
     // A gap in the commands longer than the deadman is a stop even when no
     // evaluation ran during it (the agent was frozen, or held-back commands
     // arrive in one burst): the held command must not restart the rover.
-    if (lastDriveUs_ && !awaiting_ && now - *lastDriveUs_ > static_cast<std::int64_t>(params_.deadmanMs) * 1000) {
-        awaiting_ = true;
-        stoppedSign_ = deadmanHeld_ ? signOf(cmdSpeed_) : 0;
+    if (lastDriveUs_ && now - *lastDriveUs_ > static_cast<std::int64_t>(params_.deadmanMs) * 1000) {
+        hold(StopReason::AwaitingCommand);
     }
     lastDriveUs_ = now;
     cmdSpeed_ = speedMps;
@@ -130,7 +136,28 @@ void Supervisor::onDrive(double speedMps, double steeringRad, bool deadmanHeld)
     if (awaiting_ && (sign == 0 || sign != stoppedSign_)) {
         awaiting_ = false;
         operatorStop_ = false;
+        holdReason_ = StopReason::AwaitingCommand;
     }
+}
+
+void Supervisor::hold(StopReason why)
+{
+    if (awaiting_) {
+        return;  // already stopped; the first cause is the one shown
+    }
+    awaiting_ = true;
+    stoppedSign_ = deadmanHeld_ ? signOf(cmdSpeed_) : 0;
+    holdReason_ = why;
+}
+
+bool Supervisor::onC167WatchdogTrips(std::uint32_t trips)
+{
+    const bool tripped = c167Trips_ && *c167Trips_ != trips;
+    c167Trips_ = trips;
+    if (tripped) {
+        hold(StopReason::C167Watchdog);
+    }
+    return tripped;
 }
 
 void Supervisor::onStop(bool estop)
@@ -141,6 +168,7 @@ void Supervisor::onStop(bool estop)
         operatorStop_ = true;
     }
     awaiting_ = true;
+    holdReason_ = StopReason::AwaitingCommand;
     stoppedSign_ = deadmanHeld_ ? signOf(cmdSpeed_) : 0;
 }
 
@@ -148,6 +176,7 @@ void Supervisor::resetEstop()
 {
     estop_ = false;
     awaiting_ = true;
+    holdReason_ = StopReason::AwaitingCommand;
     stoppedSign_ = deadmanHeld_ ? signOf(cmdSpeed_) : 0;
 }
 
@@ -212,19 +241,23 @@ std::vector<StopReason> Supervisor::blockingReasons(std::int64_t now, double spe
 DriveOutput Supervisor::evaluate()
 {
     const std::int64_t now = clock_.nowUs();
+    // Checked before anything is computed, so that the first evaluation after
+    // a freeze already sends zero rather than the command held before it.
+    if (lastEvaluateUs_ && now - *lastEvaluateUs_ > static_cast<std::int64_t>(params_.stallStopMs) * 1000) {
+        ++stalls_;
+        lastStallMs_ = (now - *lastEvaluateUs_) / 1000;
+        hold(StopReason::AgentStalled);
+    }
+    lastEvaluateUs_ = now;
     DriveOutput out;
     out.commandedSpeedMps = cmdSpeed_;
     out.commandedSteeringRad = cmdSteering_;
     out.estopLatched = estop_;
     out.reasons = blockingReasons(now, cmdSpeed_);
     if (!out.reasons.empty()) {
-        if (!awaiting_) {
-            awaiting_ = true;
-            stoppedSign_ = deadmanHeld_ ? signOf(cmdSpeed_) : 0;
-        }
+        hold(StopReason::AwaitingCommand);
     } else if (awaiting_) {
-        out.reasons.push_back(operatorStop_ ? StopReason::OperatorStop
-                                            : StopReason::AwaitingCommand);
+        out.reasons.push_back(operatorStop_ ? StopReason::OperatorStop : holdReason_);
     }
     if (!out.reasons.empty() || !lastDriveUs_) {
         return out;

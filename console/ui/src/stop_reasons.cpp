@@ -21,6 +21,10 @@ QString stopReasonText(int reason)
     case proto::STOP_REASON_AWAITING_COMMAND: return tr("Stopped: waiting for a fresh drive command");
     case proto::STOP_REASON_DETECTOR_NOT_READY: return tr("Detector still calibrating");
     case proto::STOP_REASON_SHUTDOWN: return tr("Agent shutting down");
+    case proto::STOP_REASON_C167_WATCHDOG:
+        return tr("Stopped by the C167's watchdog: waiting for a fresh drive command");
+    case proto::STOP_REASON_AGENT_STALLED:
+        return tr("Agent stalled (the C167's watchdog may have tripped): waiting for a fresh drive command");
     default: return tr("Stopped (reason %1)").arg(reason);
     }
 }

@@ -36,6 +36,8 @@ enum class StopReason {
     AwaitingCommand,
     DetectorNotReady,
     Shutdown,
+    C167Watchdog,   // the C167's watchdog tripped; needs a fresh command
+    AgentStalled,   // the agent itself was not scheduled long enough for it to trip
 };
 
 const char* toString(StopReason reason);
@@ -48,6 +50,12 @@ struct SupervisorParams {
     double maxSteeringRad = 0.5;     // |steering| limit
     bool requireDetector = true;     // forward motion needs a calibrated, fresh detector
     double ultrasonicStopM = 0.3;    // an echo nearer than this blocks that direction; 0 = off
+    // A gap longer than this between two evaluations (the agent frozen or
+    // starved) is a stop that needs a fresh command: the C167 zeroes its
+    // motors 250 ms after the last packet, which comes every 1/send_rate_hz,
+    // so a longer gap may have tripped it, and the held command must not
+    // restart the rover when the agent runs again.
+    int stallStopMs = 150;
 
     Status validate() const;
 };
@@ -73,7 +81,9 @@ struct DriveOutput {
 // After any stop the output stays zero until the operator re-arms: a Drive
 // that is neutral (zero speed or deadman released) or reverses the direction
 // that was stopped. That keeps a flickering detection from restarting a
-// rover whose operator still holds "forward".
+// rover whose operator still holds "forward". Stops include a trip of the
+// C167's own watchdog (telemetry) and a gap in the supervisor's own
+// evaluations longer than stallStopMs (a frozen agent).
 class Supervisor {
 public:
     Supervisor(SupervisorParams params, const Clock& clock);
@@ -93,13 +103,21 @@ public:
     void setLinkUp(bool up);
     // front-left, front-right, rear-left, rear-right; negative = no echo.
     void onUltrasonic(const std::array<double, 4>& rangesM);
+    // The C167's watchdog trip counter from its telemetry. A change (after the
+    // first value seen) is a stop that needs a fresh command; returns true then.
+    bool onC167WatchdogTrips(std::uint32_t trips);
     void shutdown();
 
     // Applies every rule at the clock's current time.
     DriveOutput evaluate();
+    // Evaluations that found a gap above stallStopMs, and the last gap.
+    std::uint64_t stalls() const { return stalls_; }
+    std::int64_t lastStallMs() const { return lastStallMs_; }
 
 private:
     std::vector<StopReason> blockingReasons(std::int64_t now, double speed) const;
+    // Stops until a fresh command; `why` is shown while nothing else blocks.
+    void hold(StopReason why);
 
     SupervisorParams params_;
     const Clock& clock_;
@@ -121,6 +139,11 @@ private:
     // Set by any stop; cleared by a re-arming Drive.
     bool awaiting_ = true;
     int stoppedSign_ = 0;  // sign of the command that was stopped
+    StopReason holdReason_ = StopReason::AwaitingCommand;
+    std::optional<std::int64_t> lastEvaluateUs_;
+    std::optional<std::uint32_t> c167Trips_;
+    std::uint64_t stalls_ = 0;
+    std::int64_t lastStallMs_ = 0;
 };
 
 }  // namespace activelight::agent
