@@ -11,6 +11,7 @@ add_executable(activelight_console_tests
   test_agent.cpp
   console_fixture.h
   agent_connection_test.cpp
+  certificate_trust_test.cpp
   clock_offset_test.cpp
   connection_dialog_test.cpp
   frame_decoder_test.cpp

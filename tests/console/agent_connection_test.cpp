@@ -169,10 +169,82 @@ protected:
     AgentConnection c_;
 };
 
-TEST_F(AgentConnectionTls, FirstUsePinsTheFingerprintAndAuthenticatesOverTls)
+TEST_F(AgentConnectionTls, FirstUseAsksAndSendsNothingUntilTheOperatorTrustsTheFingerprint)
+{
+    QSignalSpy asked(&c_, &AgentConnection::certificateConfirmationRequired);
+    QSignalSpy pinned(&c_, &AgentConnection::agentCertificatePinned);
+    c_.connectToAgent(tls());  // FirstUse::Ask is the default
+    ASSERT_TRUE(QTest::qWaitFor([&] { return asked.count() == 1; }, kWaitMs)) << c_.lastError().toStdString();
+    EXPECT_EQ(asked.front().at(0).toString(), QStringLiteral("127.0.0.1:%1").arg(agent_.port()));
+    EXPECT_EQ(asked.front().at(1).toString(), testIdentity(0).fingerprint);
+    EXPECT_EQ(c_.pendingFingerprint(), testIdentity(0).fingerprint);
+    QTest::qWait(300);
+    EXPECT_FALSE(c_.isReady());
+    EXPECT_EQ(agent_.count(proto::Envelope::kHello), 0);  // nothing sent while asking
+    EXPECT_TRUE(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()).isEmpty());
+    EXPECT_EQ(pinned.count(), 0);
+    c_.confirmCertificate(true);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
+    EXPECT_EQ(pinned.count(), 1);
+    EXPECT_EQ(asked.count(), 1);
+    EXPECT_TRUE(c_.pendingFingerprint().isEmpty());
+    EXPECT_EQ(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()),
+              testIdentity(0).fingerprint);
+    EXPECT_EQ(agent_.count(proto::Envelope::kAuth), 1);
+}
+
+TEST_F(AgentConnectionTls, FirstUseNotTrustedFailsForGoodAndPinsNothing)
+{
+    QSignalSpy asked(&c_, &AgentConnection::certificateConfirmationRequired);
+    c_.connectToAgent(tls());
+    ASSERT_TRUE(QTest::qWaitFor([&] { return asked.count() == 1; }, kWaitMs));
+    c_.confirmCertificate(false);
+    EXPECT_EQ(c_.state(), ConnectionState::Failed);
+    EXPECT_TRUE(c_.lastError().contains(testIdentity(0).fingerprint)) << c_.lastError().toStdString();
+    QTest::qWait(300);
+    EXPECT_EQ(asked.count(), 1);  // no retry asks again
+    EXPECT_EQ(agent_.count(proto::Envelope::kHello), 0);
+    EXPECT_TRUE(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()).isEmpty());
+    c_.confirmCertificate(true);  // a late answer changes nothing
+    EXPECT_EQ(c_.state(), ConnectionState::Failed);
+    EXPECT_TRUE(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()).isEmpty());
+}
+
+TEST_F(AgentConnectionTls, TrustGivenAfterTheAgentDroppedTheHeldSessionAppliesToTheNextAttempt)
+{
+    QSignalSpy asked(&c_, &AgentConnection::certificateConfirmationRequired);
+    c_.connectToAgent(tls());
+    ASSERT_TRUE(QTest::qWaitFor([&] { return asked.count() == 1; }, kWaitMs));
+    // The agent gives up on the silent console (its login timeout closes it).
+    ASSERT_TRUE(QTest::qWaitFor([&] { return agent_.clientCount() == 1; }, kWaitMs));
+    agent_.dropClients();
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.reconnectAttempt() >= 2; }, kWaitMs));
+    QTest::qWait(300);
+    EXPECT_EQ(asked.count(), 1);  // the reconnect is held again without asking twice
+    c_.confirmCertificate(true);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
+    EXPECT_EQ(agent_.count(proto::Envelope::kAuth), 1);
+}
+
+TEST_F(AgentConnectionTls, FirstUseRefusedWithoutAPinNamesTheFingerprint)
+{
+    ConnectionSettings s = tls();
+    s.firstUse = ConnectionSettings::FirstUse::Refuse;
+    c_.connectToAgent(s);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c_.state() == ConnectionState::Failed; }, kWaitMs));
+    EXPECT_TRUE(c_.lastError().contains(testIdentity(0).fingerprint)) << c_.lastError().toStdString();
+    EXPECT_TRUE(c_.lastError().contains(QStringLiteral("--agent-fingerprint"))) << c_.lastError().toStdString();
+    EXPECT_EQ(agent_.count(proto::Envelope::kHello), 0);
+}
+
+TEST_F(AgentConnectionTls, FirstUseAcceptPinsTheFingerprintAndAuthenticatesOverTls)
 {
     QSignalSpy pinned(&c_, &AgentConnection::agentCertificatePinned);
-    c_.connectToAgent(tls());
+    QSignalSpy asked(&c_, &AgentConnection::certificateConfirmationRequired);
+    ConnectionSettings s = tls();
+    s.firstUse = ConnectionSettings::FirstUse::Accept;  // --accept-new-agent
+    c_.connectToAgent(s);
+    EXPECT_EQ(asked.count(), 0);
     ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
     EXPECT_TRUE(c_.isEncrypted());
     EXPECT_EQ(c_.agentFingerprint(), testIdentity(0).fingerprint);
@@ -220,7 +292,9 @@ TEST_F(AgentConnectionTls, ForgettingThePinAcceptsTheNewCertificate)
 {
     KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(1).fingerprint);
     EXPECT_TRUE(KnownAgents(settings_.get()).forget(QStringLiteral("127.0.0.1"), agent_.port()));
-    c_.connectToAgent(tls());
+    ConnectionSettings s = tls();
+    s.firstUse = ConnectionSettings::FirstUse::Accept;
+    c_.connectToAgent(s);
     ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
     EXPECT_EQ(KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()),
               testIdentity(0).fingerprint);

@@ -69,12 +69,13 @@ int main(int argc, char** argv)
     const QCommandLineOption screenshot({QStringLiteral("screenshot")}, QStringLiteral("Save a PNG of the window to OUT.png and exit (see --screenshot-after)."), QStringLiteral("OUT.png"));
     const QCommandLineOption after({QStringLiteral("screenshot-after")}, QStringLiteral("Seconds to run before the screenshot, 0.1-3600 (default 5)."), QStringLiteral("SECONDS"), QStringLiteral("5"));
     const QCommandLineOption fingerprint({QStringLiteral("agent-fingerprint")}, QStringLiteral("Expected SHA-256 fingerprint of the agent's TLS certificate (as activelight-agent --print-fingerprint prints it); pins it for HOST:PORT, replacing an old pin."), QStringLiteral("FP"));
+    const QCommandLineOption acceptNew({QStringLiteral("accept-new-agent")}, QStringLiteral("Pin the certificate of an agent seen for the first time without asking (scripts; the fingerprint is printed on stderr). Without it the console shows the fingerprint and asks the operator; with --agent-fingerprint nothing is asked either."));
     const QCommandLineOption plaintext({QStringLiteral("insecure-plaintext")}, QStringLiteral("Connect without TLS, to an agent started with --insecure-plaintext on this machine (development only)."));
     const QCommandLineOption forget({QStringLiteral("forget-agent")}, QStringLiteral("Remove the pinned certificate of HOST:PORT (after the agent's certificate was replaced on purpose) and exit."), QStringLiteral("HOST:PORT"));
     const QCommandLineOption listKnown({QStringLiteral("known-agents")}, QStringLiteral("List the pinned agent certificates and exit."));
     const QCommandLineOption settingsFile({QStringLiteral("settings")}, QStringLiteral("Keep settings (recent agents, overlays, tuning) in this INI file instead of the user's."), QStringLiteral("FILE"));
     parser.addOptions({host, port, op, keyFile, connectNow, takeControl, showTab, screenshot, after, fingerprint,
-                       plaintext, forget, listKnown, settingsFile});
+                       acceptNew, plaintext, forget, listKnown, settingsFile});
     // Parsed before the QApplication exists so --help works without a display.
     QStringList args;
     for (int i = 0; i < argc; ++i) {
@@ -158,6 +159,9 @@ int main(int argc, char** argv)
         target.expectedFingerprint = *fp;
     }
     target.insecurePlaintext = parser.isSet(plaintext);
+    if (parser.isSet(acceptNew)) {
+        target.firstUse = activelight::console::ConnectionSettings::FirstUse::Accept;
+    }
     bool okAfter = false;
     const double afterSeconds = parser.value(after).toDouble(&okAfter);
     if (!okAfter || afterSeconds < 0.1 || afterSeconds > 3600) {
@@ -173,6 +177,11 @@ int main(int argc, char** argv)
     QApplication app(argc, argv);
     applyDarkPalette(app);
     activelight::console::MainWindow window(settings.get());
+    QObject::connect(window.connection(), &activelight::console::AgentConnection::agentCertificatePinned, &window,
+                     [](const QString& endpoint, const QString& fp) {
+                         std::fprintf(stderr, "activelight-console: pinned the certificate of %s, SHA-256 %s\n",
+                                      qPrintable(endpoint), qPrintable(fp));
+                     });
     window.setTakeControlOnConnect(parser.isSet(takeControl));
     window.showTab(tab);
     window.show();

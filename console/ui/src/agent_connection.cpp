@@ -92,6 +92,9 @@ void AgentConnection::connectToAgent(const ConnectionSettings& settings)
 void AgentConnection::disconnectFromAgent()
 {
     wanted_ = false;
+    pendingFingerprint_.clear();  // an open first-use question no longer applies
+    pendingEndpoint_.clear();
+    pendingDigest_.clear();
     reconnectTimer_.stop();
     if (socket_ != nullptr) {
         endSession(QString(), false);
@@ -203,18 +206,86 @@ void AgentConnection::onEncrypted()
                    false);
         return;
     }
-    if (pinned != seen) {
-        // First use, or a replacement the operator confirmed with --agent-fingerprint.
+    if (fromOption && pinned != seen) {
+        // A replacement the operator confirmed with --agent-fingerprint.
         known_.pin(settings_.host, settings_.port, seen);
-        if (!fromOption) {
+    }
+    if (expected.isEmpty()) {
+        // First use: neither a pin nor an expected fingerprint.
+        switch (settings_.firstUse) {
+        case ConnectionSettings::FirstUse::Accept:
+            known_.pin(settings_.host, settings_.port, seen);
             emit agentCertificatePinned(endpoint, seen);
+            break;
+        case ConnectionSettings::FirstUse::Refuse:
+            wanted_ = false;
+            endSession(QStringLiteral("the agent at %1 is not known: its certificate SHA-256 %2 is not pinned. "
+                                      "Compare it with activelight-agent --print-fingerprint on the rover and "
+                                      "connect with --agent-fingerprint %2. Not connecting.")
+                           .arg(endpoint, seen),
+                       false);
+            return;
+        case ConnectionSettings::FirstUse::Ask: {
+            // Hold the verified-but-untrusted session: nothing is read or
+            // sent until the operator answers (the agent may give up waiting;
+            // the answer then applies to the next attempt).
+            handshakeTimer_.stop();
+            const bool alreadyAsked = pendingFingerprint_ == seen && pendingEndpoint_ == endpoint;
+            pendingFingerprint_ = seen;
+            pendingEndpoint_ = endpoint;
+            pendingDigest_ = digest;
+            if (!alreadyAsked) {
+                emit certificateConfirmationRequired(endpoint, seen);
+            }
+            return;
+        }
         }
     }
-    agentFingerprint_ = seen;
+    trustVerified(digest);
+}
+
+void AgentConnection::trustVerified(const QByteArray& digest)
+{
+    agentFingerprint_ = formatFingerprint(digest);
     certificateSha256_ = digest;
     onConnected();
     if (socket_ != nullptr && socket_->bytesAvailable() > 0) {
         onReadyRead();  // records that arrived with the end of the handshake
+    }
+}
+
+void AgentConnection::confirmCertificate(bool trusted)
+{
+    if (pendingFingerprint_.isEmpty()) {
+        return;
+    }
+    const QString fingerprint = pendingFingerprint_;
+    const QString endpoint = pendingEndpoint_;
+    const QByteArray digest = pendingDigest_;
+    pendingFingerprint_.clear();
+    pendingEndpoint_.clear();
+    pendingDigest_.clear();
+    if (endpoint != KnownAgents::endpoint(settings_.host, settings_.port)) {
+        return;  // the console was pointed elsewhere meanwhile
+    }
+    if (!trusted) {
+        wanted_ = false;
+        endSession(QStringLiteral("the operator did not trust the certificate of the agent at %1 (SHA-256 %2). "
+                                  "Not connecting.")
+                       .arg(endpoint, fingerprint),
+                   false);
+        return;
+    }
+    known_.pin(settings_.host, settings_.port, fingerprint);
+    emit agentCertificatePinned(endpoint, fingerprint);
+    const bool held = socket_ != nullptr && socket_->isEncrypted() && certificateSha256_.isEmpty() &&
+                      formatFingerprint(QCryptographicHash::hash(socket_->peerCertificate().toDer(),
+                                                                 QCryptographicHash::Sha256)) == fingerprint;
+    if (held) {
+        handshakeTimer_.start(kHandshakeTimeoutMs);
+        trustVerified(digest);
+    } else if (wanted_ && socket_ == nullptr && !reconnectTimer_.isActive()) {
+        scheduleReconnect();
     }
 }
 

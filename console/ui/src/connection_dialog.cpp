@@ -155,6 +155,12 @@ ConnectionDialog::ConnectionDialog(QSettings* settings, const RecentAgent& initi
     pinRow->addWidget(pin_, 1);
     pinRow->addWidget(forget_);
     form->addRow(tr("Certificate"), pinRow);
+    expectedFingerprint_ = new QLineEdit(this);
+    expectedFingerprint_->setObjectName(QStringLiteral("expectedFingerprint"));
+    expectedFingerprint_->setPlaceholderText(tr("optional: SHA-256 from activelight-agent --print-fingerprint"));
+    expectedFingerprint_->setToolTip(tr("Connect only to an agent with this certificate fingerprint, and pin it "
+                                        "(replaces an old pin). Empty: the pin, or asking on first use."));
+    form->addRow(tr("Expected fingerprint"), expectedFingerprint_);
     layout->addLayout(form);
     auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, this);
     buttons->button(QDialogButtonBox::Ok)->setText(tr("Connect"));
@@ -198,8 +204,9 @@ void ConnectionDialog::refreshPin()
     const QString fp = settings_ != nullptr
                            ? KnownAgents(settings_).fingerprint(host_->text().trimmed(), static_cast<quint16>(port_->value()))
                            : QString();
-    pin_->setText(fp.isEmpty() ? tr("not pinned yet: pinned on first connection (compare with "
-                                    "activelight-agent --print-fingerprint)")
+    pin_->setText(fp.isEmpty() ? tr("not pinned yet: at the first connection you are shown its fingerprint "
+                                    "and asked to confirm it (compare with activelight-agent "
+                                    "--print-fingerprint), or enter it below")
                                : tr("pinned SHA-256 %1").arg(fp));
     forget_->setEnabled(!fp.isEmpty());
 }
@@ -218,6 +225,14 @@ void ConnectionDialog::accept()
         return;
     }
     result_ = {a.host, a.port, a.operatorName, {}, a.insecurePlaintext, {}};
+    if (!expectedFingerprint_->text().trimmed().isEmpty()) {
+        Expected<QString> fp = parseFingerprint(expectedFingerprint_->text());
+        if (!fp) {
+            QMessageBox::warning(this, windowTitle(), tr("Expected fingerprint: %1").arg(QString::fromStdString(fp.error())));
+            return;
+        }
+        result_.expectedFingerprint = *fp;
+    }
     if (!key_->text().isEmpty()) {
         Expected<QByteArray> key = parseOperatorKey(key_->text().toUtf8());
         if (!key) {

@@ -280,7 +280,13 @@ void MainWindow::wireConnection()
         refreshConnectionBadge();
     });
     connect(c, &AgentConnection::sessionLost, this, &MainWindow::onSessionLost);
-    connect(c, &AgentConnection::errorOccurred, this, [this](const QString& m) { statusBar()->showMessage(m, 8000); });
+    connect(c, &AgentConnection::errorOccurred, this, [this](const QString& m) {
+        statusBar()->showMessage(m, 8000);
+        if (connection_->certificateMismatch()) {
+            showCertificateMismatch(m);
+        }
+    });
+    connect(c, &AgentConnection::certificateConfirmationRequired, this, &MainWindow::askToTrustAgent);
     connect(c, &AgentConnection::agentCertificatePinned, this, [this](const QString& endpoint, const QString& fp) {
         // Trust on first use: the operator compares this with activelight-agent --print-fingerprint on the rover.
         statusBar()->showMessage(tr("First connection to %1: pinned its certificate, SHA-256 %2").arg(endpoint, fp), 30000);
@@ -294,6 +300,54 @@ void MainWindow::wireConnection()
     connect(c, &AgentConnection::configStateReceived, tuning_, &TuningPanel::applyConfigState);
     connect(c, &AgentConnection::configResultReceived, tuning_, &TuningPanel::applyConfigResult);
     connect(c, &AgentConnection::recordStateReceived, recording_, &RecordingPanel::applyRecordState);
+}
+
+void MainWindow::askToTrustAgent(const QString& endpoint, const QString& fingerprint)
+{
+    // Trust on first use, as SSH asks for a new host key: nothing is sent to
+    // the agent until the operator has compared the fingerprint.
+    if (certificateDialog_ != nullptr) {
+        certificateDialog_->close();
+    }
+    auto* box = new QMessageBox(QMessageBox::Question, tr("Unknown agent"),
+                                tr("<p>This console has never connected to the agent at <b>%1</b>.</p>"
+                                   "<p>Its certificate's SHA-256 fingerprint is:</p><pre>%2</pre>"
+                                   "<p>Compare it with what <tt>activelight-agent --print-fingerprint</tt> "
+                                   "prints on the rover (or the agent's log). Trust it only if they are the same: "
+                                   "this console will remember it and refuse any other certificate at this "
+                                   "address.</p>")
+                                    .arg(endpoint.toHtmlEscaped(), fingerprint.toHtmlEscaped()),
+                                QMessageBox::NoButton, this);
+    box->setObjectName(QStringLiteral("agentFirstUseDialog"));
+    box->setTextInteractionFlags(Qt::TextSelectableByMouse);
+    QPushButton* trust = box->addButton(tr("Trust and connect"), QMessageBox::AcceptRole);
+    trust->setObjectName(QStringLiteral("trustAgentButton"));
+    QPushButton* cancel = box->addButton(tr("Do not connect"), QMessageBox::RejectRole);
+    cancel->setObjectName(QStringLiteral("distrustAgentButton"));
+    box->setDefaultButton(cancel);
+    box->setEscapeButton(cancel);
+    box->setAttribute(Qt::WA_DeleteOnClose);
+    // Any way of closing it but the trust button (Escape, the window's close
+    // button) means not trusted.
+    connect(box, &QDialog::finished, this,
+            [this, box, trust] { connection_->confirmCertificate(box->clickedButton() == trust); });
+    certificateDialog_ = box;
+    statusBar()->showMessage(tr("First connection to %1: confirm its certificate, SHA-256 %2").arg(endpoint, fingerprint));
+    box->open();
+}
+
+void MainWindow::showCertificateMismatch(const QString& message)
+{
+    if (certificateDialog_ != nullptr) {
+        certificateDialog_->close();
+    }
+    auto* box = new QMessageBox(QMessageBox::Critical, tr("Agent certificate changed"), message,
+                                QMessageBox::Close, this);
+    box->setObjectName(QStringLiteral("agentCertificateMismatchDialog"));
+    box->setTextInteractionFlags(Qt::TextSelectableByMouse);
+    box->setAttribute(Qt::WA_DeleteOnClose);
+    certificateDialog_ = box;
+    box->open();
 }
 
 void MainWindow::onFrameBundle(std::shared_ptr<const proto::FrameBundle> bundle)

@@ -50,6 +50,11 @@ struct ConnectionSettings {
     // "AB:CD:..." expected agent certificate (--agent-fingerprint); empty =
     // the pin from the known agents, or trust on first use.
     QString expectedFingerprint;
+    // What to do with an agent that has neither a pin nor an expected
+    // fingerprint: ask the operator (certificateConfirmationRequired), pin it
+    // without asking (--accept-new-agent, scripts), or refuse it.
+    enum class FirstUse { Ask, Accept, Refuse };
+    FirstUse firstUse = FirstUse::Ask;
 };
 
 enum class ConnectionState {
@@ -66,8 +71,10 @@ QString connectionStateName(ConnectionState state);
 // Owns the socket; lives on the GUI thread and never blocks (QSslSocket is
 // fully asynchronous). On TLS the agent's certificate fingerprint is checked
 // against --agent-fingerprint or the pin in KnownAgents before any byte is
-// sent; a first-seen agent is pinned and agentCertificatePinned() tells the
-// operator; a changed certificate fails the session for good. Parsed messages go out as signals; frame bundles are
+// sent; a first-seen agent is, by default, held with nothing sent until the
+// operator confirms its fingerprint (certificateConfirmationRequired ->
+// confirmCertificate), then pinned (agentCertificatePinned); a changed
+// certificate fails the session for good. Parsed messages go out as signals; frame bundles are
 // shared pointers so a decoder thread can hold them without copying the JPEGs.
 class AgentConnection final : public QObject {
     Q_OBJECT
@@ -113,11 +120,21 @@ public:
     bool isEncrypted() const { return !certificateSha256_.isEmpty(); }
     // True when the last session failed because the certificate did not match its pin.
     bool certificateMismatch() const { return certificateMismatch_; }
+    // The operator's answer to certificateConfirmationRequired(): true pins
+    // the fingerprint and goes on (or lets the next attempt go on if the agent
+    // gave up waiting); false fails the session for good. Ignored when no
+    // confirmation is pending.
+    void confirmCertificate(bool trusted);
+    // The fingerprint waiting for the operator's confirmation; empty when none.
+    QString pendingFingerprint() const { return pendingFingerprint_; }
 
 signals:
     void stateChanged(activelight::console::ConnectionState state);
     // First TLS contact with host:port: its fingerprint was pinned (show it to the operator).
     void agentCertificatePinned(const QString& endpoint, const QString& fingerprint);
+    // First TLS contact with host:port under FirstUse::Ask: nothing is sent
+    // until confirmCertificate() (emitted once per pending fingerprint).
+    void certificateConfirmationRequired(const QString& endpoint, const QString& fingerprint);
     void sessionReady();
     void sessionLost();  // emitted once when a ready session ends for any reason
     void errorOccurred(const QString& message);
@@ -135,6 +152,7 @@ private:
     void openSocket();
     void onConnected();
     void onEncrypted();
+    void trustVerified(const QByteArray& digest);
     void onReadyRead();
     void onSocketClosed();
     void dispatch(proto::Envelope& envelope);
@@ -168,6 +186,9 @@ private:
     QString agentFingerprint_;
     QByteArray certificateSha256_;  // raw digest bound into the operator HMAC
     bool certificateMismatch_ = false;
+    QString pendingFingerprint_;   // first use: waiting for confirmCertificate()
+    QString pendingEndpoint_;
+    QByteArray pendingDigest_;
     QString agentName_;
     QString roverName_;
     ClockOffsetEstimator clock_;

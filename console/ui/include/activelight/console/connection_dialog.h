@@ -64,6 +64,7 @@ private:
     QCheckBox* plaintext_ = nullptr;
     QLabel* pin_ = nullptr;
     QPushButton* forget_ = nullptr;
+    QLineEdit* expectedFingerprint_ = nullptr;  // optional pre-pinning
     ConnectionSettings result_;
 };
 

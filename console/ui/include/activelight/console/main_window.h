@@ -7,6 +7,8 @@
 #include "activelight/console/agent_connection.h"
 
 #include <QMainWindow>
+#include <QMessageBox>
+#include <QPointer>
 #include <QSettings>
 #include <QTimer>
 
@@ -67,6 +69,9 @@ public:
     QPushButton* estopButton() const { return estop_; }
     QPushButton* resetEstopButton() const { return resetEstop_; }
     QPushButton* controlButton() const { return takeControl_; }
+    // The open "trust this agent?" question (first use), or the open
+    // certificate-mismatch refusal; nullptr when none is shown.
+    QMessageBox* certificateDialog() const { return certificateDialog_; }
     QString connectionText() const;
     QString bannerText() const;
     bool bannerWarning() const;
@@ -90,6 +95,8 @@ private:
     void onControlState(const proto::ControlState& state);
     void onStatus(const proto::Status& status);
     void onSessionLost();
+    void askToTrustAgent(const QString& endpoint, const QString& fingerprint);
+    void showCertificateMismatch(const QString& message);
     void refreshWarning();
     void refreshConnectionBadge();
     void refreshEstop();
@@ -98,6 +105,7 @@ private:
     bool handleDriveKey(QKeyEvent* key, bool down);
 
     QSettings* settings_;
+    QPointer<QMessageBox> certificateDialog_;
     AgentConnection* connection_ = nullptr;
     LatestFrameDecoder* decoder_ = nullptr;
     ObstacleAlert* alert_ = nullptr;
