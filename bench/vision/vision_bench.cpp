@@ -93,6 +93,11 @@ void shiftBench(benchmark::State& state)
 }  // namespace
 
 BENCHMARK_CAPTURE(detectorBench, camshift, "camshift")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
+// Exactly 20 frames, for instruction counts that do not depend on the load
+// (collected instructions / 20 = per frame):
+//   valgrind --tool=callgrind --toggle-collect='*ThesisDetector*detect*'
+//     activelight_vision_bench --benchmark_filter='camshift_20_frames/320'.
+BENCHMARK_CAPTURE(detectorBench, camshift_20_frames, "camshift")->Arg(320)->Arg(640)->Iterations(20)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, camshift_hsv, "camshift", "hsv")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, template, "template")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, boundary, "boundary")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);

@@ -376,10 +376,10 @@ Features CamShiftDetector::trackWhole(cv::Point2f shift)
     if (w.area() < 4) {
         return {};
     }
-    // MeanShift moves the window by whole pixels and stops when the squared
-    // move is below eps squared: eps 1.5 ends it once the window moves by at
-    // most a pixel each way (with eps below 1 a window alternating between
-    // two neighbouring positions ran every iteration).
+    // cv::meanShift moves the window by whole pixels and stops when the
+    // squared move is below round(eps^2): eps 1.5 (2) ends it once the window
+    // stays or moves by one pixel; eps 0.5 rounds to 0, which no move is
+    // below, so every call ran all iterations.
     const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                 params_.maxIterations, 1.5);
     const cv::RotatedRect box = cv::CamShift(prob_, w, term);
