@@ -329,10 +329,14 @@ std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeM
     double sw = 0.0;
     double sx = 0.0;
     double sy = 0.0;
+    // Whole rows are scored at once (SIMD), even with step 2, then summed in
+    // the same order as pixel by pixel.
+    thread_local std::vector<float> scores;
+    scores.resize(static_cast<size_t>(std::max(0, box.width)));
     for (int y = box.y; y < box.y + box.height; y += step) {
-        const std::uint8_t* row = frameBgr.ptr<std::uint8_t>(y);
+        scoreRow(model.scorer, frameBgr.ptr<std::uint8_t>(y) + 3 * box.x, box.width, scores.data());
         for (int x = box.x; x < box.x + box.width; x += step) {
-            const float v = model.scorer.score(row + 3 * x) - kFloor;
+            const float v = scores[static_cast<size_t>(x - box.x)] - kFloor;
             if (v > 0.0F) {
                 sw += v;
                 sx += v * x;

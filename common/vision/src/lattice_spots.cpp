@@ -2,6 +2,7 @@
 // lattice detector.
 #include "activelight/vision/lattice.h"
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -87,6 +88,57 @@ cv::Mat scoreImage(const cv::Mat& bgr, const SpotScorer& scorer)
     cv::transform(floating, score,
                   cv::Matx14f(scorer.weights[0], scorer.weights[1], scorer.weights[2], scorer.offset));
     return score;
+}
+
+void scoreRow(const SpotScorer& scorer, const std::uint8_t* bgr, int count, float* out)
+{
+    int x = 0;
+#if CV_SIMD128
+    // The same products and sums in the same order as SpotScorer::score (no
+    // fused multiply-add), so every lane equals the scalar result.
+    const cv::v_float32x4 w0 = cv::v_setall_f32(scorer.weights[0]);
+    const cv::v_float32x4 w1 = cv::v_setall_f32(scorer.weights[1]);
+    const cv::v_float32x4 w2 = cv::v_setall_f32(scorer.weights[2]);
+    const cv::v_float32x4 offset = cv::v_setall_f32(scorer.offset);
+    const cv::v_float32x4 w0Pos = cv::v_setall_f32(std::max(scorer.weights[0], 0.0F));
+    const cv::v_float32x4 w1Pos = cv::v_setall_f32(std::max(scorer.weights[1], 0.0F));
+    const cv::v_float32x4 clipped = cv::v_setall_f32(scorer.weights[2] * 255.0F);
+    const cv::v_float32x4 saturated = cv::v_setall_f32(static_cast<float>(SpotScorer::kSaturated));
+    auto toFloat = [](const cv::v_uint8x16& v, cv::v_float32x4 (&f)[4]) {
+        cv::v_uint16x8 lo;
+        cv::v_uint16x8 hi;
+        cv::v_expand(v, lo, hi);
+        cv::v_uint32x4 a;
+        cv::v_uint32x4 b;
+        cv::v_expand(lo, a, b);
+        f[0] = cv::v_cvt_f32(cv::v_reinterpret_as_s32(a));
+        f[1] = cv::v_cvt_f32(cv::v_reinterpret_as_s32(b));
+        cv::v_expand(hi, a, b);
+        f[2] = cv::v_cvt_f32(cv::v_reinterpret_as_s32(a));
+        f[3] = cv::v_cvt_f32(cv::v_reinterpret_as_s32(b));
+    };
+    for (; x + 16 <= count; x += 16) {
+        cv::v_uint8x16 b8;
+        cv::v_uint8x16 g8;
+        cv::v_uint8x16 r8;
+        cv::v_load_deinterleave(bgr + 3 * x, b8, g8, r8);
+        cv::v_float32x4 b[4];
+        cv::v_float32x4 g[4];
+        cv::v_float32x4 r[4];
+        toFloat(b8, b);
+        toFloat(g8, g);
+        toFloat(r8, r);
+        for (int k = 0; k < 4; ++k) {
+            const cv::v_float32x4 linear = w0 * b[k] + w1 * g[k] + w2 * r[k] + offset;
+            const cv::v_float32x4 core = clipped + w1Pos * g[k] + w0Pos * b[k] + offset;
+            const cv::v_float32x4 v = cv::v_select(r[k] < saturated, linear, cv::v_max(linear, core));
+            cv::v_store(out + x + 4 * k, v);
+        }
+    }
+#endif
+    for (; x < count; ++x) {
+        out[x] = scorer.score(bgr + 3 * x);
+    }
 }
 
 SpotScorer defaultSpotScorer()

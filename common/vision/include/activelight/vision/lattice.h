@@ -44,6 +44,10 @@ struct SpotScorer {
 // The score of every pixel of `bgr` (CV_32F, same size).
 cv::Mat scoreImage(const cv::Mat& bgr, const SpotScorer& scorer);
 
+// SpotScorer::score of `count` consecutive BGR pixels into `out`, 16 pixels
+// at a time where SIMD is available; bit-identical to the scalar score.
+void scoreRow(const SpotScorer& scorer, const std::uint8_t* bgr, int count, float* out);
+
 // Red channel with a mild penalty on the other two: the scorer used before
 // anything is learned.
 SpotScorer defaultSpotScorer();
