@@ -131,6 +131,31 @@ TEST(LatticeSpots, SaturatedWhiteCoreScoresHigh)
     EXPECT_GE(learned.score(&white[0]), 0.5F * learned.score(&red[0]));
 }
 
+TEST(LatticeSpots, ScoreRowEqualsScalarScore)
+{
+    // Learned scorers have any signs; saturated red (>= 250) takes the
+    // white-core branch. Every length covers the SIMD body and the tail.
+    const std::vector<SpotScorer> scorers{defaultSpotScorer(), SpotScorer{cv::Vec3f(0.013F, -0.0071F, 0.0093F), -0.77F},
+                                          SpotScorer{cv::Vec3f(-0.004F, 0.021F, 0.0052F), 0.31F}};
+    std::mt19937 rng(17);
+    std::uniform_int_distribution<int> byte(0, 255);
+    std::uniform_int_distribution<int> high(245, 255);
+    std::vector<std::uint8_t> pixels(3 * 70);
+    for (size_t i = 0; i < pixels.size(); ++i) {
+        pixels[i] = static_cast<std::uint8_t>(i % 3 == 2 && i % 2 == 0 ? high(rng) : byte(rng));
+    }
+    for (const SpotScorer& scorer : scorers) {
+        for (int count = 0; count <= 70; ++count) {
+            std::vector<float> row(static_cast<size_t>(count) + 1, -1234.5F);
+            scoreRow(scorer, pixels.data(), count, row.data());
+            for (int x = 0; x < count; ++x) {
+                ASSERT_EQ(row[static_cast<size_t>(x)], scorer.score(pixels.data() + 3 * x)) << "count " << count << " x " << x;
+            }
+            EXPECT_EQ(row[static_cast<size_t>(count)], -1234.5F);  // nothing written past the row
+        }
+    }
+}
+
 TEST(LatticeSpots, RobustTranslationIgnoresOutliers)
 {
     std::vector<cv::Point2f> ref;
