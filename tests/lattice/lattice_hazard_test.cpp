@@ -187,6 +187,24 @@ TEST(LatticeHazard, RangeNeedsCoherentRelief)
     EXPECT_FALSE(scattered.obstacle) << scattered.rule;
 }
 
+TEST(LatticeHazard, FindingsNeedAReliableDot)
+{
+    // A 2x2 patch 10 cm high: relief when any of its dots was seen in nearly
+    // every calibration frame, not when all four flickered (weak spots
+    // matched to stray light now and then).
+    HazardGrid g = flatGrid(0.003F);
+    g.reliable.assign(g.height.size(), 1);
+    for (const auto& [r, c] : {std::pair{16, 8}, {16, 9}, {17, 8}, {17, 9}}) {
+        g.height[at(r, c)] = 0.10F;
+        g.reliable[at(r, c)] = 0;
+    }
+    EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);
+    g.reliable[at(16, 9)] = 1;
+    EXPECT_TRUE(evaluateHazards(g, HazardParams{}).obstacle);
+    g.reliable.pop_back();
+    EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);  // malformed
+}
+
 TEST(LatticeHazard, MalformedGridIsQuiet)
 {
     HazardGrid g = flatGrid();

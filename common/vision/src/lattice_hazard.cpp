@@ -158,6 +158,14 @@ std::vector<std::vector<int>> components(int rows, int cols, const std::function
     return out;
 }
 
+// Weak spots flickering in and out of the calibration frames are matched to
+// stray light now and then; a finding made of such dots alone is not relief.
+bool hasReliableDot(const HazardGrid& g, const std::vector<int>& comp)
+{
+    return g.reliable.empty() ||
+           std::any_of(comp.begin(), comp.end(), [&](int i) { return g.reliable[static_cast<size_t>(i)] != 0; });
+}
+
 struct Evidence {
     float positive = 0.0F;
     float negative = 0.0F;
@@ -260,7 +268,8 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
                 minCol = std::min(minCol, i % g.cols);
                 maxCol = std::max(maxCol, i % g.cols);
             }
-            if (static_cast<int>(comp.size()) < p.minHazardDots || (p.minHazardDots > 1 && maxCol == minCol)) {
+            if (static_cast<int>(comp.size()) < p.minHazardDots || (p.minHazardDots > 1 && maxCol == minCol) ||
+                !hasReliableDot(g, comp)) {
                 continue;
             }
             float best = 0.0F;
@@ -327,7 +336,8 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
             minCol = std::min(minCol, i % g.cols);
             maxCol = std::max(maxCol, i % g.cols);
         }
-        if (static_cast<int>(comp.size()) >= p.minHazardDots && (p.minHazardDots <= 1 || maxCol > minCol)) {
+        if (static_cast<int>(comp.size()) >= p.minHazardDots && (p.minHazardDots <= 1 || maxCol > minCol) &&
+            hasReliableDot(g, comp)) {
             marked.insert(marked.end(), comp.begin(), comp.end());
         }
     }
@@ -395,7 +405,7 @@ HazardResult evaluateHazards(const HazardGrid& g, const HazardParams& p)
     const auto n = static_cast<size_t>(g.rows * g.cols);
     if (g.rows <= 0 || g.cols <= 0 || g.height.size() != n || g.state.size() != n ||
         g.valid.size() != n || g.u.size() != n || g.v.size() != n || (!g.noise.empty() && g.noise.size() != n) ||
-        (!g.lit.empty() && g.lit.size() != n)) {
+        (!g.lit.empty() && g.lit.size() != n) || (!g.reliable.empty() && g.reliable.size() != n)) {
         return out;
     }
     out.hazard.assign(n, 0);

@@ -84,6 +84,7 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
     grid.v.resize(n);
     grid.noise.resize(n);
     grid.lit = match.lit;
+    grid.reliable.resize(n);
     // Dots this far off their epipolar line were matched to the wrong spot.
     const float offLine = std::max(1.5F, 0.45F * model.colSpacing);
     for (size_t i = 0; i < n; ++i) {
@@ -95,6 +96,7 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
         grid.u[i] = dot.groundX;
         grid.v[i] = dot.groundY;
         grid.noise[i] = dot.noise;
+        grid.reliable[i] = dot.detectRate >= kReliableRate ? 1 : 0;
         if (!match.found[i] || !dot.valid) {
             continue;
         }

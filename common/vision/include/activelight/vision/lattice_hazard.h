@@ -41,6 +41,9 @@ struct HazardGrid {
     // close to resolve), may be empty. They need twice the cluster size and
     // two rows to alarm, and alarm as positive.
     std::vector<std::uint8_t> lit;
+    // 1 where the dot was found in nearly every calibration frame; a height,
+    // step or max-min finding needs one such dot (may be empty: all are).
+    std::vector<std::uint8_t> reliable;
 };
 
 struct HazardResult {
