@@ -12,3 +12,14 @@ activelight_target_defaults(lattice_tests)
 target_link_libraries(lattice_tests PRIVATE activelight_vision opencv_imgcodecs opencv_imgproc GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(lattice_tests DISCOVERY_TIMEOUT 60)
+
+# Rendered scenes under weak laser light, when the simulator is built.
+if(TARGET activelight_sim)
+  add_executable(lattice_rendered_tests rendered/lattice_rendered_test.cpp)
+  activelight_target_defaults(lattice_rendered_tests)
+  target_compile_definitions(lattice_rendered_tests PRIVATE
+    ACTIVELIGHT_LATTICE_SCENARIOS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/rendered")
+  target_link_libraries(lattice_rendered_tests PRIVATE activelight_sim activelight_vision opencv_imgcodecs
+    GTest::gtest_main)
+  gtest_discover_tests(lattice_rendered_tests DISCOVERY_TIMEOUT 60)
+endif()

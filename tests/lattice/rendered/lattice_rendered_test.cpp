@@ -1,0 +1,83 @@
+// The lattice detector on scenes rendered by the simulator (activelight_sim)
+// under weak laser light: dusk and neon light on grass, where the first
+// version alarmed on most clear frames (docs/lattice.md). Frames go through
+// the camera's JPEG encoding, as in recorded clips; the rig calibration is
+// the simulator's.
+#include "activelight/sim/live_simulation.h"
+#include "activelight/vision/detector.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <string>
+#include <vector>
+
+namespace activelight::vision {
+namespace {
+
+struct Outcome {
+    bool calibrated = false;
+    bool hit = false;
+    int earlyAlarms = 0;
+    int clearFrames = 0;
+};
+
+cv::Mat decoded(const sim::LiveSimulation::Frame& frame)
+{
+    const std::vector<uchar> bytes(frame.jpeg.begin(), frame.jpeg.end());
+    return cv::imdecode(bytes, cv::IMREAD_COLOR);
+}
+
+Outcome runScenario(const std::string& name, int calibrationFrames, int frames)
+{
+    Outcome run;
+    auto sim = sim::LiveSimulation::open(std::string(ACTIVELIGHT_LATTICE_SCENARIOS_DIR) + "/" + name + ".yaml");
+    EXPECT_TRUE(sim) << sim.error();
+    if (!sim) {
+        return run;
+    }
+    auto detector = createDetector("lattice").value();
+    EXPECT_TRUE(detector->setRigCalibration((*sim)->rig()).isOk());
+    const double dt = 1.0 / (*sim)->fps();
+    std::vector<cv::Mat> calibration;
+    for (int i = 0; i < calibrationFrames; ++i) {
+        calibration.push_back(decoded((*sim)->step(i == 0 ? 0.0 : dt)));
+    }
+    const Status s = detector->calibrate(calibration);
+    EXPECT_TRUE(s.isOk()) << name << ": " << s.message();
+    run.calibrated = s.isOk();
+    bool seenObstacle = false;
+    for (int i = 0; i < frames && run.calibrated && !run.hit; ++i) {
+        const auto frame = (*sim)->step(dt);
+        const bool flagged = detector->detect(decoded(frame)).obstacle;
+        if (frame.truth.obstacle) {
+            seenObstacle = true;
+            run.hit = run.hit || flagged;
+        } else if (!seenObstacle) {
+            ++run.clearFrames;
+            run.earlyAlarms += flagged ? 1 : 0;
+        }
+    }
+    return run;
+}
+
+TEST(LatticeRendered, QuietOnGrassAtDuskAndUnderNeon)
+{
+    for (const char* name : {"none_grass_dusk", "none_grass_neon"}) {
+        const Outcome run = runScenario(name, 10, 30);
+        ASSERT_TRUE(run.calibrated) << name;
+        EXPECT_EQ(run.clearFrames, 30) << name;
+        EXPECT_LE(run.earlyAlarms, 1) << name << " over " << run.clearFrames << " clear frames";
+    }
+}
+
+TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
+{
+    const Outcome run = runScenario("box_road_dusk", 10, 60);
+    ASSERT_TRUE(run.calibrated);
+    EXPECT_TRUE(run.hit);
+    EXPECT_LE(run.earlyAlarms, 1) << "over " << run.clearFrames << " clear frames";
+}
+
+}  // namespace
+}  // namespace activelight::vision
