@@ -88,10 +88,14 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
     floor.assign(static_cast<size_t>(n), 0.0F);
     where.assign(static_cast<size_t>(n), -1);
     float t = tFirst;
+    // Without shear (the default: no deformation) the x term of the inverse
+    // is zero and its path lookup can be skipped.
+    const bool sheared = deform(1, 0) != 0.0F;
     for (int s = 0; s < n; ++s) {
         const int y = yFirst + s;
         // Inverse of imageY from the previous sample's x (x changes slowly along a path).
-        t = (static_cast<float>(y) - motion.y - deform(1, 0) * (pathXAt(path, t) - o.x) + deform(1, 1) * o.y) / yScale;
+        const float shear = sheared ? deform(1, 0) * (pathXAt(path, t) - o.x) : 0.0F;
+        t = (static_cast<float>(y) - motion.y - shear + deform(1, 1) * o.y) / yScale;
         position[static_cast<size_t>(s)] = t;
         const float xr = pathXAt(path, t);
         const int xc = cvRound(xr + motion.x + deform(0, 0) * (xr - o.x) + deform(0, 1) * (t - o.y));
