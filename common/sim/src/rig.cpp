@@ -10,12 +10,12 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-cv::Matx33d rotY(double a)
+cv::Matx33d rotationY(double a)
 {
     const double c = std::cos(a), s = std::sin(a);
     return {c, 0, s, 0, 1, 0, -s, 0, c};
 }
-cv::Matx33d rotZ(double a)
+cv::Matx33d rotationZ(double a)
 {
     const double c = std::cos(a), s = std::sin(a);
     return {c, -s, 0, s, c, 0, 0, 0, 1};
@@ -74,7 +74,8 @@ vision::RigCalibration buildRig(const RigParams& p, int width, int height)
                                           : std::atan2(p.cameraHeight, centre - p.cameraX);
     // Camera axes (x right, y down, z forward) in the rover frame for a level camera.
     const cv::Matx33d base(0, 0, 1, -1, 0, 0, 0, -1, 0);
-    rig.roverFromCamera = rotZ(p.cameraYawDeg * kDeg) * rotY(pitch) * base * rotZ(p.cameraRollDeg * kDeg);
+    rig.roverFromCamera = rotationZ(p.cameraYawDeg * kDeg) * rotationY(pitch) * base *
+                          rotationZ(p.cameraRollDeg * kDeg);
     rig.cx = 0.5 * width;
     rig.cy = 0.5 * height;
     rig.k1 = p.k1;
