@@ -389,31 +389,55 @@ cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model)
     return cv::Point2f(static_cast<float>(shift.x), static_cast<float>(shift.y)) + model.phaseOffset;
 }
 
-float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
-                      const cv::Matx22f& deform)
+namespace {
+
+// latticeEvidence with each valid dot's deformation term deform * (ref -
+// origin) given (the same for every candidate motion of resolveAlias).
+float evidenceWithDeformation(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
+                              const std::vector<cv::Point2f>& deformed)
 {
+    const auto step = static_cast<std::ptrdiff_t>(frameBgr.step);
     float sum = 0.0F;
     for (size_t i = 0; i < model.dots.size(); ++i) {
         const DotModel& dot = model.dots[i];
         if (!dot.valid) {
             continue;
         }
-        const cv::Point2f p = expectedPosition(model, i, motion, deform);
+        const cv::Point2f p = dot.ref + motion + deformed[i];
         const int x = cvRound(p.x);
         const int y = cvRound(p.y);
         float best = -0.5F;
         if (x >= 1 && y >= 1 && x + 1 < frameBgr.cols && y + 1 < frameBgr.rows) {
             // The pixel and its four neighbours cover the sub-pixel position.
-            const int offsets[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-            float v = -std::numeric_limits<float>::max();
-            for (const auto& o : offsets) {
-                v = std::max(v, model.scorer.score(frameBgr.ptr<std::uint8_t>(y + o[1]) + 3 * (x + o[0])));
-            }
+            const std::uint8_t* c = frameBgr.ptr<std::uint8_t>(y) + 3 * x;
+            float v = model.scorer.score(c);
+            v = std::max(v, model.scorer.score(c + 3));
+            v = std::max(v, model.scorer.score(c - 3));
+            v = std::max(v, model.scorer.score(c + step));
+            v = std::max(v, model.scorer.score(c - step));
             best = std::clamp(v / dot.peak, -0.5F, 1.0F);
         }
         sum += best;
     }
     return sum;
+}
+
+const std::vector<cv::Point2f>& deformationTerms(const LatticeModel& model, const cv::Matx22f& deform)
+{
+    thread_local std::vector<cv::Point2f> deformed;
+    deformed.resize(model.dots.size());
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        deformed[i] = deform * (model.dots[i].ref - model.deformOrigin);
+    }
+    return deformed;
+}
+
+}  // namespace
+
+float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
+                      const cv::Matx22f& deform)
+{
+    return evidenceWithDeformation(frameBgr, model, motion, deformationTerms(model, deform));
 }
 
 std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
@@ -486,7 +510,8 @@ std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
 cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin,
                          const cv::Matx22f& deform)
 {
-    const float here = latticeEvidence(frameBgr, model, motion, deform);
+    const std::vector<cv::Point2f>& deformed = deformationTerms(model, deform);
+    const float here = evidenceWithDeformation(frameBgr, model, motion, deformed);
     float best = here + margin;
     cv::Point2f chosen = motion;
     for (int dr = -1; dr <= 1; ++dr) {
@@ -495,7 +520,7 @@ cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv:
                 continue;
             }
             const cv::Point2f candidate = motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
-            const float e = latticeEvidence(frameBgr, model, candidate, deform);
+            const float e = evidenceWithDeformation(frameBgr, model, candidate, deformed);
             if (e > best) {
                 best = e;
                 chosen = candidate;
