@@ -478,6 +478,47 @@ TEST_F(ConsoleServerTest, LoginTimeoutsCountAsFailedLogins)
     EXPECT_TRUE(refusedBeforeHandshake(server_->port(), QStringLiteral("127.0.0.4")));
 }
 
+TEST_F(ConsoleServerTest, StatusCarriesTheServerCounters)
+{
+    config_.authLimit.maxFailures = 1;
+    config_.authLimit.blockMs = 60'000;
+    start();
+    {
+        Peer guess(true);
+        guess.setSource(QStringLiteral("127.0.0.5"));
+        ASSERT_TRUE(guess.connect(server_->port()));
+        EXPECT_FALSE(guess.login("alice", std::string(16, '\x02')).value_or(proto::AuthResult{}).ok());
+        EXPECT_TRUE(guess.closedByServer());
+    }
+    EXPECT_TRUE(refusedBeforeHandshake(server_->port(), QStringLiteral("127.0.0.5")));
+    Peer plain(false);
+    ASSERT_TRUE(plain.connect(server_->port()));
+    plain.sendRaw("not a TLS ClientHello, not at all");
+    EXPECT_TRUE(plain.closedByServer());
+    Peer peer(true);
+    ASSERT_TRUE(peer.connect(server_->port()));
+    ASSERT_TRUE(peer.login("alice", kKey).value_or(proto::AuthResult{}).ok());
+    proto::Envelope bogus;
+    bogus.mutable_status();  // agent-only type from a console: rejected
+    peer.send(bogus);
+    ASSERT_TRUE(peer.receive(M::kReject).has_value());
+    server_->broadcastStatus(proto::Status{});
+    auto status = peer.receive(M::kStatus);
+    ASSERT_TRUE(status.has_value());
+    ASSERT_TRUE(status->status().has_server());
+    const proto::ServerCounters& s = status->status().server();
+    EXPECT_EQ(s.connections_open(), 1U);
+    EXPECT_EQ(s.connections_accepted(), 2U);
+    EXPECT_EQ(s.connections_refused(), 1U);
+    EXPECT_EQ(s.addresses_blocked(), 1U);
+    EXPECT_EQ(s.address_blocks(), 1U);
+    EXPECT_EQ(s.auth_failures(), 1U);
+    EXPECT_EQ(s.messages_rejected(), 2U);  // the failed Auth and the Status
+    EXPECT_EQ(s.messages_rejected(), status->status().messages_rejected());
+    EXPECT_EQ(s.tls_handshake_failures(), server_->stats().tlsHandshakeFailures);
+    EXPECT_EQ(s.bundles_sent(), 0U);
+}
+
 TEST_F(ConsoleServerTest, ManySuccessfulLoginsFromOneAddressAreNeverBlocked)
 {
     config_.authLimit.maxFailures = 1;

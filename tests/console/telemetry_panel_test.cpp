@@ -64,5 +64,58 @@ TEST_F(Telemetry, RoverTelemetryAndFramesFeedThePanel)
     EXPECT_GE(window_->telemetryPanel()->endToEndPlot()->lastValue(), 15.0);
 }
 
+TEST_F(Telemetry, ServerCountersAreShownAndNonZeroAlarmsStandOut)
+{
+    connectWindow();
+    auto label = [&](const char* name) {
+        QLabel* l = window_->telemetryPanel()->findChild<QLabel*>(QLatin1String(name));
+        return l != nullptr ? l->text() : QStringLiteral("(no label %1)").arg(QLatin1String(name));
+    };
+    // An agent without the counters leaves the rows empty.
+    proto::Envelope old;
+    old.mutable_status()->set_cpu_percent(1.0);
+    agent_->send(old);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return label("serverSessions") == QStringLiteral("—") &&
+                                             !window_->telemetryPanel()->findChildren<QLabel*>().isEmpty(); },
+                                kWaitMs));
+    proto::Envelope e;
+    proto::ServerCounters* s = e.mutable_status()->mutable_server();
+    s->set_connections_open(2);
+    s->set_connections_accepted(15);
+    s->set_connections_refused(3);
+    s->set_addresses_blocked(1);
+    s->set_address_blocks(2);
+    s->set_auth_failures(11);
+    s->set_login_timeouts(0);
+    s->set_messages_rejected(4);
+    s->set_config_sets_rate_limited(0);
+    s->set_tls_handshake_failures(6);
+    s->set_tls_session_errors(0);
+    s->set_bundles_sent(1200);
+    s->set_bundles_skipped(5);
+    e.mutable_status()->set_agent_stalls(1);
+    agent_->send(e);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return label("serverSessions").contains(QStringLiteral("2 open")); }, kWaitMs));
+    EXPECT_TRUE(label("serverSessions").contains(QStringLiteral("15 accepted")));
+    EXPECT_TRUE(label("serverSessions").contains(QStringLiteral("3 refused")));
+    EXPECT_TRUE(label("serverLogins").contains(QStringLiteral("11 failed")));
+    EXPECT_TRUE(label("serverLogins").contains(QStringLiteral("0 timed out")));
+    EXPECT_TRUE(label("serverLogins").contains(QStringLiteral("1 addresses blocked now")));
+    EXPECT_TRUE(label("serverLogins").contains(QStringLiteral("(2 blocks)")));
+    EXPECT_TRUE(label("serverMessages").contains(QStringLiteral("4 rejected")));
+    EXPECT_TRUE(label("serverTls").contains(QStringLiteral("6 failed handshakes")));
+    EXPECT_TRUE(label("serverTls").contains(QStringLiteral("0 session errors")));
+    EXPECT_TRUE(label("serverFrames").contains(QStringLiteral("1200 sent, 5 skipped")));
+    // Non-zero failure counters are highlighted, zero ones are not.
+    EXPECT_TRUE(label("serverLogins").contains(QStringLiteral("font-weight:bold'>11 failed")))
+        << label("serverLogins").toStdString();
+    EXPECT_FALSE(label("serverLogins").contains(QStringLiteral("bold'>0 timed out")));
+    bool stalls = false;
+    for (QLabel* l : window_->telemetryPanel()->findChildren<QLabel*>()) {
+        stalls = stalls || l->text().contains(QStringLiteral("1 stalls"));
+    }
+    EXPECT_TRUE(stalls);
+}
+
 }  // namespace
 }  // namespace activelight::console::test

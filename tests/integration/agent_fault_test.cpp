@@ -134,6 +134,7 @@ TEST_F(AgentFault, FreezeLongerThanTheC167WatchdogButShorterThanTheDeadmanDoesNo
     reportMeasured("after the freeze the Status says " +
                    proto::StopReason_Name(held->drive().stop_reasons(0)));
     EXPECT_NE(agentLog().find("was not scheduled for"), std::string::npos) << agentLog();
+    EXPECT_GE(held->agent_stalls(), 1U);
     const auto rearmed = rearmAndDrive(op, 0.5);
     ASSERT_TRUE(rearmed.has_value()) << agentLog();
     EXPECT_GT(firstMotionAfter(serial(), trip->us)->us, *rearmed);

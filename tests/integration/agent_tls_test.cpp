@@ -197,6 +197,17 @@ TEST_F(AgentTls, FailedLoginsFromOneAddressAreRefusedBeforeTheHandshake)
         return st && st->status().merlin_link() == proto::LINK_STATE_UP &&
                st->status().camera().state() == proto::LINK_STATE_UP;
     }, 15s)) << agent_->process->stderrText();
+    // The counters reach every console in the 1 Hz Status.
+    std::optional<proto::Envelope> counted;
+    EXPECT_TRUE(waitFor([&] {
+        counted = op.receiveKind(M::kStatus, 1500ms);
+        return counted && counted->status().server().connections_refused() >= 1;
+    }, 10s)) << agent_->process->stderrText();
+    if (counted) {
+        EXPECT_EQ(counted->status().server().auth_failures(), 3U);
+        EXPECT_EQ(counted->status().server().address_blocks(), 1U);
+        EXPECT_EQ(counted->status().server().connections_open(), 1U);
+    }
     op.drive(0.0, 0.0);
     EXPECT_TRUE(waitFor([&] {
         op.drive(0.3, 0.0);

@@ -367,6 +367,7 @@ proto::Status Agent::buildStatus()
     lastCpuWallUs_ = wall;
     st.set_rss_bytes(residentBytes());
     st.set_recording(recorder_->state().recording);
+    st.set_agent_stalls(supervisor_.stalls());
     return st;
 }
 

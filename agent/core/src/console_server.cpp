@@ -712,6 +712,29 @@ void ConsoleServer::broadcastBundle(proto::FrameBundle bundle)
     }
 }
 
+proto::ServerCounters ConsoleServer::counters() const
+{
+    proto::ServerCounters out;
+    std::uint32_t open = 0;
+    for (const auto& [socket, c] : connections_) {
+        open += c->closing ? 0 : 1;
+    }
+    out.set_connections_open(open);
+    out.set_connections_accepted(stats_.connectionsAccepted);
+    out.set_connections_refused(stats_.connectionsRefused);
+    out.set_addresses_blocked(static_cast<std::uint32_t>(blockedAddresses()));
+    out.set_address_blocks(stats_.addressBlocks);
+    out.set_auth_failures(stats_.authFailures);
+    out.set_login_timeouts(stats_.loginTimeouts);
+    out.set_messages_rejected(stats_.messagesRejected);
+    out.set_config_sets_rate_limited(stats_.configSetsRateLimited);
+    out.set_tls_handshake_failures(stats_.tlsHandshakeFailures);
+    out.set_tls_session_errors(stats_.tlsSessionErrors);
+    out.set_bundles_sent(stats_.bundlesSent);
+    out.set_bundles_skipped(stats_.bundlesSkipped);
+    return out;
+}
+
 double ConsoleServer::takeSendLatencyMedianMs()
 {
     if (sendLatencyMs_.empty()) {
@@ -731,6 +754,7 @@ void ConsoleServer::broadcastStatus(const proto::Status& status)
             proto::Envelope env;
             *env.mutable_status() = status;
             env.mutable_status()->set_messages_rejected(stats_.messagesRejected);
+            *env.mutable_status()->mutable_server() = counters();
             send(*c, env);
         }
     }

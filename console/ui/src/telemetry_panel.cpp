@@ -24,6 +24,12 @@ QString stateColour(int linkState, const QString& text)
     return QStringLiteral("<span style='color:%1; font-weight:bold'>%2</span>").arg(QLatin1String(colour), text);
 }
 
+// A counter that should stay zero on a healthy link: amber when it is not.
+QString alarm(std::uint64_t n, const QString& text)
+{
+    return n == 0 ? text : QStringLiteral("<span style='color:#f0c040; font-weight:bold'>%1</span>").arg(text);
+}
+
 }  // namespace
 
 TelemetryPanel::TelemetryPanel(QWidget* parent) : QWidget(parent)
@@ -48,6 +54,20 @@ TelemetryPanel::TelemetryPanel(QWidget* parent) : QWidget(parent)
     agent_ = addRow(systemForm, tr("Process"));
     layout->addWidget(system);
 
+    auto* server = new QGroupBox(tr("Console link"), this);
+    auto* serverForm = new QFormLayout(server);
+    sessions_ = addRow(serverForm, tr("Sessions"));
+    logins_ = addRow(serverForm, tr("Logins"));
+    messages_ = addRow(serverForm, tr("Messages"));
+    tls_ = addRow(serverForm, tr("TLS"));
+    frames_ = addRow(serverForm, tr("Frames"));
+    sessions_->setObjectName(QStringLiteral("serverSessions"));
+    logins_->setObjectName(QStringLiteral("serverLogins"));
+    messages_->setObjectName(QStringLiteral("serverMessages"));
+    tls_->setObjectName(QStringLiteral("serverTls"));
+    frames_->setObjectName(QStringLiteral("serverFrames"));
+    layout->addWidget(server);
+
     fps_ = new PlotWidget(tr("Display fps"), tr("fps"), QColor(90, 200, 255), this);
     detectLatency_ = new PlotWidget(tr("Detection latency"), tr("ms"), QColor(255, 200, 60), this);
     endToEnd_ = new PlotWidget(tr("Capture→display"), tr("ms"), QColor(255, 110, 200), this);
@@ -70,7 +90,8 @@ QLabel* TelemetryPanel::addRow(QFormLayout* form, const QString& name)
 
 void TelemetryPanel::clear()
 {
-    for (QLabel* l : {speed_, steering_, heading_, battery_, odometry_, ultrasonic_, motors_, camera_, link_, detector_, agent_}) {
+    for (QLabel* l : {speed_, steering_, heading_, battery_, odometry_, ultrasonic_, motors_, camera_, link_, detector_, agent_,
+                      sessions_, logins_, messages_, tls_, frames_}) {
         l->setText(QStringLiteral("—"));
     }
 }
@@ -99,7 +120,28 @@ void TelemetryPanel::applyStatus(const proto::Status& status)
                         .arg(status.cpu_percent(), 0, 'f', 1)
                         .arg(double(status.rss_bytes()) / (1024.0 * 1024.0), 0, 'f', 1)
                         .arg(status.capture_to_send_ms_median(), 0, 'f', 2)
-                        .arg(status.messages_rejected()));
+                        .arg(status.messages_rejected()) +
+                    (status.agent_stalls() > 0
+                         ? QStringLiteral(", ") + alarm(status.agent_stalls(), tr("%1 stalls").arg(status.agent_stalls()))
+                         : QString()));
+    if (!status.has_server()) {
+        return;  // an agent from before the counters: leave "—"
+    }
+    const proto::ServerCounters& s = status.server();
+    sessions_->setText(tr("%1 open, %2 accepted, ").arg(s.connections_open()).arg(s.connections_accepted()) +
+                       alarm(s.connections_refused(), tr("%1 refused (blocked address)").arg(s.connections_refused())));
+    logins_->setText(alarm(s.auth_failures(), tr("%1 failed").arg(s.auth_failures())) + QStringLiteral(", ") +
+                     alarm(s.login_timeouts(), tr("%1 timed out").arg(s.login_timeouts())) + QStringLiteral(", ") +
+                     alarm(s.addresses_blocked(), tr("%1 addresses blocked now").arg(s.addresses_blocked())) +
+                     tr(" (%1 blocks)").arg(s.address_blocks()));
+    messages_->setText(alarm(s.messages_rejected(), tr("%1 rejected").arg(s.messages_rejected())) +
+                       QStringLiteral(", ") +
+                       alarm(s.config_sets_rate_limited(),
+                             tr("%1 ConfigSets rate-limited").arg(s.config_sets_rate_limited())));
+    tls_->setText(alarm(s.tls_handshake_failures(), tr("%1 failed handshakes").arg(s.tls_handshake_failures())) +
+                  QStringLiteral(", ") +
+                  alarm(s.tls_session_errors(), tr("%1 session errors").arg(s.tls_session_errors())));
+    frames_->setText(tr("%1 sent, %2 skipped (a console behind)").arg(s.bundles_sent()).arg(s.bundles_skipped()));
 }
 
 void TelemetryPanel::applyTelemetry(const proto::RoverTelemetry& t)

@@ -85,6 +85,8 @@ public:
     const ServerStats& stats() const { return stats_; }
     // Source addresses currently refused after failed logins.
     std::size_t blockedAddresses() const;
+    // stats() and the current sessions, as sent in every Status.
+    proto::ServerCounters counters() const;
     // Capture stamp -> bundle written to a socket, for the status median (ms).
     double takeSendLatencyMedianMs();
 

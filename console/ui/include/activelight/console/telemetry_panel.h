@@ -1,6 +1,8 @@
 // Telemetry panel: rover state (speed, steering, heading, battery, ultrasonic
-// ranges), camera / link / detector state, and strip charts of fps, detection
-// latency, capture-to-display latency and detector confidence.
+// ranges), camera / link / detector state, the console server's counters
+// (sessions, failed logins, refused connections, rejected messages, TLS
+// errors, skipped frames), and strip charts of fps, detection latency,
+// capture-to-display latency and detector confidence.
 #pragma once
 
 #include <QWidget>
@@ -49,6 +51,12 @@ private:
     QLabel* link_ = nullptr;
     QLabel* detector_ = nullptr;
     QLabel* agent_ = nullptr;
+    // Console server counters (Status.server).
+    QLabel* sessions_ = nullptr;
+    QLabel* logins_ = nullptr;
+    QLabel* messages_ = nullptr;
+    QLabel* tls_ = nullptr;
+    QLabel* frames_ = nullptr;
     PlotWidget* fps_ = nullptr;
     PlotWidget* detectLatency_ = nullptr;
     PlotWidget* endToEnd_ = nullptr;
