@@ -185,6 +185,17 @@ TEST(AgentConfig, StallStopIsParsedAndChecked)
     expectError("server: {auth: none}\nsafety: {stall_stop_ms: later}", "safety.stall_stop_ms must be a number");
 }
 
+TEST(AgentConfig, DriveMaxAgeIsParsedAndChecked)
+{
+    auto config = parseConfig("server: {auth: none, drive_max_age_ms: 120}", "ok.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_EQ(config->server.driveMaxAgeMs, 120);
+    EXPECT_EQ(ServerConfig{}.driveMaxAgeMs, 200);
+    expectError("server: {auth: none, drive_max_age_ms: 5}",
+                "server.drive_max_age_ms must be an integer in [20, 5000], got '5'");
+    expectError("server: {auth: none, drive_max_age_ms: [1]}", "server.drive_max_age_ms must be a number");
+}
+
 TEST(AgentConfig, PlaintextOnlyOnLoopback)
 {
     const std::string ops = "operators: [{name: a, key: 00112233445566778899aabbccddeeff}]";

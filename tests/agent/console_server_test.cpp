@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <thread>
 
 namespace activelight::agent {
@@ -186,12 +187,21 @@ public:
         auto result = receive(M::kAuthResult);
         return result ? std::optional(result->auth_result()) : std::nullopt;
     }
-    void drive(double speed, std::uint64_t seq)
+    // sentAgoMs: how long ago it was sent (agent clock); < 0 = in the future;
+    // kUntimed = no sent_time_us.
+    static constexpr std::int64_t kUntimed = std::numeric_limits<std::int64_t>::min();
+    void drive(double speed, std::uint64_t seq, std::int64_t sentAgoMs = 0)
     {
         proto::Envelope env;
         env.mutable_drive()->set_speed_mps(speed);
         env.mutable_drive()->set_sequence(seq);
         env.mutable_drive()->set_deadman_held(true);
+        if (sentAgoMs != kUntimed) {
+            const auto now = std::chrono::duration_cast<std::chrono::microseconds>(
+                                 std::chrono::system_clock::now().time_since_epoch())
+                                 .count();
+            env.mutable_drive()->set_sent_time_us(static_cast<std::uint64_t>(now - sentAgoMs * 1000));
+        }
         send(env);
     }
     bool tls() const { return tls_; }
@@ -517,6 +527,42 @@ TEST_F(ConsoleServerTest, StatusCarriesTheServerCounters)
     EXPECT_EQ(s.messages_rejected(), status->status().messages_rejected());
     EXPECT_EQ(s.tls_handshake_failures(), server_->stats().tlsHandshakeFailures);
     EXPECT_EQ(s.bundles_sent(), 0U);
+}
+
+TEST_F(ConsoleServerTest, StaleFutureAndUntimedDrivesAreRefusedAndFreshOnesApplied)
+{
+    config_.driveMaxAgeMs = 200;
+    start();
+    Peer peer(true);
+    ASSERT_TRUE(peer.connect(server_->port()));
+    ASSERT_TRUE(peer.login("alice", kKey).value_or(proto::AuthResult{}).ok());
+    proto::Envelope take;
+    take.mutable_control_request()->set_take(true);
+    peer.send(take);
+    ASSERT_TRUE(spinUntil([&] { return handler_.controller; }));
+    peer.drive(0.1, 1, 500);  // held back 500 ms by the network
+    auto reject = peer.receive(M::kReject);
+    ASSERT_TRUE(reject.has_value());
+    EXPECT_NE(reject->reject().reason().find("ms ago, more than server.drive_max_age_ms 200"), std::string::npos)
+        << reject->reject().reason();
+    peer.drive(0.2, 2, -500);  // half a second in the future: the offset estimate is wrong
+    reject = peer.receive(M::kReject);
+    ASSERT_TRUE(reject.has_value());
+    EXPECT_NE(reject->reject().reason().find("ms ahead"), std::string::npos) << reject->reject().reason();
+    peer.drive(0.3, 3, Peer::kUntimed);
+    reject = peer.receive(M::kReject);
+    ASSERT_TRUE(reject.has_value());
+    EXPECT_NE(reject->reject().reason().find("no sent_time_us"), std::string::npos) << reject->reject().reason();
+    peer.drive(0.4, 4, 50);  // 50 ms old: fresh enough
+    ASSERT_TRUE(spinUntil([&] { return handler_.drives.size() == 1; }));
+    EXPECT_DOUBLE_EQ(handler_.drives[0].speed_mps(), 0.4);
+    EXPECT_EQ(server_->stats().drivesStale, 3U);
+    // A replay of the fresh one (same sequence, still fresh) is refused.
+    peer.drive(0.5, 4, 0);
+    reject = peer.receive(M::kReject);
+    ASSERT_TRUE(reject.has_value());
+    EXPECT_NE(reject->reject().reason().find("sequence 4 not after 4"), std::string::npos) << reject->reject().reason();
+    EXPECT_EQ(handler_.drives.size(), 1U);
 }
 
 TEST_F(ConsoleServerTest, ManySuccessfulLoginsFromOneAddressAreNeverBlocked)

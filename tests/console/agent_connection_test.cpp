@@ -4,6 +4,7 @@
 #include "activelight/net/framing.h"
 #include "test_agent.h"
 
+#include <QDateTime>
 #include <QSettings>
 #include <QSignalSpy>
 #include <QTemporaryDir>
@@ -128,6 +129,38 @@ TEST(AgentConnection, PongsGiveTheAgentClockOffset)
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.clock().hasEstimate(); }, kWaitMs));
     // Loopback round trips are short; the estimate is within half of one.
     EXPECT_NEAR(double(c.clock().offsetUs()), 5e6, double(c.clock().roundTripUs()) / 2 + 3000);  // + clock granularity (ms)
+}
+
+TEST(AgentConnection, DrivesCarryTheirSendTimeOnTheAgentsClock)
+{
+    TestAgent agent;
+    agent.clockSkewUs = 5'000'000;  // the agent's clock runs 5 s ahead
+    ASSERT_TRUE(agent.listen());
+    AgentConnection c;
+    c.connectToAgent(to(agent));
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c.clock().hasEstimate(); }, kWaitMs));
+    const auto consoleUs = QDateTime::currentMSecsSinceEpoch() * 1000;
+    ASSERT_TRUE(c.sendDrive(0.3, 0.0, true));
+    ASSERT_TRUE(QTest::qWaitFor([&] { return agent.count(proto::Envelope::kDrive) == 1; }, kWaitMs));
+    const proto::Drive drive = agent.all(proto::Envelope::kDrive).front().drive();
+    // On the agent's clock: the console's plus the estimated offset (within
+    // half a loopback round trip and the millisecond clock granularity).
+    EXPECT_NEAR(double(drive.sent_time_us()), double(consoleUs + 5'000'000), 50'000);
+    EXPECT_EQ(drive.sequence(), 1U);
+}
+
+TEST(AgentConnection, NoDriveIsSentBeforeTheAgentsClockIsKnown)
+{
+    TestAgent agent;
+    ASSERT_TRUE(agent.listen());
+    AgentConnection c;
+    c.connectToAgent(to(agent));
+    ASSERT_TRUE(QTest::qWaitFor([&] { return c.isReady(); }, kWaitMs));
+    // Ready, but the first Pong may still be on its way: Drive only with an estimate.
+    EXPECT_EQ(c.sendDrive(0.3, 0.0, true), c.clock().hasEstimate());
+    c.disconnectFromAgent();
+    EXPECT_FALSE(c.clock().hasEstimate());
+    EXPECT_FALSE(c.sendDrive(0.3, 0.0, true));
 }
 
 TEST(AgentConnection, NothingIsSentBeforeTheSessionIsReady)

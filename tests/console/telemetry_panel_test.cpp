@@ -93,6 +93,7 @@ TEST_F(Telemetry, ServerCountersAreShownAndNonZeroAlarmsStandOut)
     s->set_tls_session_errors(0);
     s->set_bundles_sent(1200);
     s->set_bundles_skipped(5);
+    s->set_drives_stale(7);
     e.mutable_status()->set_agent_stalls(1);
     agent_->send(e);
     ASSERT_TRUE(QTest::qWaitFor([&] { return label("serverSessions").contains(QStringLiteral("2 open")); }, kWaitMs));
@@ -103,6 +104,7 @@ TEST_F(Telemetry, ServerCountersAreShownAndNonZeroAlarmsStandOut)
     EXPECT_TRUE(label("serverLogins").contains(QStringLiteral("1 addresses blocked now")));
     EXPECT_TRUE(label("serverLogins").contains(QStringLiteral("(2 blocks)")));
     EXPECT_TRUE(label("serverMessages").contains(QStringLiteral("4 rejected")));
+    EXPECT_TRUE(label("serverMessages").contains(QStringLiteral("bold'>7 stale Drives")));
     EXPECT_TRUE(label("serverTls").contains(QStringLiteral("6 failed handshakes")));
     EXPECT_TRUE(label("serverTls").contains(QStringLiteral("0 session errors")));
     EXPECT_TRUE(label("serverFrames").contains(QStringLiteral("1200 sent, 5 skipped")));

@@ -129,6 +129,61 @@ TEST_F(AgentFaultNetwork, StalledDelayedOrLostDrivesNeverDriveOnStaleCommands)
     }
 }
 
+TEST_F(AgentFaultNetwork, AConstantNetworkDelayLongerThanTheDriveMaxAgeNeverDrives)
+{
+    // A steady 400 ms delay: the Drives arrive every 100 ms, so the deadman
+    // (300 ms between arrivals) never trips, and even a proper re-arm
+    // (neutral, then forward) would drive on commands 400 ms old. The age
+    // check refuses them (server.drive_max_age_ms, default 200).
+    startRig();
+    FaultProxy proxy(agent_->port);
+    Client op;
+    connectOperator(op, "", proxy.port());
+    ASSERT_TRUE(rearmAndDrive(op, 0.5).has_value()) << agentLog();
+    proxy.delay(400ms);
+    const std::int64_t from = systemUs();
+    drivePeriods(op, 0.5, 10);
+    op.drive(0.0, 0.0);  // a fresh neutral command, 400 ms late
+    drivePeriods(op, 0.5, 20);
+    const auto zero = firstZeroAfter(serial(), from);
+    ASSERT_TRUE(zero.has_value()) << "the rover never stopped under the delay";
+    EXPECT_FALSE(firstMotionAfter(serial(), zero->us).has_value()) << "drove on commands 400 ms old";
+    std::optional<proto::Status> status;
+    ASSERT_TRUE(driveUntil(op, 0.5, [&](const std::optional<proto::Status>& st) {
+        status = st;
+        return st && st->server().drives_stale() > 0;
+    }, 10s)) << agentLog();
+    EXPECT_NE(agentLog().find("more than server.drive_max_age_ms 200"), std::string::npos) << agentLog();
+    reportMeasured("constant 400 ms delay: zero " + ms(zero->us - from) + " after it began, " +
+                   std::to_string(status->server().drives_stale()) + " stale Drives refused");
+    // Without the delay the same session drives again after a fresh command.
+    proxy.pass();
+    drivePeriods(op, 0.5, 2);
+    ASSERT_TRUE(rearmAndDrive(op, 0.5).has_value()) << agentLog();
+}
+
+TEST_F(AgentFaultNetwork, DrivesStampedWithAnOffClockAreRefused)
+{
+    startRig();
+    Client op;
+    connectOperator(op);
+    ASSERT_TRUE(rearmAndDrive(op, 0.5).has_value()) << agentLog();
+    // The console's clock offset estimate is a second off.
+    op.setDriveTimeShift(-1'000'000);
+    const std::int64_t from = systemUs();
+    op.drive(0.0, 0.0);
+    drivePeriods(op, 0.5, 10);
+    const auto zero = firstZeroAfter(serial(), from);
+    ASSERT_TRUE(zero.has_value());
+    EXPECT_FALSE(firstMotionAfter(serial(), zero->us).has_value());
+    op.setDriveTimeShift(1'000'000);
+    op.drive(0.0, 0.0);
+    drivePeriods(op, 0.5, 5);
+    EXPECT_FALSE(firstMotionAfter(serial(), zero->us).has_value());
+    op.setDriveTimeShift(0);
+    ASSERT_TRUE(rearmAndDrive(op, 0.5).has_value()) << agentLog();
+}
+
 std::int64_t residentKb(int pid)
 {
     std::ifstream in("/proc/" + std::to_string(pid) + "/status");
@@ -440,6 +495,7 @@ TEST_F(AgentFaultNetwork, BitFlippedDriveFramesAreRejected)
         env.mutable_drive()->set_speed_mps(speed);
         env.mutable_drive()->set_deadman_held(true);
         env.mutable_drive()->set_sequence(++driveSequence);
+        env.mutable_drive()->set_sent_time_us(static_cast<std::uint64_t>(systemUs()));
         return env;
     };
     const auto sendDrive = [&](double speed) {
@@ -477,11 +533,13 @@ TEST_F(AgentFaultNetwork, BitFlippedDriveFramesAreRejected)
         std::string flipped = payload;
         flipped[structure[round / 8]] = static_cast<char>(flipped[structure[round / 8]] ^ (1 << (round % 8)));
         // Judged by the same parser the agent uses: a single flip in a key or
-        // length never yields another motion command.
+        // length never yields another motion command (one that lost its
+        // sent_time_us is refused by the agent as untimed).
         const auto decoded = net::parseEnvelope(flipped);
         const bool motion = decoded && decoded->has_drive() && decoded->drive().deadman_held() &&
                             decoded->drive().speed_mps() != 0.0 && decoded->sequence() == env.sequence() &&
-                            decoded->drive().sequence() == env.drive().sequence();
+                            decoded->drive().sequence() == env.drive().sequence() &&
+                            decoded->drive().sent_time_us() == env.drive().sent_time_us();
         EXPECT_FALSE(motion) << "flip of bit " << round % 8 << " of byte " << structure[round / 8]
                              << " still decodes as a motion command";
         std::string frame;

@@ -341,6 +341,8 @@ bool Client::drive(double speed, double steering, bool deadman)
     env.mutable_drive()->set_steering_rad(steering);
     env.mutable_drive()->set_deadman_held(deadman);
     env.mutable_drive()->set_sequence(++driveSequence_);
+    // Same machine as the agent: the clock offset is zero.
+    env.mutable_drive()->set_sent_time_us(static_cast<std::uint64_t>(systemUs()) + driveTimeShiftUs_);
     return send(env);
 }
 

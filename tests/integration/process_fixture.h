@@ -96,6 +96,8 @@ public:
     void setSequence(std::uint64_t s) { sequence_ = s; }
     // IPv4 source address of the next connect (any of 127.0.0.0/8 on loopback).
     void setSourceAddress(const std::string& ipv4) { source_ = ipv4; }
+    // Added to Drive.sent_time_us (a console whose clock estimate is off).
+    void setDriveTimeShift(std::int64_t us) { driveTimeShiftUs_ = static_cast<std::uint64_t>(us); }
 
 protected:
     // Transport hooks: plain socket calls here, TLS records in TlsClient.
@@ -108,6 +110,7 @@ protected:
 
 private:
     std::string source_;
+    std::uint64_t driveTimeShiftUs_ = 0;  // two's complement: a negative shift wraps back
     std::uint64_t sequence_ = 0;
     std::uint64_t driveSequence_ = 0;
     std::string buffer_;

@@ -211,6 +211,7 @@ void readServer(Section s, ServerConfig& c, std::string& error)
     s.getNumber("auth_failure_window_ms", c.authLimit.windowMs, 1000, 86'400'000);
     s.getNumber("auth_block_ms", c.authLimit.blockMs, 100, 86'400'000);
     s.getNumber("auth_block_max_ms", c.authLimit.blockMaxMs, 100, 86'400'000);
+    s.getNumber("drive_max_age_ms", c.driveMaxAgeMs, 20, 5000);
     Section tls(s.child("tls"), s.key("tls"), error);
     tls.getBool("enabled", c.tls.enabled);
     tls.getString("cert_dir", c.tls.certDir);

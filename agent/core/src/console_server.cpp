@@ -447,10 +447,12 @@ bool ConsoleServer::allowConfigSet(Connection& c)
     return true;
 }
 
-void ConsoleServer::reject(Connection& c, const std::string& reason)
+void ConsoleServer::reject(Connection& c, const std::string& reason, bool log)
 {
     ++stats_.messagesRejected;
-    spdlog::warn("server: rejected from {}: {}", c.peer, reason);
+    if (log) {
+        spdlog::warn("server: rejected from {}: {}", c.peer, reason);
+    }
     proto::Envelope env;
     env.mutable_reject()->set_reason(reason);
     env.mutable_reject()->set_rejected_total(stats_.messagesRejected);
@@ -633,6 +635,28 @@ void ConsoleServer::handleDrive(Connection& c, const proto::Drive& drive)
         return;
     }
     c.driveSequence = drive.sequence();
+    // Freshness on the agent's clock: a Drive held back by the network (or
+    // replayed later) must not count as the operator's current command; the
+    // deadman alone only sees the gaps between arrivals, not their age.
+    const std::int64_t maxAgeUs = std::int64_t{config_.driveMaxAgeMs} * 1000;
+    const std::int64_t ageUs = systemUs() - static_cast<std::int64_t>(drive.sent_time_us());
+    if (drive.sent_time_us() == 0 || ageUs > maxAgeUs || ageUs < -maxAgeUs) {
+        ++stats_.drivesStale;
+        const std::string why =
+            drive.sent_time_us() == 0
+                ? "drive refused: no sent_time_us (the console sends it once its clock offset is known)"
+                : "drive refused: sent " + std::to_string(ageUs / 1000) + " ms " + (ageUs < 0 ? "ahead" : "ago") +
+                      ", more than server.drive_max_age_ms " + std::to_string(config_.driveMaxAgeMs) +
+                      " (network delay, or a clock offset estimate that is off)";
+        const std::int64_t now = steadyUs();
+        const bool log = now - staleLogUs_ >= 1'000'000;
+        if (log) {
+            staleLogUs_ = now;
+            spdlog::warn("server: rejected from {}: {} ({} stale so far)", c.peer, why, stats_.drivesStale);
+        }
+        reject(c, why, false);
+        return;
+    }
     handler_.onDrive(drive);
 }
 
@@ -732,6 +756,7 @@ proto::ServerCounters ConsoleServer::counters() const
     out.set_tls_session_errors(stats_.tlsSessionErrors);
     out.set_bundles_sent(stats_.bundlesSent);
     out.set_bundles_skipped(stats_.bundlesSkipped);
+    out.set_drives_stale(stats_.drivesStale);
     return out;
 }
 

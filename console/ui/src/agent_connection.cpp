@@ -514,12 +514,19 @@ void AgentConnection::dispatch(proto::Envelope& envelope)
 
 bool AgentConnection::sendDrive(double speedMps, double steeringRad, bool deadmanHeld)
 {
+    // The agent judges a Drive's age on its own clock: without an offset
+    // estimate (before the first Pong) the send time is unknown, so nothing is
+    // sent (the agent would refuse it; its deadman keeps the rover stopped).
+    if (!clock_.hasEstimate()) {
+        return false;
+    }
     proto::Envelope envelope;
     auto* drive = envelope.mutable_drive();
     drive->set_speed_mps(speedMps);
     drive->set_steering_rad(steeringRad);
     drive->set_sequence(driveSequence_ + 1);
     drive->set_deadman_held(deadmanHeld);
+    drive->set_sent_time_us(static_cast<std::uint64_t>(clock_.toAgentClock(static_cast<std::int64_t>(nowUs()))));
     if (!send(envelope)) {
         return false;
     }

@@ -137,7 +137,8 @@ void TelemetryPanel::applyStatus(const proto::Status& status)
     messages_->setText(alarm(s.messages_rejected(), tr("%1 rejected").arg(s.messages_rejected())) +
                        QStringLiteral(", ") +
                        alarm(s.config_sets_rate_limited(),
-                             tr("%1 ConfigSets rate-limited").arg(s.config_sets_rate_limited())));
+                             tr("%1 ConfigSets rate-limited").arg(s.config_sets_rate_limited())) +
+                       QStringLiteral(", ") + alarm(s.drives_stale(), tr("%1 stale Drives").arg(s.drives_stale())));
     tls_->setText(alarm(s.tls_handshake_failures(), tr("%1 failed handshakes").arg(s.tls_handshake_failures())) +
                   QStringLiteral(", ") +
                   alarm(s.tls_session_errors(), tr("%1 session errors").arg(s.tls_session_errors())));

@@ -64,6 +64,7 @@ struct ServerConfig {
     double configSetRatePerS = 10.0;   // sustained ConfigSet rate per connection (token bucket)
     int configSetBurst = 20;           // ConfigSets accepted at once before the rate applies
     AuthLimitParams authLimit;         // failed logins per source address -> refused connections
+    int driveMaxAgeMs = 200;           // a Drive sent longer ago than this (agent clock) is refused
 };
 
 struct MerlinConfig {

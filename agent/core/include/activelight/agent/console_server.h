@@ -51,6 +51,7 @@ struct ServerStats {
     std::uint64_t authFailures = 0;           // wrong key or unknown operator (login timeouts not included)
     std::uint64_t connectionsRefused = 0;     // from an address blocked after failed logins
     std::uint64_t addressBlocks = 0;          // blocks started (server.auth_failures_max reached)
+    std::uint64_t drivesStale = 0;            // Drives older than server.drive_max_age_ms, or untimed
 };
 
 // The bytes the operator's HMAC covers: the Hello nonce, followed on a TLS
@@ -104,7 +105,8 @@ private:
     void handleAuth(Connection& c, const proto::Auth& auth);
     void handleControl(Connection& c, const proto::ControlRequest& request);
     void handleDrive(Connection& c, const proto::Drive& drive);
-    void reject(Connection& c, const std::string& reason);
+    // `log` false: counted and answered, but the caller logs (rate-limited).
+    void reject(Connection& c, const std::string& reason, bool log = true);
     void send(Connection& c, proto::Envelope& envelope);
     void sendControlStates();
     void setController(Connection* c);
@@ -126,6 +128,7 @@ private:
     AuthFailureLimiter authLimiter_;
     std::int64_t refusalLogUs_ = 0;      // last "refused" log line (at most one per second)
     std::uint64_t refusalsUnlogged_ = 0;
+    std::int64_t staleLogUs_ = 0;        // last "stale drive" log line (at most one per second)
     std::vector<double> sendLatencyMs_;
     std::string fingerprint_;
     std::string certificateSha256_;  // raw 32 bytes, for authChallenge

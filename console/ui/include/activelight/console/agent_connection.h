@@ -98,6 +98,8 @@ public:
     const ClockOffsetEstimator& clock() const { return clock_; }
 
     // Each returns false (and sends nothing) when the session is not ready.
+    // sendDrive also before the agent's clock offset is known (first Pong):
+    // each Drive carries its send time on the agent's clock.
     bool sendDrive(double speedMps, double steeringRad, bool deadmanHeld);
     bool sendStop(bool estop);
     bool sendResetEstop();
