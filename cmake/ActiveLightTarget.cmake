@@ -9,6 +9,7 @@ set(ACTIVELIGHT_UNITY_BUILD_EXCLUDED
   tests/console/agent_connection_test.cpp  # kWaitMs, also in console_fixture.h
   tests/integration/agent_camera_test.cpp  # kSlackUs and kConfig, also in agent_safety_test.cpp
   tests/integration/agent_obstacle_test.cpp  # kSlackUs, also in agent_safety_test.cpp
+  tests/integration/agent_fault_tls_test.cpp  # kAuthYaml, also in agent_fault_network_test.cpp
 )
 
 # Sources on which GCC 12 raises a false -Wmaybe-uninitialized inside
