@@ -39,6 +39,11 @@ server:
   login_timeout_ms: 5000   # Hello + Auth within this of connecting, else closed
   config_set_rate_per_s: 10  # ConfigSet per connection, sustained (excess: Reject)
   config_set_burst: 20     # ConfigSets accepted at once before the rate applies
+  auth_failures_max: 5     # failed logins from one address (IPv6: one /64) within the window ...
+  auth_failure_window_ms: 60000
+  auth_block_ms: 30000     # ... block it this long, doubling on each further block ...
+  auth_block_max_ms: 900000  # ... up to this
+  drive_max_age_ms: 200    # a Drive sent longer ago than this (agent clock) is refused as stale
   tls:
     enabled: true          # false = plaintext, only on a loopback listen address
     cert_dir: ""           # agent certificate + key; "" = $STATE_DIRECTORY or ~/.local/state/activelight
@@ -53,6 +58,7 @@ merlin:
 
 safety:
   deadman_ms: 300          # zero drive when the console's commands stop
+  stall_stop_ms: 150       # a gap this long in the agent's own loop stops until a fresh command
   camera_timeout_ms: 500   # zero drive when frames stop
   max_speed_mps: 2.78      # 10 km/h
   max_reverse_mps: 1.0
