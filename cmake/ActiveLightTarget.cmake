@@ -6,7 +6,6 @@
 # cannot hold. Paths relative to the project's root.
 set(ACTIVELIGHT_UNITY_BUILD_EXCLUDED
   console/ui/src/main_window.cpp  # nowUs() -> int64_t; agent_connection.cpp's returns uint64_t
-  tests/console/agent_connection_test.cpp  # kWaitMs, also in console_fixture.h
   tests/integration/agent_camera_test.cpp  # kSlackUs and kConfig, also in agent_safety_test.cpp
   tests/integration/agent_obstacle_test.cpp  # kSlackUs, also in agent_safety_test.cpp
   tests/integration/agent_fault_tls_test.cpp  # kAuthYaml, also in agent_fault_network_test.cpp

@@ -2,6 +2,7 @@
 // restarts, protocol errors, clock offset from Ping/Pong.
 #include "activelight/console/agent_connection.h"
 #include "activelight/net/framing.h"
+#include "console_fixture.h"
 #include "test_agent.h"
 
 #include <QDateTime>
@@ -14,8 +15,6 @@
 
 namespace activelight::console::test {
 namespace {
-
-constexpr int kWaitMs = 10000;
 
 ConnectionSettings to(const TestAgent& agent, QByteArray key = {})
 {

@@ -4,6 +4,7 @@
 // both fingerprints; the connect dialog's expected fingerprint pre-pins.
 #include "activelight/console/connection_dialog.h"
 #include "activelight/console/main_window.h"
+#include "console_fixture.h"
 #include "test_agent.h"
 
 #include <QApplication>
@@ -22,8 +23,6 @@
 
 namespace activelight::console::test {
 namespace {
-
-constexpr int kWaitMs = 10000;
 
 class CertificateTrust : public ::testing::Test {
 protected:
