@@ -11,6 +11,7 @@
 
 #include <google/protobuf/stubs/logging.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -24,10 +25,13 @@ struct Decoded {
     bool failed = false;
 };
 
-// Collects every frame the decoder yields; checks the memory bound each step.
+// Collects every frame the decoder yields; checks the memory bounds each step:
+// bytes held never exceed a frame, and the buffer follows the bytes that
+// arrived (at most twice them, or the first 4 KiB), not the announced length.
 void drain(net::FrameDecoder& decoder, Decoded& out)
 {
     ACTIVELIGHT_FUZZ_CHECK(decoder.partialBytes() <= net::kFrameHeaderBytes + decoder.maxPayload());
+    ACTIVELIGHT_FUZZ_CHECK(decoder.partialCapacity() <= std::max<std::size_t>(2 * decoder.partialBytes(), 2 * 4096));
     while (auto frame = decoder.next()) {
         ACTIVELIGHT_FUZZ_CHECK(!frame->empty() && frame->size() <= decoder.maxPayload());
         out.frames.push_back(std::move(*frame));

@@ -4,7 +4,8 @@
 # Each harness starts from its checked-in seed corpus (fuzz/corpus/NAME, read
 # only) plus a work corpus in $FUZZ_WORK (default /dev/shm/activelight-fuzz/NAME)
 # that keeps what the fuzzer found. A crash leaves crash-* / leak-* files in
-# $FUZZ_WORK/artifacts and makes the script exit non-zero. Logs: $FUZZ_WORK/NAME.log.
+# $FUZZ_WORK/artifacts and makes the script exit non-zero. Logs: $FUZZ_LOGS/NAME.log
+# ($FUZZ_LOGS defaults to $FUZZ_WORK).
 # Each harness gets its own -max_len (see max_len below; FUZZ_MAX_LEN overrides
 # it for every harness). MAX_SECONDS 0 means no time limit.
 set -euo pipefail
@@ -31,7 +32,8 @@ build=$1 runs=$2 seconds=$3
 shift 3
 src=$(cd "$(dirname "$0")" && pwd)
 work=${FUZZ_WORK:-/dev/shm/activelight-fuzz}
-mkdir -p "$work/artifacts"
+logs=${FUZZ_LOGS:-$work}
+mkdir -p "$work/artifacts" "$logs"
 status=0
 for harness in "$@"; do
   bin="$build/bin/activelight-fuzz-$harness"
@@ -44,13 +46,13 @@ for harness in "$@"; do
   TIMEFORMAT="== $harness: real %R s, user %U s, sys %S s"
   if ! time "$bin" -runs="$runs" -max_total_time="$seconds" -max_len="$len" -print_final_stats=1 \
       -artifact_prefix="$work/artifacts/$harness-" \
-      "$work/$harness" "$src/corpus/$harness" > "$work/$harness.log" 2>&1; then
-    echo "== $harness: FAILED (see $work/$harness.log)"
+      "$work/$harness" "$src/corpus/$harness" > "$logs/$harness.log" 2>&1; then
+    echo "== $harness: FAILED (see $logs/$harness.log)"
     status=1
   fi
   grep -E '^(Done|stat::number_of_executed_units|stat::average_exec_per_sec|stat::peak_rss_mb)' \
-    "$work/$harness.log" || true
-  grep -E '^#[0-9]+' "$work/$harness.log" | tail -n 1 || true
+    "$logs/$harness.log" || true
+  grep -E '^#[0-9]+' "$logs/$harness.log" | tail -n 1 || true
   echo "== $harness: corpus $(find "$work/$harness" -type f | wc -l) files, $(( $(date +%s) - start )) s"
 done
 exit $status

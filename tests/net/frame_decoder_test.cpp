@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace activelight::net {
@@ -181,6 +183,63 @@ TEST(FrameDecoder, FeedOfNothingIsHarmless)
     EXPECT_TRUE(decoder.feed(nullptr, 0).isOk());
     EXPECT_EQ(decoder.partialBytes(), 0U);
     EXPECT_FALSE(decoder.failed());
+}
+
+TEST(FrameDecoder, HeaderAloneAllocatesNothingLikeTheAnnouncedPayload)
+{
+    // A 4-byte header announcing the largest payload must not make the
+    // decoder hold megabytes before those bytes arrive.
+    FrameDecoder decoder(kAgentToConsoleMaxPayload);
+    ASSERT_TRUE(decoder.feed(header(kAgentToConsoleMaxPayload)).isOk());
+    EXPECT_EQ(decoder.partialBytes(), 4U);
+    EXPECT_LE(decoder.partialCapacity(), 64U);
+    ASSERT_TRUE(decoder.feed("abc").isOk());
+    EXPECT_EQ(decoder.partialBytes(), 7U);
+    EXPECT_LE(decoder.partialCapacity(), 2U * 4096U);
+}
+
+TEST(FrameDecoder, PayloadBufferGrowsWithTheBytesThatArrive)
+{
+    const std::size_t size = kAgentToConsoleMaxPayload - 12345;
+    std::string payload(size, '\0');
+    for (std::size_t i = 0; i < size; ++i) {
+        payload[i] = static_cast<char>((i * 131U) >> 3U);
+    }
+    std::string stream;
+    ASSERT_TRUE(appendFrame(stream, payload, kAgentToConsoleMaxPayload).isOk());
+
+    FrameDecoder decoder(kAgentToConsoleMaxPayload);
+    std::size_t pos = 0;
+    while (pos < stream.size()) {
+        const std::size_t chunk = std::min<std::size_t>(99991, stream.size() - pos);
+        ASSERT_TRUE(decoder.feed(std::string_view(stream).substr(pos, chunk)).isOk());
+        pos += chunk;
+        if (pos < stream.size()) {
+            const std::size_t held = decoder.partialBytes() - kFrameHeaderBytes;
+            ASSERT_EQ(held, pos - kFrameHeaderBytes);
+            // At most twice what arrived (or the first 4 KiB), never beyond the frame.
+            EXPECT_LE(decoder.partialCapacity(), std::max<std::size_t>(2 * held, 2 * 4096U)) << "after " << pos;
+            EXPECT_LE(decoder.partialCapacity(), size + 64U) << "after " << pos;
+        }
+    }
+    auto frame = decoder.next();
+    ASSERT_TRUE(frame.has_value());
+    EXPECT_TRUE(*frame == payload);
+    // The delivered frame does not carry a doubled buffer.
+    EXPECT_LE(frame->capacity(), size + 64U);
+    EXPECT_EQ(decoder.partialBytes(), 0U);
+}
+
+TEST(FrameDecoder, SmallFrameAllocatesOnlyItsLength)
+{
+    std::string stream;
+    ASSERT_TRUE(appendFrame(stream, std::string(40, 'q'), 1024).isOk());
+    FrameDecoder decoder(1024);
+    ASSERT_TRUE(decoder.feed(stream.substr(0, 10)).isOk());
+    // The first allocation is bounded by the announced length.
+    EXPECT_LE(decoder.partialCapacity(), 64U);
+    ASSERT_TRUE(decoder.feed(stream.substr(10)).isOk());
+    EXPECT_EQ(decoder.next(), std::string(40, 'q'));
 }
 
 }  // namespace

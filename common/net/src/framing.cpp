@@ -41,6 +41,28 @@ Status checkPayloadSize(std::size_t size, std::size_t maxPayload)
     return Status::ok();
 }
 
+// First allocation for a payload: small messages (drive, heartbeat, config)
+// fit at once; larger ones double from here.
+constexpr std::size_t kInitialPayloadCapacity = 4096;
+
+// Makes room for `needed` payload bytes of a frame announcing `expected`.
+// Nothing is reserved for the announced length up front: the buffer doubles
+// as bytes arrive and its last step stops at the announced length, so the
+// capacity is at most twice the bytes held (or the first 4 KiB) and about
+// the frame's size once it is complete. std::string::reserve may round a
+// request up to twice the old capacity, hence the fresh string.
+void growPayload(std::string& payload, std::size_t needed, std::size_t expected)
+{
+    if (needed <= payload.capacity()) {
+        return;
+    }
+    const std::size_t wanted = std::max({needed, 2 * payload.capacity(), kInitialPayloadCapacity});
+    std::string grown;
+    grown.reserve(std::min(expected, wanted));
+    grown.append(payload);
+    payload.swap(grown);
+}
+
 }  // namespace
 
 Status appendFrame(std::string& out, std::string_view payload, std::size_t maxPayload)
@@ -79,8 +101,8 @@ Status FrameDecoder::feed(const char* data, std::size_t size)
                 break;
             }
             const std::size_t length = getBigEndian32(header_);
-            // Checked before anything is reserved: a hostile header cannot make
-            // us allocate more than maxPayload_.
+            // Checked before any payload byte is stored: a hostile header
+            // cannot make us hold more than maxPayload_.
             if (Status status = checkPayloadSize(length, maxPayload_); !status) {
                 failed_ = true;
                 headerFill_ = 0;
@@ -89,10 +111,10 @@ Status FrameDecoder::feed(const char* data, std::size_t size)
             expected_ = length;
             headerFill_ = 0;
             payload_.clear();
-            payload_.reserve(length);
             continue;
         }
         const std::size_t take = std::min(*expected_ - payload_.size(), size - pos);
+        growPayload(payload_, payload_.size() + take, *expected_);
         payload_.append(data + pos, take);
         pos += take;
         if (payload_.size() == *expected_) {

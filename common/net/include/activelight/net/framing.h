@@ -28,6 +28,11 @@ Status appendFrame(std::string& out, std::string_view payload, std::size_t maxPa
 // Incremental decoder: accepts data split at any byte boundary.
 // After an error (zero length, oversize) the stream cannot be resynchronised:
 // the decoder stays failed and the connection must be closed.
+// Memory follows the bytes that arrived, not the length a header announces:
+// the partial payload's buffer starts at 4 KiB (or the announced length, if
+// smaller) and doubles as bytes come in, its last step stopping at the
+// announced length, so a peer cannot make the decoder allocate megabytes by
+// sending a 4-byte header.
 class FrameDecoder {
 public:
     explicit FrameDecoder(std::size_t maxPayload);
@@ -43,6 +48,8 @@ public:
     bool failed() const { return failed_; }
     // Bytes of a partial frame held (header or payload).
     std::size_t partialBytes() const;
+    // Bytes allocated for the partial payload (its buffer's capacity).
+    std::size_t partialCapacity() const { return payload_.capacity(); }
     // Complete payloads waiting in next().
     std::size_t pendingFrames() const { return ready_.size(); }
     std::size_t maxPayload() const { return maxPayload_; }
