@@ -1,25 +1,27 @@
 // Fuzz harness: a clip's labels.csv reader (strict header, one row per frame,
 // ranges and the obstacle/kind/distance rules).
 //
-// Input: the labels.csv file's bytes (written to a scratch file in /dev/shm,
-// as readLabels reads paths). Accepted rows must obey the format's rules and
-// survive writeLabels + readLabels (times to 3 decimals, distances to 2).
+// Input: the labels.csv file's bytes, parsed from memory by parseLabels, the
+// parser readLabels runs after its bounded file read (the file reader's own
+// checks are unit-tested in tests/media). Accepted rows must obey the
+// format's rules and survive formatLabels (what writeLabels writes) +
+// parseLabels (times to 3 decimals, distances to 2).
 #include "fuzz_support.h"
 
 #include "activelight/media/clip.h"
 
 #include <cmath>
+#include <string>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {
     namespace media = activelight::media;
-    static const activelight::fuzz::ScratchFile input("labels.csv");
-    static const activelight::fuzz::ScratchFile output("labels-rewritten.csv");
+    static const std::string source = "fuzz-input/labels.csv";
+    static const std::string rewritten = "fuzz-output/labels.csv";
 
-    input.write(std::string_view(reinterpret_cast<const char*>(data), size));
-    auto rows = media::readLabels(input.path());
+    auto rows = media::parseLabels(std::string_view(reinterpret_cast<const char*>(data), size), source);
     if (!rows) {
-        ACTIVELIGHT_FUZZ_CHECK(rows.error().find(input.path()) != std::string::npos);
+        ACTIVELIGHT_FUZZ_CHECK(rows.error().find(source) != std::string::npos);
         return 0;
     }
     double previousT = 0.0;
@@ -31,8 +33,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         ACTIVELIGHT_FUZZ_CHECK(!row.distanceM || (row.obstacle && std::isfinite(*row.distanceM)));
         previousT = row.tS;
     }
-    ACTIVELIGHT_FUZZ_CHECK(static_cast<bool>(media::writeLabels(*rows, output.path())));
-    auto again = media::readLabels(output.path());
+    auto written = media::formatLabels(*rows, rewritten);
+    ACTIVELIGHT_FUZZ_CHECK(static_cast<bool>(written));
+    auto again = media::parseLabels(*written, rewritten);
     ACTIVELIGHT_FUZZ_CHECK(static_cast<bool>(again));
     ACTIVELIGHT_FUZZ_CHECK(again->size() == rows->size());
     for (std::size_t i = 0; i < rows->size(); ++i) {

@@ -1,31 +1,35 @@
 // Fuzz harness: a clip's meta.json reader (range-checked keys, the free-form
 // scenario object, unknown keys preserved).
 //
-// Input: the meta.json file's bytes (written to a scratch file in /dev/shm,
-// as readMeta reads paths). An accepted file must validate, be written back by
-// writeMeta and read again to the same values.
+// Input: the meta.json file's bytes, parsed from memory by parseMeta, the
+// parser readMeta runs after its bounded file read (the file reader's own
+// checks are unit-tested in tests/media). An accepted file must validate, be
+// formatted by formatMeta (what writeMeta writes) and parse again to the same
+// values.
 #include "fuzz_support.h"
 
 #include "activelight/media/clip.h"
 
 #include <nlohmann/json.hpp>
 
+#include <string>
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size)
 {
     namespace media = activelight::media;
-    static const activelight::fuzz::ScratchFile input("meta.json");
-    static const activelight::fuzz::ScratchFile output("meta-rewritten.json");
+    static const std::string source = "fuzz-input/meta.json";
+    static const std::string rewritten = "fuzz-output/meta.json";
 
     const std::string_view text(reinterpret_cast<const char*>(data), size);
-    input.write(text);
-    auto meta = media::readMeta(input.path());
+    auto meta = media::parseMeta(text, source);
     if (!meta) {
-        ACTIVELIGHT_FUZZ_CHECK(meta.error().find(input.path()) != std::string::npos);
+        ACTIVELIGHT_FUZZ_CHECK(meta.error().find(source) != std::string::npos);
         return 0;
     }
     ACTIVELIGHT_FUZZ_CHECK(static_cast<bool>(media::validateMeta(*meta)));
-    ACTIVELIGHT_FUZZ_CHECK(static_cast<bool>(media::writeMeta(*meta, output.path())));
-    auto again = media::readMeta(output.path());
+    auto written = media::formatMeta(*meta, rewritten);
+    ACTIVELIGHT_FUZZ_CHECK(static_cast<bool>(written));
+    auto again = media::parseMeta(*written, rewritten);
     ACTIVELIGHT_FUZZ_CHECK(static_cast<bool>(again));
     ACTIVELIGHT_FUZZ_CHECK(again->fps == meta->fps && again->width == meta->width &&
                            again->height == meta->height && again->calibrationFrames == meta->calibrationFrames &&

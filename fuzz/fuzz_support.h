@@ -1,15 +1,13 @@
 // Shared helpers of the libFuzzer harnesses: invariant checks that abort (so
-// libFuzzer and the replay tests record a crash), a deterministic split-size
-// generator, and per-process scratch files for parsers that only read paths.
+// libFuzzer and the replay tests record a crash) and a deterministic
+// split-size generator.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <string>
 #include <string_view>
-#include <unistd.h>
 
 // Every harness defines this entry point (libFuzzer's ABI).
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
@@ -101,33 +99,5 @@ inline std::size_t nextChunk(SplitMix& rng, std::size_t remaining)
     const std::size_t want = rng.next() % 4 == 0 ? rng.between(1, 300) : rng.between(1, 8);
     return want < remaining ? want : remaining;
 }
-
-// A file in /dev/shm private to this process, rewritten by every run, removed
-// at exit. For readers whose only API takes a path.
-class ScratchFile {
-public:
-    explicit ScratchFile(const std::string& name)
-        : path_("/dev/shm/activelight-fuzz-" + std::to_string(::getpid()) + "-" + name)
-    {
-    }
-    ~ScratchFile() { std::remove(path_.c_str()); }
-    ScratchFile(const ScratchFile&) = delete;
-    ScratchFile& operator=(const ScratchFile&) = delete;
-
-    const std::string& path() const { return path_; }
-    // Replaces the file's contents; aborts when /dev/shm cannot be written,
-    // because a run that parses a stale file would test nothing.
-    void write(std::string_view contents) const
-    {
-        std::FILE* f = std::fopen(path_.c_str(), "wb");
-        ACTIVELIGHT_FUZZ_CHECK(f != nullptr);
-        const std::size_t written = contents.empty() ? 0 : std::fwrite(contents.data(), 1, contents.size(), f);
-        const bool closed = std::fclose(f) == 0;
-        ACTIVELIGHT_FUZZ_CHECK(written == contents.size() && closed);
-    }
-
-private:
-    std::string path_;
-};
 
 }  // namespace activelight::fuzz

@@ -24,6 +24,16 @@ max_len() {
   esac
 }
 
+# AddressSanitizer keeps freed memory in a quarantine (256 MB by default) to
+# catch use-after-free. One execution allocates far less than 16 MB (inputs are
+# at most a few KB), so a use-after-free within an execution, or of the
+# previous few thousand executions' memory, is still caught with 16 MB; the
+# default made every harness fault in 250 MB of fresh pages and more than
+# doubled resident memory (clip_labels 483 -> 98 MB, clip_meta 493 -> 114 MB)
+# and cost 1.4x (clip_labels) and 1.6x (clip_meta) the CPU per execution.
+# Set ASAN_OPTIONS to override.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-quarantine_size_mb=16}
+
 if [ $# -lt 4 ]; then
   echo "usage: $0 BUILD_DIR RUNS MAX_SECONDS HARNESS..." >&2
   exit 2
@@ -40,7 +50,7 @@ for harness in "$@"; do
   [ -x "$bin" ] || { echo "$0: $bin not built" >&2; exit 2; }
   mkdir -p "$work/$harness"
   len=${FUZZ_MAX_LEN:-$(max_len "$harness")}
-  echo "== $harness: $bin -runs=$runs -max_total_time=$seconds -max_len=$len"
+  echo "== $harness: ASAN_OPTIONS=$ASAN_OPTIONS $bin -runs=$runs -max_total_time=$seconds -max_len=$len"
   start=$(date +%s)
   # Wall, user and system seconds of the run (the machine may be shared).
   TIMEFORMAT="== $harness: real %R s, user %U s, sys %S s"

@@ -176,5 +176,39 @@ TEST(ClipMeta, WriteRejectsInvalidValues)
     EXPECT_FALSE(writeMeta(meta, tmp.sub("meta.json")).isOk());
 }
 
+TEST(ClipMeta, ParseAndFormatInMemoryMatchTheFileFunctions)
+{
+    TempDir tmp;
+    const std::string text =
+        R"({"fps": 12.5, "width": 64, "height": 48, "calibration_frames": 3, "scenario": {"seed": 2}, "rig": [1, 2]})";
+    writeFile(tmp.sub("meta.json"), text);
+    auto fromFile = readMeta(tmp.sub("meta.json"));
+    auto fromText = parseMeta(text, "in-memory meta");
+    ASSERT_TRUE(fromFile.hasValue()) << fromFile.error();
+    ASSERT_TRUE(fromText.hasValue()) << fromText.error();
+    EXPECT_EQ(fromText->fps, fromFile->fps);
+    EXPECT_EQ(fromText->width, fromFile->width);
+    EXPECT_EQ(fromText->calibrationFrames, fromFile->calibrationFrames);
+    EXPECT_EQ(fromText->scenarioJson, fromFile->scenarioJson);
+    EXPECT_EQ(fromText->extraJson, R"({"rig":[1,2]})");
+
+    auto formatted = formatMeta(*fromText, "in-memory meta");
+    ASSERT_TRUE(formatted.hasValue()) << formatted.error();
+    ASSERT_TRUE(writeMeta(*fromText, tmp.sub("rewritten.json")).isOk());
+    EXPECT_EQ(*formatted, testing::readFile(tmp.sub("rewritten.json")));
+
+    auto bad = parseMeta(R"({"fps": 5})", "in-memory meta");
+    ASSERT_FALSE(bad.hasValue());
+    expectErrorMentions(bad.error(), {"in-memory meta", "width"});
+    auto huge = parseMeta(std::string(kMaxMetaJsonBytes + 1, ' '), "in-memory meta");
+    ASSERT_FALSE(huge.hasValue());
+    expectErrorMentions(huge.error(), {"in-memory meta", "more than the"});
+    ClipMeta invalid;
+    invalid.colourLevel = -1;
+    auto rejected = formatMeta(invalid, "in-memory meta");
+    ASSERT_FALSE(rejected.hasValue());
+    expectErrorMentions(rejected.error(), {"in-memory meta", "colour_level"});
+}
+
 }  // namespace
 }  // namespace activelight::media

@@ -121,5 +121,36 @@ TEST(Labels, WriteRejectsInconsistentRows)
     EXPECT_FALSE(writeLabels({row}, tmp.sub("labels.csv")).isOk());
 }
 
+TEST(Labels, ParseAndFormatInMemoryMatchTheFileFunctions)
+{
+    TempDir tmp;
+    const std::string text = kHeader + "0,0.000,0,none,\n1,0.250,1,positive,1.50\n";
+    writeFile(tmp.sub("labels.csv"), text);
+    auto fromFile = readLabels(tmp.sub("labels.csv"));
+    auto fromText = parseLabels(text, "in-memory labels");
+    ASSERT_TRUE(fromFile.hasValue()) << fromFile.error();
+    ASSERT_TRUE(fromText.hasValue()) << fromText.error();
+    ASSERT_EQ(fromText->size(), 2U);
+    EXPECT_EQ(fromText->size(), fromFile->size());
+    EXPECT_EQ((*fromText)[1].kind, "positive");
+    EXPECT_EQ((*fromText)[1].distanceM, (*fromFile)[1].distanceM);
+
+    auto formatted = formatLabels(*fromText, "in-memory labels");
+    ASSERT_TRUE(formatted.hasValue()) << formatted.error();
+    EXPECT_EQ(*formatted, text);
+
+    auto bad = parseLabels(kHeader + "0,0.000,1,none,\n", "in-memory labels");
+    ASSERT_FALSE(bad.hasValue());
+    EXPECT_NE(bad.error().find("in-memory labels: line 2: "), std::string::npos) << bad.error();
+    std::string huge = kHeader;
+    huge.resize(kMaxLabelsCsvBytes + 1, '\n');
+    auto tooLong = parseLabels(huge, "in-memory labels");
+    ASSERT_FALSE(tooLong.hasValue());
+    EXPECT_NE(tooLong.error().find("more than the"), std::string::npos) << tooLong.error();
+    LabelRow row = testing::labelFor(0, 5.0, false);
+    row.frame = 3;
+    EXPECT_FALSE(formatLabels({row}, "in-memory labels").hasValue());
+}
+
 }  // namespace
 }  // namespace activelight::media

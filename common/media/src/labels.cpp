@@ -90,8 +90,17 @@ Expected<std::vector<LabelRow>> readLabels(const std::string& labelsCsvPath)
     if (!text) {
         return text.status();
     }
+    return parseLabels(*text, labelsCsvPath);
+}
+
+Expected<std::vector<LabelRow>> parseLabels(std::string_view text, const std::string& labelsCsvPath)
+{
+    if (text.size() > kMaxLabelsCsvBytes) {
+        return Status::error(labelsCsvPath + ": text is " + std::to_string(text.size()) + " bytes, more than the " +
+                             std::to_string(kMaxLabelsCsvBytes) + " allowed");
+    }
     std::vector<LabelRow> rows;
-    std::string_view rest(*text);
+    std::string_view rest(text);
     int lineNumber = 0;
     double previousT = 0.0;
     while (!rest.empty()) {
@@ -135,6 +144,15 @@ Expected<std::vector<LabelRow>> readLabels(const std::string& labelsCsvPath)
 
 Status writeLabels(const std::vector<LabelRow>& rows, const std::string& labelsCsvPath)
 {
+    auto text = formatLabels(rows, labelsCsvPath);
+    if (!text) {
+        return text.status();
+    }
+    return writeFileAtomically(labelsCsvPath, *text);
+}
+
+Expected<std::string> formatLabels(const std::vector<LabelRow>& rows, const std::string& labelsCsvPath)
+{
     std::string out(kHeader);
     out += '\n';
     char line[128];
@@ -169,7 +187,7 @@ Status writeLabels(const std::vector<LabelRow>& rows, const std::string& labelsC
         }
         out.append(line, static_cast<std::size_t>(length));
     }
-    return writeFileAtomically(labelsCsvPath, out);
+    return out;
 }
 
 }  // namespace activelight::media

@@ -125,6 +125,15 @@ Expected<ClipMeta> readMeta(const std::string& metaJsonPath)
     if (!text) {
         return text.status();
     }
+    return parseMeta(*text, metaJsonPath);
+}
+
+Expected<ClipMeta> parseMeta(std::string_view text, const std::string& metaJsonPath)
+{
+    if (text.size() > kMaxMetaJsonBytes) {
+        return Status::error(metaJsonPath + ": text is " + std::to_string(text.size()) + " bytes, more than the " +
+                             std::to_string(kMaxMetaJsonBytes) + " allowed");
+    }
     json root;
     // Copying and serialising nested values recurses, so depth is bounded
     // while parsing, before any copy is made.
@@ -137,7 +146,7 @@ Expected<ClipMeta> readMeta(const std::string& metaJsonPath)
         return true;
     };
     try {
-        root = json::parse(*text, limitDepth);
+        root = json::parse(text, limitDepth);
     } catch (const json::exception& error) {
         // nlohmann reports the byte offset and what it expected, or a number
         // that does not fit a double.
@@ -156,6 +165,15 @@ Expected<ClipMeta> readMeta(const std::string& metaJsonPath)
 
 Status writeMeta(const ClipMeta& meta, const std::string& metaJsonPath)
 {
+    auto text = formatMeta(meta, metaJsonPath);
+    if (!text) {
+        return text.status();
+    }
+    return writeFileAtomically(metaJsonPath, *text);
+}
+
+Expected<std::string> formatMeta(const ClipMeta& meta, const std::string& metaJsonPath)
+{
     if (Status status = validateMeta(meta); !status) {
         return Status::error(metaJsonPath + ": " + status.message());
     }
@@ -170,7 +188,7 @@ Status writeMeta(const ClipMeta& meta, const std::string& metaJsonPath)
         root[range.key] = meta.*range.field;
     }
     root["scenario"] = json::parse(meta.scenarioJson);
-    return writeFileAtomically(metaJsonPath, root.dump(2) + "\n");
+    return root.dump(2) + "\n";
 }
 
 }  // namespace activelight::media

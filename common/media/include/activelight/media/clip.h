@@ -54,6 +54,16 @@ Status writeMeta(const ClipMeta& meta, const std::string& metaJsonPath);
 Expected<std::vector<LabelRow>> readLabels(const std::string& labelsCsvPath);
 Status writeLabels(const std::vector<LabelRow>& rows, const std::string& labelsCsvPath);
 
+// The same parsers and writers on text in memory: the readers above are the
+// bounded file read followed by parseMeta/parseLabels, the writers
+// formatMeta/formatLabels followed by an atomic write. `source` names the
+// text in errors (the readers pass the path). Text longer than the readers'
+// bounds (kMaxMetaJsonBytes, kMaxLabelsCsvBytes) is rejected.
+Expected<ClipMeta> parseMeta(std::string_view text, const std::string& source);
+Expected<std::string> formatMeta(const ClipMeta& meta, const std::string& source);
+Expected<std::vector<LabelRow>> parseLabels(std::string_view text, const std::string& source);
+Expected<std::string> formatLabels(const std::vector<LabelRow>& rows, const std::string& source);
+
 // True when `dir` holds video.avi and meta.json.
 bool isClipDir(const std::string& dir);
 // Clip folders under `root` (recursive, sorted); `root` itself if it is one.
