@@ -5,8 +5,11 @@ add_executable(activelight_vision_tests ${ACTIVELIGHT_VISION_TEST_SOURCES})
 activelight_target_defaults(activelight_vision_tests)
 target_compile_definitions(activelight_vision_tests PRIVATE
   ACTIVELIGHT_PROFILES_DIR="${PROJECT_SOURCE_DIR}/resources/profiles")
+# camshift_window_test checks the detector's internal CamShift against OpenCV's.
+target_include_directories(activelight_vision_tests PRIVATE
+  ${PROJECT_SOURCE_DIR}/common/vision/src)
 target_link_libraries(activelight_vision_tests PRIVATE activelight_vision opencv_imgproc
-  GTest::gtest_main)
+  opencv_video GTest::gtest_main)
 gtest_discover_tests(activelight_vision_tests DISCOVERY_TIMEOUT 60)
 
 # The same detectors on scenes rendered by the simulator, when it is built.

@@ -4,21 +4,389 @@
 // calibration frames showed. The same moment features are also measured over
 // a grid of soft tiles of the pattern, so a local deformation (one box) is not
 // averaged away by the 400 spots around it.
+#include "camshift_detector.h"
+
 #include "detectors.h"
 #include "hsv_pixel.h"
 #include "thesis_detector.h"
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <utility>
 
 namespace activelight::vision {
+
+namespace detail {
+
+void SparseProbability::reset(cv::Size size)
+{
+    CV_Assert(size.width >= 0 && size.height >= 0 &&
+              size.width < std::numeric_limits<std::uint16_t>::max());
+    size_ = size;
+    used_ = 0;
+    rowBegin_.clear();
+    rowBegin_.reserve(static_cast<size_t>(size.height) + 1);
+    rowBegin_.push_back(0);
+}
+
+void SparseProbability::reserve(size_t slots)
+{
+    if (slots <= xs_.size()) {
+        return;
+    }
+    const size_t n = std::max(slots, 2 * xs_.size());
+    xs_.resize(n);
+    c0_.resize(n);
+    c1_.resize(n);
+    c2_.resize(n);
+    c3_.resize(n);
+}
+
+void SparseProbability::appendRow(std::span<const std::uint16_t> columns,
+                                  std::span<const std::uint8_t> values)
+{
+    CV_Assert(columns.size() == values.size() && rows() < static_cast<size_t>(size_.height));
+    const size_t n = columns.size();
+    reserve(used_ + n + 1);
+    std::uint16_t* xs = xs_.data() + used_;
+    std::int64_t* c0 = c0_.data() + used_;
+    std::int64_t* c1 = c1_.data() + used_;
+    std::int64_t* c2 = c2_.data() + used_;
+    double* c3 = c3_.data() + used_;
+    std::int64_t r0 = 0;
+    std::int64_t r1 = 0;
+    std::int64_t r2 = 0;
+    double r3 = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+        const std::int64_t x = columns[i];
+        const std::int64_t v = values[i];
+        xs[i] = columns[i];
+        c0[i] = r0;
+        c1[i] = r1;
+        c2[i] = r2;
+        c3[i] = r3;
+        const std::int64_t vx = v * x;
+        const std::int64_t vxx = vx * x;
+        r0 += v;
+        r1 += vx;
+        r2 += vxx;
+        r3 += static_cast<double>(vxx) * static_cast<double>(x);
+    }
+    // The sentinel: no column reaches it; its sums are the row's total.
+    xs[n] = std::numeric_limits<std::uint16_t>::max();
+    c0[n] = r0;
+    c1[n] = r1;
+    c2[n] = r2;
+    c3[n] = r3;
+    used_ += n + 1;
+    rowBegin_.push_back(static_cast<std::uint32_t>(used_));
+}
+
+void SparseProbability::assign(const cv::Mat& prob)
+{
+    CV_Assert(prob.type() == CV_8UC1);
+    reset(prob.size());
+    std::vector<std::uint16_t> columns;
+    std::vector<std::uint8_t> values;
+    for (int y = 0; y < prob.rows; ++y) {
+        const std::uint8_t* row = prob.ptr<std::uint8_t>(y);
+        columns.clear();
+        values.clear();
+        for (int x = 0; x < prob.cols; ++x) {
+            if (row[x] != 0) {
+                columns.push_back(static_cast<std::uint16_t>(x));
+                values.push_back(row[x]);
+            }
+        }
+        appendRow(columns, values);
+    }
+}
+
+size_t SparseProbability::find(size_t begin, size_t end, int x) const
+{
+    const auto* first = xs_.data() + begin;
+    return static_cast<size_t>(
+        std::lower_bound(first, xs_.data() + end, x,
+                         [](std::uint16_t px, int v) { return static_cast<int>(px) < v; }) -
+        xs_.data());
+}
+
+SparseProbability::RowSums SparseProbability::rowSums(int y, int from, int to) const
+{
+    RowSums s;
+    if (y < 0 || static_cast<size_t>(y) >= rows()) {
+        return s;
+    }
+    from = std::max(from, 0);
+    to = std::min(to, size_.width);
+    const size_t begin = rowBegin_[static_cast<size_t>(y)];
+    const size_t sentinel = rowBegin_[static_cast<size_t>(y) + 1] - 1;
+    if (from >= to || begin == sentinel) {
+        return s;
+    }
+    const size_t a = find(begin, sentinel, from);
+    const size_t b = find(a, sentinel, to);
+    s.s0 = c0_[b] - c0_[a];
+    s.s1 = c1_[b] - c1_[a];
+    s.s2 = c2_[b] - c2_[a];
+    s.s3 = c3_[b] - c3_[a];
+    return s;
+}
+
+WindowMoments SparseProbability::moments(cv::Rect r, bool second) const
+{
+    WindowMoments m;
+    r &= cv::Rect(0, 0, size_.width, size_.height);
+    if (r.empty()) {
+        return m;
+    }
+    const std::int64_t x0 = r.x;
+    for (int y = r.y; y < r.y + r.height; ++y) {
+        const RowSums s = rowSums(y, r.x, r.x + r.width);
+        if (s.s0 == 0) {
+            continue;
+        }
+        // Column sums relative to the window's left edge.
+        const std::int64_t s1 = s.s1 - x0 * s.s0;
+        const std::int64_t dy = y - r.y;
+        m.m00 += s.s0;
+        m.m10 += s1;
+        m.m01 += dy * s.s0;
+        if (second) {
+            m.m20 += s.s2 - 2 * x0 * s.s1 + x0 * x0 * s.s0;
+            m.m11 += dy * s1;
+            m.m02 += dy * dy * s.s0;
+        }
+    }
+    return m;
+}
+
+namespace {
+
+// OpenCV's 8-bit hue: (numerator * scale[diff] + half) >> 12, the numerator
+// chosen by which channel is brightest (cv::cvtColor's integer tables).
+constexpr int kHueShift = 12;
+
+const std::array<int, 256>& hueScale()
+{
+    static const std::array<int, 256> table = [] {
+        std::array<int, 256> t{};
+        for (int i = 1; i < 256; ++i) {
+            t[static_cast<size_t>(i)] =
+                static_cast<int>(std::lround((180 << kHueShift) / (6.0 * i)));
+        }
+        return t;
+    }();
+    return table;
+}
+
+inline int hueOfNumerator(int numerator, int diff, const std::array<int, 256>& scale)
+{
+    const int h = (numerator * scale[static_cast<size_t>(diff)] + (1 << (kHueShift - 1))) >> kHueShift;
+    return h + (h < 0 ? 180 : 0);
+}
+
+}  // namespace
+
+void maskedHueBackProjection(const cv::Mat& bgr, const cv::Mat& mask,
+                             const std::array<std::uint8_t, 180>& lut, SparseProbability& out,
+                             std::vector<std::uint16_t>& columns, std::vector<std::uint8_t>& values)
+{
+    CV_Assert(bgr.type() == CV_8UC3 && mask.type() == CV_8UC1 && bgr.size() == mask.size());
+    out.reset(bgr.size());
+    columns.resize(static_cast<size_t>(bgr.cols));
+    values.resize(static_cast<size_t>(bgr.cols));
+    const HsvPixel& hsv = HsvPixel::instance();
+    const std::array<int, 256>& scale = hueScale();
+    for (int y = 0; y < bgr.rows; ++y) {
+        const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+        const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
+        std::uint16_t* cols = columns.data();
+        std::uint8_t* vals = values.data();
+        size_t found = 0;
+        const auto keep = [&](int x, std::uint8_t v) {
+            cols[found] = static_cast<std::uint16_t>(x);
+            vals[found] = v;
+            found += v != 0 ? 1 : 0;
+        };
+        int x = 0;
+#if CV_SIMD128
+        // Sixteen pixels at a time: chunks without laser (most) are skipped;
+        // for the others the hue numerator and the channel spread are formed
+        // sixteen at a time, the same arithmetic as HsvPixel::hue.
+        alignas(16) std::array<std::int16_t, 16> numerator{};
+        alignas(16) std::array<std::uint8_t, 16> spread{};
+        for (; x + 16 <= bgr.cols; x += 16) {
+            const cv::v_uint8x16 on = cv::v_load(m + x) != cv::v_setzero_u8();
+            int lanes = cv::v_signmask(on);
+            if (lanes == 0) {
+                continue;
+            }
+            cv::v_uint8x16 b;
+            cv::v_uint8x16 g;
+            cv::v_uint8x16 r;
+            cv::v_load_deinterleave(px + 3 * x, b, g, r);
+            const cv::v_uint8x16 hi = cv::v_max(cv::v_max(b, g), r);
+            const cv::v_uint8x16 diff = hi - cv::v_min(cv::v_min(b, g), r);
+            cv::v_store_aligned(spread.data(), diff);
+            const cv::v_int8x16 isR = cv::v_reinterpret_as_s8(hi == r);
+            const cv::v_int8x16 isG = cv::v_reinterpret_as_s8(hi == g);
+            cv::v_uint16x8 bw[2];
+            cv::v_uint16x8 gw[2];
+            cv::v_uint16x8 rw[2];
+            cv::v_uint16x8 dw[2];
+            cv::v_int16x8 rm[2];
+            cv::v_int16x8 gm[2];
+            cv::v_expand(b, bw[0], bw[1]);
+            cv::v_expand(g, gw[0], gw[1]);
+            cv::v_expand(r, rw[0], rw[1]);
+            cv::v_expand(diff, dw[0], dw[1]);
+            cv::v_expand(isR, rm[0], rm[1]);  // sign-extended: 0 or -1
+            cv::v_expand(isG, gm[0], gm[1]);
+            for (int half = 0; half < 2; ++half) {
+                const cv::v_int16x8 bs = cv::v_reinterpret_as_s16(bw[half]);
+                const cv::v_int16x8 gs = cv::v_reinterpret_as_s16(gw[half]);
+                const cv::v_int16x8 rs = cv::v_reinterpret_as_s16(rw[half]);
+                const cv::v_int16x8 ds = cv::v_reinterpret_as_s16(dw[half]);
+                const cv::v_int16x8 ifR = gs - bs;
+                const cv::v_int16x8 ifG = bs - rs + ds + ds;
+                const cv::v_int16x8 ifB = rs - gs + ds + ds + ds + ds;
+                const cv::v_int16x8 num = cv::v_select(rm[half], ifR, cv::v_select(gm[half], ifG, ifB));
+                cv::v_store_aligned(numerator.data() + 8 * half, num);
+            }
+            while (lanes != 0) {
+                const int i = __builtin_ctz(static_cast<unsigned>(lanes));
+                lanes &= lanes - 1;
+                const int h = hueOfNumerator(numerator[static_cast<size_t>(i)],
+                                             spread[static_cast<size_t>(i)], scale);
+                keep(x + i, lut[static_cast<size_t>(h)]);
+            }
+        }
+#endif
+        for (; x < bgr.cols; ++x) {
+            if (m[x] != 0) {
+                keep(x, lut[static_cast<size_t>(hsv.hueOf(px + 3 * x))]);
+            }
+        }
+        out.appendRow({cols, found}, {vals, found});
+    }
+}
+
+int meanShift(const SparseProbability& prob, cv::Rect& window, const cv::TermCriteria& criteria)
+{
+    const cv::Size size = prob.size();
+    window &= cv::Rect(0, 0, size.width, size.height);
+    if (window.empty()) {
+        return 0;
+    }
+    const double eps = (criteria.type & cv::TermCriteria::EPS) != 0
+                           ? std::max(criteria.epsilon, 0.0) : 1.0;
+    // OpenCV compares the squared whole-pixel move with round(eps^2).
+    const int eps2 = cvRound(eps * eps);
+    const int iterations = (criteria.type & cv::TermCriteria::COUNT) != 0
+                               ? std::max(criteria.maxCount, 1) : 100;
+    int i = 0;
+    for (; i < iterations; ++i) {
+        const WindowMoments m = prob.moments(window, false);
+        if (m.m00 == 0) {
+            break;
+        }
+        const double mass = static_cast<double>(m.m00);
+        const int moveX = cvRound(static_cast<double>(m.m10) / mass - window.width * 0.5);
+        const int moveY = cvRound(static_cast<double>(m.m01) / mass - window.height * 0.5);
+        const int nx = std::clamp(window.x + moveX, 0, size.width - window.width);
+        const int ny = std::clamp(window.y + moveY, 0, size.height - window.height);
+        const int dx = nx - window.x;
+        const int dy = ny - window.y;
+        window.x = nx;
+        window.y = ny;
+        if (dx * dx + dy * dy < eps2) {
+            break;
+        }
+    }
+    return i;
+}
+
+cv::RotatedRect camShift(const SparseProbability& prob, cv::Rect& window,
+                         const cv::TermCriteria& criteria)
+{
+    const cv::Size size = prob.size();
+    meanShift(prob, window, criteria);
+    if (window.empty()) {
+        return {};
+    }
+    // The final moments come from the settled window grown by 10 px (on the
+    // left and top only as far as the image goes; the width still grows by 20).
+    constexpr int kGrow = 10;
+    window.x = std::max(0, window.x - kGrow);
+    window.y = std::max(0, window.y - kGrow);
+    window.width = std::min(window.width + 2 * kGrow, size.width - window.x);
+    window.height = std::min(window.height + 2 * kGrow, size.height - window.y);
+    const WindowMoments m = prob.moments(window, true);
+    if (m.m00 == 0) {
+        return {};
+    }
+    const double inv = 1.0 / static_cast<double>(m.m00);
+    const double cx = static_cast<double>(m.m10) * inv;
+    const double cy = static_cast<double>(m.m01) * inv;
+    const int xc = cvRound(cx + window.x);
+    const int yc = cvRound(cy + window.y);
+    // Central second moments and the principal axes of their ellipse.
+    const double mu20 = static_cast<double>(m.m20) - static_cast<double>(m.m10) * cx;
+    const double mu11 = static_cast<double>(m.m11) - static_cast<double>(m.m10) * cy;
+    const double mu02 = static_cast<double>(m.m02) - static_cast<double>(m.m01) * cy;
+    const double a = mu20 * inv;
+    const double b = mu11 * inv;
+    const double c = mu02 * inv;
+    const double root = std::sqrt(4.0 * b * b + (a - c) * (a - c));
+    double theta = std::atan2(2.0 * b, a - c + root);
+    double cs = std::cos(theta);
+    double sn = std::sin(theta);
+    const double major = std::max(0.0, cs * cs * mu20 + 2.0 * cs * sn * mu11 + sn * sn * mu02);
+    const double minor = std::max(0.0, sn * sn * mu20 - 2.0 * cs * sn * mu11 + cs * cs * mu02);
+    double length = 4.0 * std::sqrt(major * inv);
+    double width = 4.0 * std::sqrt(minor * inv);
+    if (length < width) {
+        std::swap(length, width);
+        std::swap(cs, sn);
+        theta = CV_PI * 0.5 - theta;
+    }
+    // The next window: the box's extent along x and y, plus 2 px.
+    window.width = std::min(std::max(cvRound(std::abs(length * cs)), cvRound(std::abs(width * sn))) + 2,
+                            (size.width - xc) * 2);
+    window.height = std::min(std::max(cvRound(std::abs(length * sn)), cvRound(std::abs(width * cs))) + 2,
+                             (size.height - yc) * 2);
+    window.x = std::max(0, xc - window.width / 2);
+    window.y = std::max(0, yc - window.height / 2);
+    window.width = std::min(size.width - window.x, window.width);
+    window.height = std::min(size.height - window.y, window.height);
+
+    cv::RotatedRect box;
+    box.size = cv::Size2f(static_cast<float>(width), static_cast<float>(length));
+    float angle = static_cast<float>((CV_PI * 0.5 + theta) * 180.0 / CV_PI);
+    while (angle < 0.0F) {
+        angle += 360.0F;
+    }
+    while (angle >= 360.0F) {
+        angle -= 360.0F;
+    }
+    if (angle >= 180.0F) {
+        angle -= 180.0F;
+    }
+    box.angle = angle;
+    box.center = cv::Point2f(static_cast<float>(window.x) + static_cast<float>(window.width) * 0.5F,
+                             static_cast<float>(window.y) + static_cast<float>(window.height) * 0.5F);
+    return box;
+}
+
+}  // namespace detail
 
 namespace {
 
@@ -171,6 +539,7 @@ public:
         tw_ = static_cast<double>(whole.width) / n;
         th_ = static_cast<double>(whole.height) / n;
         acc_.assign(static_cast<size_t>(n * n) * 6, 0.0);
+        rowAcc_.assign(static_cast<size_t>(n) * 3, 0.0);
     }
     int count() const { return n_ * n_; }
     cv::Rect2d tile(int i) const
@@ -178,36 +547,62 @@ public:
         return {whole_.x + (i % n_) * tw_, whole_.y + static_cast<double>(i / n_) * th_, tw_, th_};
     }
 
-    // Tent-weighted moments of every tile in one pass over the span: the
-    // weights are separable, so each row is first summed per tile column
-    // (moments in x) and then spread over the two tile rows it touches.
-    void measure(const cv::Mat& prob, cv::Point2f shift, std::vector<Features>& out)
+    // Tent-weighted moments of every tile: the weights are separable, so
+    // each row is first summed per tile column (moments in x) and then spread
+    // over the two tile rows it touches. Between two neighbouring tile
+    // centres both tents are linear in x, so a row's sums there follow from
+    // its running sums of v x^k (k <= 3) at the two ends: a few operations
+    // per row and tile column, not per pixel.
+    void measure(const detail::SparseProbability& prob, cv::Point2f shift,
+                 std::vector<Features>& out)
     {
         std::fill(acc_.begin(), acc_.end(), 0.0);
-        const cv::Rect area(0, 0, prob.cols, prob.rows);
+        const cv::Rect area(0, 0, prob.size().width, prob.size().height);
         const double ox = whole_.x + shift.x;  // pattern origin with the shift applied
         const double oy = whole_.y + shift.y;
         const cv::Rect span = cv::Rect(cvFloor(ox - tw_ / 2), cvFloor(oy - th_ / 2),
                                        cvCeil(whole_.width + tw_ + 1),
                                        cvCeil(whole_.height + th_ + 1)) & area;
-        columns(span, ox);
+        // Piece k (0..n) runs between the centres of tile columns k-1 and k
+        // (the outer pieces from the grid's edge tents): columns cut_[k] up
+        // to cut_[k + 1], pattern coordinates centre_[k] to centre_[k + 1].
         const size_t n = static_cast<size_t>(n_);
+        cut_.resize(n + 2);
+        centre_.resize(n + 2);
+        for (size_t k = 0; k < n + 2; ++k) {
+            centre_[k] = (static_cast<double>(k) - 0.5) * tw_;
+            cut_[k] = std::clamp(cvCeil(ox + centre_[k]), span.x, span.x + span.width);
+        }
         for (int y = span.y; y < span.y + span.height; ++y) {
-            const std::uint8_t* row = prob.ptr<std::uint8_t>(y);
             std::fill(rowAcc_.begin(), rowAcc_.end(), 0.0);
             bool any = false;
-            for (int x = span.x; x < span.x + span.width; ++x) {
-                if (row[x] == 0) {
+            for (size_t k = 0; k + 1 < n + 2; ++k) {
+                const detail::SparseProbability::RowSums s = prob.rowSums(y, cut_[k], cut_[k + 1]);
+                if (s.s0 == 0) {
                     continue;
                 }
                 any = true;
-                const Column& c = cols_[static_cast<size_t>(x - span.x)];
-                const double v = row[x];
-                for (size_t di = 0; di < 2; ++di) {
-                    double* r = &rowAcc_[c.acc[di]];
-                    r[0] += v * c.w[di];
-                    r[1] += v * c.wx[di];
-                    r[2] += v * c.wxx[di];
+                // Sums of v px^j, px = x - ox.
+                const double s0 = static_cast<double>(s.s0);
+                const double s1 = static_cast<double>(s.s1);
+                const double s2 = static_cast<double>(s.s2);
+                const double p0 = s0;
+                const double p1 = s1 - ox * s0;
+                const double p2 = s2 - 2.0 * ox * s1 + ox * ox * s0;
+                const double p3 = s.s3 - 3.0 * ox * s2 + 3.0 * ox * ox * s1 - ox * ox * ox * s0;
+                const double lo = centre_[k];
+                const double hi = centre_[k + 1];
+                if (k >= 1) {  // tile column k-1: falling tent (hi - px) / tw
+                    double* r = &rowAcc_[(k - 1) * 3];
+                    r[0] += (hi * p0 - p1) / tw_;
+                    r[1] += (hi * p1 - p2) / tw_;
+                    r[2] += (hi * p2 - p3) / tw_;
+                }
+                if (k < n) {  // tile column k: rising tent (px - lo) / tw
+                    double* r = &rowAcc_[k * 3];
+                    r[0] += (p1 - lo * p0) / tw_;
+                    r[1] += (p2 - lo * p1) / tw_;
+                    r[2] += (p3 - lo * p2) / tw_;
                 }
             }
             if (!any) {
@@ -242,38 +637,6 @@ public:
     }
 
 private:
-    // The two tiles a column's tent touches: where their row sums are
-    // (rowAcc_ index) and the column's weight w, w x and w x^2 in each, x
-    // relative to the shifted pattern origin (weight 0 outside the grid).
-    struct Column {
-        std::array<size_t, 2> acc{};
-        std::array<double, 2> w{};
-        std::array<double, 2> wx{};
-        std::array<double, 2> wxx{};
-    };
-
-    void columns(cv::Rect span, double ox)
-    {
-        cols_.resize(static_cast<size_t>(std::max(0, span.width)));
-        for (int x = span.x; x < span.x + span.width; ++x) {
-            Column& c = cols_[static_cast<size_t>(x - span.x)];
-            const double px = x - ox;
-            const double gx = px / tw_ - 0.5;
-            const int i0 = cvFloor(gx);
-            const double fx = gx - i0;
-            for (int di = 0; di < 2; ++di) {
-                const int i = i0 + di;
-                const bool inside = i >= 0 && i < n_;
-                const double w = inside ? (di == 0 ? 1.0 - fx : fx) : 0.0;
-                c.acc[static_cast<size_t>(di)] = inside ? static_cast<size_t>(i) * 3 : 0;
-                c.w[static_cast<size_t>(di)] = w;
-                c.wx[static_cast<size_t>(di)] = w * px;
-                c.wxx[static_cast<size_t>(di)] = w * px * px;
-            }
-        }
-        rowAcc_.assign(static_cast<size_t>(n_) * 3, 0.0);
-    }
-
     // Tile t's features from its raw moments (pattern-origin coordinates,
     // weights x255): coordinates become relative to the tile's centre.
     Features centred(int t) const
@@ -297,7 +660,8 @@ private:
     double th_ = 1.0;
     std::vector<double> acc_;     // per tile: m00, m10, m01, m20, m02, m11 (origin-relative)
     std::vector<double> rowAcc_;  // per tile column, one row: sum w, w x, w x^2
-    std::vector<Column> cols_;
+    std::vector<int> cut_;        // first image column of each piece between tile centres
+    std::vector<double> centre_;  // where each piece starts, pattern coordinates
 };
 
 class CamShiftDetector final : public detail::ThesisDetector<CamShiftParams> {
@@ -328,7 +692,9 @@ private:
     cv::Mat hist_;
     std::array<std::uint8_t, 180> hueLut_{};  // back-projection value per hue
     cv::Mat hsv_;  // calibration only
-    cv::Mat prob_;  // laser probability, ROI size
+    detail::SparseProbability prob_;  // laser probability, ROI size: its non-zero pixels
+    std::vector<std::uint16_t> rowColumns_;  // scratch of one row's non-zero pixels
+    std::vector<std::uint8_t> rowValues_;
     cv::Rect whole_;  // reference window of the pattern, ROI coordinates
     SoftTiles tiles_;
     std::vector<Model> models_;
@@ -345,51 +711,36 @@ void CamShiftDetector::probability(const cv::Mat& frame)
     // Hue back-projection through a 180-entry table, computed only where the
     // segmentation found laser: neutral (grey, black) pixels have no
     // meaningful hue, and the mask screens them out, as the thesis does
-    // before back-projection. No HSV image of the ROI is made.
+    // before back-projection. No HSV image of the ROI is made, and only the
+    // non-zero probabilities are kept, with their running row sums.
     const cv::Rect roi = stage_.roi();
-    const cv::Mat mask = stage_.mask()(roi);
-    const cv::Mat bgr = frame(roi);
-    prob_.create(roi.size(), CV_8UC1);
-    const detail::HsvPixel& hsv = detail::HsvPixel::instance();
-    for (int y = 0; y < roi.height; ++y) {
-        const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
-        const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
-        std::uint8_t* out = prob_.ptr<std::uint8_t>(y);
-        std::memset(out, 0, static_cast<size_t>(roi.width));
-        for (int x = 0; x < roi.width; ++x) {
-            std::uint64_t eight = 0;
-            if (x + 8 <= roi.width && (std::memcpy(&eight, m + x, 8), eight == 0)) {
-                x += 7;  // eight empty pixels: the mask is sparse
-                continue;
-            }
-            if (m[x] != 0) {
-                out[x] = hueLut_[static_cast<size_t>(hsv.hueOf(px + 3 * x))];
-            }
-        }
-    }
+    detail::maskedHueBackProjection(frame(roi), stage_.mask()(roi), hueLut_, prob_, rowColumns_,
+                                    rowValues_);
 }
 
 Features CamShiftDetector::trackWhole(cv::Point2f shift)
 {
-    const cv::Rect area(0, 0, prob_.cols, prob_.rows);
+    const cv::Size size = prob_.size();
+    const cv::Rect area(0, 0, size.width, size.height);
     cv::Rect w = (whole_ + cv::Point(cvRound(shift.x), cvRound(shift.y))) & area;
     if (w.area() < 4) {
         return {};
     }
-    // cv::meanShift moves the window by whole pixels and stops when the
-    // squared move is below round(eps^2): eps 1.5 (2) ends it once the window
-    // stays or moves by one pixel; eps 0.5 rounds to 0, which no move is
-    // below, so every call ran all iterations.
+    // MeanShift moves the window by whole pixels and stops when the squared
+    // move is below round(eps^2): eps 1.5 (2) ends it once the window stays
+    // or moves by one pixel (eps 0.5 would round to 0, which no move is
+    // below, and run every iteration).
     const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
                                 params_.maxIterations, 1.5);
-    const cv::RotatedRect box = cv::CamShift(prob_, w, term);
+    const cv::RotatedRect box = detail::camShift(prob_, w, term);
     w &= area;
     if (w.area() < 1) {
         return {};
     }
-    const cv::Moments m = cv::moments(prob_(w), false);
-    Features f = fromMoments(m.m00 / 255.0, m.m10 / 255.0, m.m01 / 255.0, m.m20 / 255.0,
-                             m.m02 / 255.0, m.m11 / 255.0);
+    const detail::WindowMoments m = prob_.moments(w, true);
+    const auto scaled = [](std::int64_t v) { return static_cast<double>(v) / 255.0; };
+    Features f = fromMoments(scaled(m.m00), scaled(m.m10), scaled(m.m01), scaled(m.m20),
+                             scaled(m.m02), scaled(m.m11));
     if (f.found) {
         // Centre relative to the reference window's centre, shift removed.
         const cv::Point2d ref(whole_.x + whole_.width / 2.0 + shift.x,

@@ -1,0 +1,104 @@
+// Internal: MeanShift and CamShift over a sparse laser-probability image.
+//
+// The back-projection of the laser's hue is zero wherever the segmentation
+// found no laser (most of the pattern's region), so the detector keeps only
+// its non-zero pixels, row by row, and computes the windows' moments from
+// them with integer sums. The window arithmetic is cv::meanShift's and
+// cv::CamShift's (OpenCV 4: whole-pixel moves, the same stop rule, the
+// CamShift window grown by 10 px for the final moments, the same box); the
+// tests check that both give the same windows and boxes.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace activelight::vision::detail {
+
+// Raw moments of a window, coordinates relative to its top-left corner,
+// pixel values as they are (0..255): exact integers.
+struct WindowMoments {
+    std::int64_t m00 = 0;
+    std::int64_t m10 = 0;
+    std::int64_t m01 = 0;
+    std::int64_t m20 = 0;
+    std::int64_t m11 = 0;
+    std::int64_t m02 = 0;
+};
+
+// The non-zero pixels of an 8-bit image, row by row, with running sums of
+// v, v x, v x^2 and v x^3 along each row: the sums over any run of a row
+// cost two binary searches, so a window's moments cost a few operations per
+// row, whatever its size and however often MeanShift moves it.
+class SparseProbability {
+public:
+    // Sums over some pixels of one row: v, v x, v x^2 exactly, v x^3 in
+    // floating point; x is the column in the image.
+    struct RowSums {
+        std::int64_t s0 = 0;
+        std::int64_t s1 = 0;
+        std::int64_t s2 = 0;
+        double s3 = 0.0;
+    };
+
+    // Starts an image of `size` (at most 65534 columns) with no pixels;
+    // rows are then appended in order, top to bottom. Keeps its buffers.
+    void reset(cv::Size size);
+    // The next row's non-zero pixels: columns (increasing) and values.
+    void appendRow(std::span<const std::uint16_t> columns, std::span<const std::uint8_t> values);
+
+    // The non-zero pixels of an 8UC1 image.
+    void assign(const cv::Mat& prob);
+
+    cv::Size size() const { return size_; }
+    // Non-zero pixels.
+    size_t count() const { return used_ - rows(); }
+
+    // Sums over row y's pixels with from <= x < to (zero outside the image).
+    RowSums rowSums(int y, int from, int to) const;
+
+    // Moments of the window r (clipped to the image); second order too
+    // when `second` is set (else m20, m11, m02 stay 0).
+    WindowMoments moments(cv::Rect r, bool second) const;
+
+private:
+    size_t rows() const { return rowBegin_.size() - 1; }
+    void reserve(size_t slots);
+    // First slot of [begin, end) whose x is >= x (end: the row's sentinel).
+    size_t find(size_t begin, size_t end, int x) const;
+
+    cv::Size size_;
+    // Per row: its pixels' x, then a sentinel slot; c*_ hold, per slot, the
+    // sums over the row's pixels before it (the sentinel: the row's total).
+    std::vector<std::uint16_t> xs_;
+    std::vector<std::int64_t> c0_;
+    std::vector<std::int64_t> c1_;
+    std::vector<std::int64_t> c2_;
+    std::vector<double> c3_;
+    size_t used_ = 0;  // slots in use (the vectors only grow)
+    std::vector<std::uint32_t> rowBegin_;  // first slot of each row, and one past the last row
+};
+
+// The laser hue's back-projection of the pixels of `bgr` (8UC3) that `mask`
+// (8UC1, same size, 0 or 255) marks: lut[hue] with OpenCV's 8-bit hue
+// (0..179, cv::COLOR_BGR2HSV), only its non-zero values kept.
+// `columns` and `values` are scratch buffers (one row), kept by the caller.
+void maskedHueBackProjection(const cv::Mat& bgr, const cv::Mat& mask,
+                             const std::array<std::uint8_t, 180>& lut, SparseProbability& out,
+                             std::vector<std::uint16_t>& columns, std::vector<std::uint8_t>& values);
+
+// cv::meanShift on the sparse image: moves `window` (clipped to the image)
+// to the mass centre until it moves by less than criteria.epsilon (compared
+// as OpenCV does: squared whole-pixel move < round(eps^2)) or maxCount
+// iterations ran. Returns the number of iterations.
+int meanShift(const SparseProbability& prob, cv::Rect& window, const cv::TermCriteria& criteria);
+
+// cv::CamShift on the sparse image: meanShift, then the window grown by
+// 10 px gives the box (centre, axes 4 sigma, angle) and the next window.
+cv::RotatedRect camShift(const SparseProbability& prob, cv::Rect& window,
+                         const cv::TermCriteria& criteria);
+
+}  // namespace activelight::vision::detail
