@@ -50,6 +50,25 @@ TEST_P(ThesisDetector, ConfidenceStaysBelowOneHalfOnFlatGround)
     EXPECT_LT(det.confidence, 0.5F);
 }
 
+// Once calibrated only the pattern's region is segmented; laser seen
+// elsewhere in the last reference frame must not linger in the view.
+TEST_P(ThesisDetector, SegmentedViewIsEmptyOutsideThePatternRegion)
+{
+    auto frames = calibrationFrames(flat());
+    const cv::Rect corner(2, 2, 14, 14);
+    cv::rectangle(frames.back(), corner, cv::Scalar(40, 40, 240), cv::FILLED);
+    auto created = createDetector(GetParam());
+    ASSERT_TRUE(created);
+    auto& d = *created;
+    const Status s = d->calibrate(frames);
+    ASSERT_TRUE(s) << s.message();
+    ASSERT_TRUE(d->detect(render(flat())).ready);
+    const cv::Mat view = d->lastSegmented();
+    ASSERT_EQ(view.size(), frames.front().size());
+    EXPECT_EQ(cv::countNonZero(view(corner)), 0);
+    EXPECT_GT(cv::countNonZero(view), 1000);
+}
+
 INSTANTIATE_TEST_SUITE_P(All, ThesisDetector,
                          ::testing::Values("camshift", "flow", "boundary", "template"));
 

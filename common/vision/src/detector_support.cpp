@@ -161,6 +161,9 @@ Status PatternStage::calibrate(std::span<const cv::Mat> frames)
         cv::add(votes, mask_ / 255, votes);
     }
     cv::compare(votes, static_cast<double>(frames.size()) / 2.0, reference_, cv::CMP_GT);
+    // From now on only the ROI is segmented: nothing of the last reference
+    // frame may stay outside it.
+    mask_.setTo(0);
     auto spots = separatedSpotCentres(reference_, all);
     if (spots.size() < 4) {
         return Status::error("found " + std::to_string(spots.size()) +
