@@ -16,12 +16,17 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <utility>
 
 namespace activelight::vision {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// A frame whose match finds fewer than this fraction of the valid dots a
+// calibration frame showed is matched again from the previous motion.
+constexpr float kRetryFraction = 0.75F;
 
 double msSince(Clock::time_point start)
 {
@@ -50,6 +55,10 @@ public:
         calibrationShifts_ = std::move(result->shifts);
         frameSize_ = referenceFrames.front().size();
         updateNoise();
+        expectedFound_ = 0.0F;
+        for (const DotModel& dot : model_.dots) {
+            expectedFound_ += dot.valid ? dot.detectRate : 0.0F;
+        }
         calibrated_ = true;
         lastMotion_ = cv::Point2f(0.0F, 0.0F);
         previousEvidence_ = false;
@@ -120,6 +129,16 @@ private:
 
     void fillDetection(const HazardGrid& grid, const HazardResult& result, Detection& out) const;
 
+    // Valid dots the match found.
+    float foundValid(const FrameMatch& match) const
+    {
+        int count = 0;
+        for (size_t i = 0; i < model_.dots.size(); ++i) {
+            count += model_.dots[i].valid && match.found[i] ? 1 : 0;
+        }
+        return static_cast<float>(count);
+    }
+
     std::vector<ParamDescriptor> descriptors_;
     ParamValues values_;
     LatticeSettings settings_;
@@ -129,6 +148,9 @@ private:
     LatticeModel model_;
     std::vector<std::vector<float>> calibrationShifts_;  // per calibration frame, per dot (NaN = missing)
     FrameMatch match_;
+    FrameMatch retryMatch_;
+    // Valid dots a calibration frame showed on average (sum of their detection rates).
+    float expectedFound_ = 0.0F;
     cv::Point2f lastMotion_{0.0F, 0.0F};
     bool previousEvidence_ = false;
     cv::Mat lastPatch_;  // copy of the last frame's pattern region, for lastSegmented()
@@ -149,6 +171,18 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
 
     stageStart = Clock::now();
     motion = matchWithMotion(frameBgr, model_, settings_, motion, match_);
+    // A coarse motion off by about half a lattice step (the MeanShift window
+    // pulled sideways by reddish ground) leaves most dots between two
+    // columns, where neither the refinement nor the alias check recovers
+    // them: such a frame is matched again from the previous frame's motion
+    // and the match that finds more of the reliably seen dots is kept.
+    if (settings_.method != "previous" && foundValid(match_) < kRetryFraction * expectedFound_) {
+        const cv::Point2f again = matchWithMotion(frameBgr, model_, settings_, lastMotion_, retryMatch_);
+        if (foundValid(retryMatch_) > foundValid(match_)) {
+            std::swap(match_, retryMatch_);
+            motion = again;
+        }
+    }
     lastMotion_ = motion;
     out.stages.push_back({"match", msSince(stageStart)});
 

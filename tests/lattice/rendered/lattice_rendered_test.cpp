@@ -71,6 +71,19 @@ TEST(LatticeRendered, QuietOnGrassAtDuskAndUnderNeon)
     }
 }
 
+// Sand at dusk: in two frames the MeanShift window was pulled sideways by
+// about half a column by the reddish ground, most dots fell between two
+// columns, neither the robust refinement nor the alias check recovered
+// them, and the dots missing from the near rows alarmed. Such frames are
+// matched again from the previous frame's motion.
+TEST(LatticeRendered, QuietOnSandAtDuskWhenTheCoarseMotionSlipsSideways)
+{
+    const Outcome run = runScenario("none_sand_dusk", 10, 31);
+    ASSERT_TRUE(run.calibrated);
+    EXPECT_EQ(run.clearFrames, 31);
+    EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";
+}
+
 TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
 {
     const Outcome run = runScenario("box_road_dusk", 10, 60);
