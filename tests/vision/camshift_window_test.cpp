@@ -93,6 +93,22 @@ TEST(CamShiftWindow, RowSumsCoverAnyRun)
     }
     EXPECT_EQ(s.rowSums(-1, 0, 90).s0, 0);
     EXPECT_EQ(s.rowSums(40, 0, 90).s0, 0);
+
+    // Consecutive runs at once, as the soft tiles ask for them.
+    const std::array<int, 6> cuts{-4, 10, 10, 33, 61, 95};
+    std::array<SparseProbability::RowSums, 5> runs{};
+    for (int y = 0; y < img.rows; ++y) {
+        s.rowRuns(y, cuts, runs);
+        for (size_t k = 0; k < runs.size(); ++k) {
+            const SparseProbability::RowSums one = s.rowSums(y, cuts[k], cuts[k + 1]);
+            EXPECT_EQ(runs[k].s0, one.s0) << y << " " << k;
+            EXPECT_EQ(runs[k].s1, one.s1) << y << " " << k;
+            EXPECT_EQ(runs[k].s2, one.s2) << y << " " << k;
+            EXPECT_DOUBLE_EQ(runs[k].s3, one.s3) << y << " " << k;
+        }
+    }
+    std::array<SparseProbability::RowSums, 2> tooFew{};
+    EXPECT_THROW(s.rowRuns(0, cuts, tooFew), cv::Exception);
 }
 
 void expectSameAsOpenCv(const cv::Mat& prob, cv::Rect start, int iterations, double eps)
@@ -157,9 +173,7 @@ TEST(CamShiftWindow, SameAsOpenCvOnRenderedPattern)
             }
         }
         SparseProbability s;
-        std::vector<std::uint16_t> columns;
-        std::vector<std::uint8_t> values;
-        detail::maskedHueBackProjection(frame, mask, lut, s, columns, values);
+        detail::maskedHueBackProjection(frame, mask, lut, s);
         EXPECT_EQ(s.count(), static_cast<size_t>(cv::countNonZero(dense)));
         for (int y = 0; y < frame.rows; ++y) {
             const cv::Moments m = cv::moments(dense.row(y), false);
@@ -199,11 +213,9 @@ TEST(CamShiftWindow, HueBackProjectionMatchesCvtColorOnRandomColours)
         lut[h] = static_cast<std::uint8_t>(h + 1);  // one value per hue: the hue can be read back
     }
     SparseProbability s;
-    std::vector<std::uint16_t> columns;
-    std::vector<std::uint8_t> values;
     // A region narrower than the image and not a multiple of 16 wide.
     const cv::Rect roi(3, 0, 250, 256);
-    detail::maskedHueBackProjection(bgr(roi), mask(roi), lut, s, columns, values);
+    detail::maskedHueBackProjection(bgr(roi), mask(roi), lut, s);
     int mismatches = 0;
     for (int y = 0; y < roi.height; ++y) {
         for (int x = 0; x < roi.width; ++x) {
@@ -247,10 +259,8 @@ TEST(CamShiftWindow, RejectsMalformedInput)
     s.appendRow(cols, two);
     EXPECT_THROW(s.appendRow(cols, two), cv::Exception);  // more rows than the image has
     SparseProbability out;
-    std::vector<std::uint16_t> c;
-    std::vector<std::uint8_t> v;
     EXPECT_THROW(detail::maskedHueBackProjection(cv::Mat::zeros(4, 4, CV_8UC3),
-                                                 cv::Mat::zeros(4, 5, CV_8UC1), {}, out, c, v),
+                                                 cv::Mat::zeros(4, 5, CV_8UC1), {}, out),
                  cv::Exception);
 }
 

@@ -49,44 +49,43 @@ void SparseProbability::reserve(size_t slots)
     c3_.resize(n);
 }
 
+SparseProbability::RowWriter::RowWriter(SparseProbability& image, size_t capacity)
+    : image_(image), capacity_(capacity)
+{
+    CV_Assert(image.rows() < static_cast<size_t>(image.size_.height));
+    // One slot more than the pixels: the row's sentinel; one more again for
+    // the slot add() writes past the last kept pixel.
+    image.reserve(image.used_ + capacity + 2);
+    const size_t at = image.used_;
+    xs_ = image.xs_.data() + at;
+    c0_ = image.c0_.data() + at;
+    c1_ = image.c1_.data() + at;
+    c2_ = image.c2_.data() + at;
+    c3_ = image.c3_.data() + at;
+}
+
+void SparseProbability::RowWriter::finish()
+{
+    CV_Assert(n_ <= capacity_);
+    // The sentinel: no column reaches it; its sums are the row's total.
+    xs_[n_] = std::numeric_limits<std::uint16_t>::max();
+    c0_[n_] = r0_;
+    c1_[n_] = r1_;
+    c2_[n_] = r2_;
+    c3_[n_] = r3_;
+    image_.used_ += n_ + 1;
+    image_.rowBegin_.push_back(static_cast<std::uint32_t>(image_.used_));
+}
+
 void SparseProbability::appendRow(std::span<const std::uint16_t> columns,
                                   std::span<const std::uint8_t> values)
 {
-    CV_Assert(columns.size() == values.size() && rows() < static_cast<size_t>(size_.height));
-    const size_t n = columns.size();
-    reserve(used_ + n + 1);
-    std::uint16_t* xs = xs_.data() + used_;
-    std::int64_t* c0 = c0_.data() + used_;
-    std::int64_t* c1 = c1_.data() + used_;
-    std::int64_t* c2 = c2_.data() + used_;
-    double* c3 = c3_.data() + used_;
-    std::int64_t r0 = 0;
-    std::int64_t r1 = 0;
-    std::int64_t r2 = 0;
-    double r3 = 0.0;
-    for (size_t i = 0; i < n; ++i) {
-        const std::int64_t x = columns[i];
-        const std::int64_t v = values[i];
-        xs[i] = columns[i];
-        c0[i] = r0;
-        c1[i] = r1;
-        c2[i] = r2;
-        c3[i] = r3;
-        const std::int64_t vx = v * x;
-        const std::int64_t vxx = vx * x;
-        r0 += v;
-        r1 += vx;
-        r2 += vxx;
-        r3 += static_cast<double>(vxx) * static_cast<double>(x);
+    CV_Assert(columns.size() == values.size());
+    RowWriter row(*this, columns.size());
+    for (size_t i = 0; i < columns.size(); ++i) {
+        row.add(columns[i], values[i]);
     }
-    // The sentinel: no column reaches it; its sums are the row's total.
-    xs[n] = std::numeric_limits<std::uint16_t>::max();
-    c0[n] = r0;
-    c1[n] = r1;
-    c2[n] = r2;
-    c3[n] = r3;
-    used_ += n + 1;
-    rowBegin_.push_back(static_cast<std::uint32_t>(used_));
+    row.finish();
 }
 
 void SparseProbability::assign(const cv::Mat& prob)
@@ -111,11 +110,19 @@ void SparseProbability::assign(const cv::Mat& prob)
 
 size_t SparseProbability::find(size_t begin, size_t end, int x) const
 {
-    const auto* first = xs_.data() + begin;
-    return static_cast<size_t>(
-        std::lower_bound(first, xs_.data() + end, x,
-                         [](std::uint16_t px, int v) { return static_cast<int>(px) < v; }) -
-        xs_.data());
+    // Binary search without branches on the data: rows are short and their
+    // columns arbitrary, so the comparisons are unpredictable.
+    if (begin == end) {
+        return begin;
+    }
+    const std::uint16_t* base = xs_.data() + begin;
+    size_t len = end - begin;
+    while (len > 1) {
+        const size_t half = len / 2;
+        base += static_cast<int>(base[half - 1]) < x ? half : 0;
+        len -= half;
+    }
+    return static_cast<size_t>(base - xs_.data()) + (static_cast<int>(*base) < x ? 1 : 0);
 }
 
 SparseProbability::RowSums SparseProbability::rowSums(int y, int from, int to) const
@@ -138,6 +145,32 @@ SparseProbability::RowSums SparseProbability::rowSums(int y, int from, int to) c
     s.s2 = c2_[b] - c2_[a];
     s.s3 = c3_[b] - c3_[a];
     return s;
+}
+
+void SparseProbability::rowRuns(int y, std::span<const int> cuts, std::span<RowSums> out) const
+{
+    CV_Assert(!cuts.empty() && out.size() + 1 == cuts.size());
+    std::fill(out.begin(), out.end(), RowSums{});
+    if (y < 0 || static_cast<size_t>(y) >= rows()) {
+        return;
+    }
+    const size_t begin = rowBegin_[static_cast<size_t>(y)];
+    const size_t sentinel = rowBegin_[static_cast<size_t>(y) + 1] - 1;
+    if (begin == sentinel) {
+        return;
+    }
+    // One search for the first cut; the others follow by walking on (the
+    // sentinel's column is above every cut).
+    size_t a = find(begin, sentinel, std::max(cuts[0], 0));
+    for (size_t k = 0; k < out.size(); ++k) {
+        size_t b = a;
+        const int to = std::min(cuts[k + 1], size_.width);
+        while (static_cast<int>(xs_[b]) < to) {
+            ++b;
+        }
+        out[k] = {c0_[b] - c0_[a], c1_[b] - c1_[a], c2_[b] - c2_[a], c3_[b] - c3_[a]};
+        a = b;
+    }
 }
 
 WindowMoments SparseProbability::moments(cv::Rect r, bool second) const
@@ -196,26 +229,16 @@ inline int hueOfNumerator(int numerator, int diff, const std::array<int, 256>& s
 }  // namespace
 
 void maskedHueBackProjection(const cv::Mat& bgr, const cv::Mat& mask,
-                             const std::array<std::uint8_t, 180>& lut, SparseProbability& out,
-                             std::vector<std::uint16_t>& columns, std::vector<std::uint8_t>& values)
+                             const std::array<std::uint8_t, 180>& lut, SparseProbability& out)
 {
     CV_Assert(bgr.type() == CV_8UC3 && mask.type() == CV_8UC1 && bgr.size() == mask.size());
     out.reset(bgr.size());
-    columns.resize(static_cast<size_t>(bgr.cols));
-    values.resize(static_cast<size_t>(bgr.cols));
     const HsvPixel& hsv = HsvPixel::instance();
     const std::array<int, 256>& scale = hueScale();
     for (int y = 0; y < bgr.rows; ++y) {
         const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
         const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
-        std::uint16_t* cols = columns.data();
-        std::uint8_t* vals = values.data();
-        size_t found = 0;
-        const auto keep = [&](int x, std::uint8_t v) {
-            cols[found] = static_cast<std::uint16_t>(x);
-            vals[found] = v;
-            found += v != 0 ? 1 : 0;
-        };
+        SparseProbability::RowWriter row(out, static_cast<size_t>(bgr.cols));
         int x = 0;
 #if CV_SIMD128
         // Sixteen pixels at a time: chunks without laser (most) are skipped;
@@ -266,16 +289,16 @@ void maskedHueBackProjection(const cv::Mat& bgr, const cv::Mat& mask,
                 lanes &= lanes - 1;
                 const int h = hueOfNumerator(numerator[static_cast<size_t>(i)],
                                              spread[static_cast<size_t>(i)], scale);
-                keep(x + i, lut[static_cast<size_t>(h)]);
+                row.add(x + i, lut[static_cast<size_t>(h)]);
             }
         }
 #endif
         for (; x < bgr.cols; ++x) {
             if (m[x] != 0) {
-                keep(x, lut[static_cast<size_t>(hsv.hueOf(px + 3 * x))]);
+                row.add(x, lut[static_cast<size_t>(hsv.hueOf(px + 3 * x))]);
             }
         }
-        out.appendRow({cols, found}, {vals, found});
+        row.finish();
     }
 }
 
@@ -569,6 +592,7 @@ public:
         const size_t n = static_cast<size_t>(n_);
         cut_.resize(n + 2);
         centre_.resize(n + 2);
+        runs_.resize(n + 1);
         for (size_t k = 0; k < n + 2; ++k) {
             centre_[k] = (static_cast<double>(k) - 0.5) * tw_;
             cut_[k] = std::clamp(cvCeil(ox + centre_[k]), span.x, span.x + span.width);
@@ -576,8 +600,9 @@ public:
         for (int y = span.y; y < span.y + span.height; ++y) {
             std::fill(rowAcc_.begin(), rowAcc_.end(), 0.0);
             bool any = false;
+            prob.rowRuns(y, cut_, runs_);
             for (size_t k = 0; k + 1 < n + 2; ++k) {
-                const detail::SparseProbability::RowSums s = prob.rowSums(y, cut_[k], cut_[k + 1]);
+                const detail::SparseProbability::RowSums& s = runs_[k];
                 if (s.s0 == 0) {
                     continue;
                 }
@@ -662,6 +687,7 @@ private:
     std::vector<double> rowAcc_;  // per tile column, one row: sum w, w x, w x^2
     std::vector<int> cut_;        // first image column of each piece between tile centres
     std::vector<double> centre_;  // where each piece starts, pattern coordinates
+    std::vector<detail::SparseProbability::RowSums> runs_;  // one row's sums per piece
 };
 
 class CamShiftDetector final : public detail::ThesisDetector<CamShiftParams> {
@@ -693,8 +719,6 @@ private:
     std::array<std::uint8_t, 180> hueLut_{};  // back-projection value per hue
     cv::Mat hsv_;  // calibration only
     detail::SparseProbability prob_;  // laser probability, ROI size: its non-zero pixels
-    std::vector<std::uint16_t> rowColumns_;  // scratch of one row's non-zero pixels
-    std::vector<std::uint8_t> rowValues_;
     cv::Rect whole_;  // reference window of the pattern, ROI coordinates
     SoftTiles tiles_;
     std::vector<Model> models_;
@@ -714,8 +738,7 @@ void CamShiftDetector::probability(const cv::Mat& frame)
     // before back-projection. No HSV image of the ROI is made, and only the
     // non-zero probabilities are kept, with their running row sums.
     const cv::Rect roi = stage_.roi();
-    detail::maskedHueBackProjection(frame(roi), stage_.mask()(roi), hueLut_, prob_, rowColumns_,
-                                    rowValues_);
+    detail::maskedHueBackProjection(frame(roi), stage_.mask()(roi), hueLut_, prob_);
 }
 
 Features CamShiftDetector::trackWhole(cv::Point2f shift)

@@ -50,6 +50,45 @@ public:
     // The next row's non-zero pixels: columns (increasing) and values.
     void appendRow(std::span<const std::uint16_t> columns, std::span<const std::uint8_t> values);
 
+    // Writes the next row pixel by pixel: add() by increasing x, at most
+    // `capacity` pixels (zero values are skipped), then finish() once.
+    class RowWriter {
+    public:
+        RowWriter(SparseProbability& image, size_t capacity);
+        void add(int x, std::uint8_t value)
+        {
+            // Written in any case, kept only when non-zero: no branch.
+            xs_[n_] = static_cast<std::uint16_t>(x);
+            c0_[n_] = r0_;
+            c1_[n_] = r1_;
+            c2_[n_] = r2_;
+            c3_[n_] = r3_;
+            n_ += value != 0 ? 1 : 0;
+            const std::int64_t v = value;
+            const std::int64_t vx = v * x;
+            const std::int64_t vxx = vx * x;
+            r0_ += v;
+            r1_ += vx;
+            r2_ += vxx;
+            r3_ += static_cast<double>(vxx) * static_cast<double>(x);
+        }
+        void finish();
+
+    private:
+        SparseProbability& image_;
+        size_t capacity_;
+        std::uint16_t* xs_;
+        std::int64_t* c0_;
+        std::int64_t* c1_;
+        std::int64_t* c2_;
+        double* c3_;
+        size_t n_ = 0;
+        std::int64_t r0_ = 0;
+        std::int64_t r1_ = 0;
+        std::int64_t r2_ = 0;
+        double r3_ = 0.0;
+    };
+
     // The non-zero pixels of an 8UC1 image.
     void assign(const cv::Mat& prob);
 
@@ -59,6 +98,9 @@ public:
 
     // Sums over row y's pixels with from <= x < to (zero outside the image).
     RowSums rowSums(int y, int from, int to) const;
+    // Sums over consecutive runs of row y: out[k] over cuts[k] <= x <
+    // cuts[k + 1] (cuts increasing, out one shorter than cuts).
+    void rowRuns(int y, std::span<const int> cuts, std::span<RowSums> out) const;
 
     // Moments of the window r (clipped to the image); second order too
     // when `second` is set (else m20, m11, m02 stay 0).
@@ -85,10 +127,8 @@ private:
 // The laser hue's back-projection of the pixels of `bgr` (8UC3) that `mask`
 // (8UC1, same size, 0 or 255) marks: lut[hue] with OpenCV's 8-bit hue
 // (0..179, cv::COLOR_BGR2HSV), only its non-zero values kept.
-// `columns` and `values` are scratch buffers (one row), kept by the caller.
 void maskedHueBackProjection(const cv::Mat& bgr, const cv::Mat& mask,
-                             const std::array<std::uint8_t, 180>& lut, SparseProbability& out,
-                             std::vector<std::uint16_t>& columns, std::vector<std::uint8_t>& values);
+                             const std::array<std::uint8_t, 180>& lut, SparseProbability& out);
 
 // cv::meanShift on the sparse image: moves `window` (clipped to the image)
 // to the mass centre until it moves by less than criteria.epsilon (compared
