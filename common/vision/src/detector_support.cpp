@@ -8,6 +8,20 @@
 
 namespace activelight::vision::detail {
 
+namespace {
+
+// OpenCV creates the operator behind cv::Mat::zeros/ones/eye on first use
+// behind an unsynchronised double-checked pointer (CV_SINGLETON_LAZY_INIT in
+// matrix_expressions.cpp), so two threads calibrating detectors at once (eval
+// with several jobs) could read it half-published. Building it during static
+// initialisation, before any thread starts, publishes it to every thread.
+[[maybe_unused]] const bool kOpenCvMatInitializerBuilt = [] {
+    const cv::Mat warm = cv::Mat::zeros(1, 1, CV_8UC1);
+    return !warm.empty();
+}();
+
+}  // namespace
+
 Status checkFrames(std::span<const cv::Mat> frames, size_t minFrames, const std::string& who)
 {
     if (frames.size() < minFrames) {
