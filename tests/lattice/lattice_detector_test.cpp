@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -303,6 +304,49 @@ TEST(LatticeDetector, ReferenceLatticeIsSmoothUnderWeakJpegSpots)
         }
         EXPECT_LE(off, 10) << "gain " << weak.spotGain << " jpeg " << weak.jpegQuality;
     }
+}
+
+// Sensitivity against quietness under weak spots with JPEG blocking
+// (docs/lattice.md, known problems): a 15 cm box 0.3 m deep at 2.2, 2.4 and
+// 2.6 m in five frames each, and 20 clear frames of the same scenes. The
+// flickering far dots have a high calibration noise, so the far box is not
+// found in every frame. Measured: 5+3 of 10 frames at 2.2 m, 5+3 at 2.4 m,
+// 2+1 at 2.6 m (19 of 30), one alarm in the 20 clear frames; the floors sit
+// just below, so a change that trades sensitivity for quietness fails here
+// instead of passing silently.
+TEST(LatticeDetector, WeakSpotSensitivityAndQuietness)
+{
+    struct Floor {
+        double near;
+        int found;
+    };
+    int clearAlarms = 0;
+    int boxFound = 0;
+    for (const RenderOptions weak : {RenderOptions{.spotGain = 0.5, .jpegQuality = 60, .noiseSigma = 4.0},
+                                     RenderOptions{.spotGain = 0.7, .jpegQuality = 50, .noiseSigma = 3.0}}) {
+        Rig rig = calibratedRig(320, true, weak);
+        for (unsigned k = 0; k < 10; ++k) {
+            RenderOptions o = weak;
+            o.seed = 300U + k;
+            clearAlarms += detectScene(rig, test::flatGround(), o).obstacle ? 1 : 0;
+        }
+        for (const Floor floor : {Floor{2.2, 3}, Floor{2.4, 2}, Floor{2.6, 0}}) {
+            int found = 0;
+            for (unsigned k = 0; k < 5; ++k) {
+                RenderOptions o = weak;
+                o.seed = 400U + k;
+                const auto box = test::withBox(test::flatGround(), floor.near, floor.near + 0.3, -0.15, 0.15, 0.15);
+                found += detectScene(rig, box, o).obstacle ? 1 : 0;
+            }
+            std::printf("gain %.1f jpeg %d: box at %.1f m found in %d of 5 frames\n", weak.spotGain, weak.jpegQuality,
+                        floor.near, found);
+            EXPECT_GE(found, floor.found) << "gain " << weak.spotGain << " at " << floor.near << " m";
+            boxFound += found;
+        }
+    }
+    std::printf("box found in %d of 30 frames, %d alarms in 20 clear frames\n", boxFound, clearAlarms);
+    EXPECT_GE(boxFound, 17);
+    EXPECT_LE(clearAlarms, 2);
 }
 
 TEST(LatticeDetector, DimFarRowsAreGrownFromTheRig)

@@ -205,6 +205,42 @@ TEST(LatticeHazard, FindingsNeedAReliableDot)
     EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);  // malformed
 }
 
+TEST(LatticeHazard, BelowGroundFindingsNeedNeighboursInARow)
+{
+    // Far-row dots matched rows off onto stray light beyond the pattern read
+    // 0.2-0.45 m below the ground, alone or as diagonal neighbours in
+    // consecutive rows: no obstacle.
+    HazardGrid stray = flatGrid(0.003F);
+    stray.height[at(18, 13)] = -0.12F;
+    stray.height[at(19, 12)] = -0.45F;
+    stray.height[at(13, 6)] = -0.18F;
+    stray.height[at(14, 7)] = -0.19F;
+    stray.height[at(15, 6)] = -0.18F;
+    const auto scattered = evaluateHazards(stray, HazardParams{});
+    EXPECT_FALSE(scattered.obstacle) << scattered.rule;
+    // Two neighbouring beams of one row dropping as far: a hole, a trench.
+    HazardGrid hole = flatGrid(0.003F);
+    hole.height[at(19, 12)] = -0.30F;
+    hole.height[at(19, 13)] = -0.28F;
+    const auto dropped = evaluateHazards(hole, HazardParams{});
+    EXPECT_TRUE(dropped.obstacle);
+    EXPECT_EQ(dropped.kind, ObstacleKind::Negative);
+    // A trench across the far rows.
+    HazardGrid trench = flatGrid(0.003F);
+    for (int c = 0; c < 20; ++c) {
+        trench.height[at(17, c)] = -0.12F;
+        trench.height[at(18, c)] = -0.13F;
+    }
+    EXPECT_EQ(evaluateHazards(trench, HazardParams{}).kind, ObstacleKind::Negative);
+    // Relief above the ground in a diagonal pair still counts.
+    HazardGrid bump = flatGrid(0.003F);
+    bump.height[at(18, 13)] = 0.12F;
+    bump.height[at(19, 12)] = 0.15F;
+    const auto raised = evaluateHazards(bump, HazardParams{});
+    EXPECT_TRUE(raised.obstacle);
+    EXPECT_EQ(raised.kind, ObstacleKind::Positive);
+}
+
 TEST(LatticeHazard, MalformedGridIsQuiet)
 {
     HazardGrid g = flatGrid();

@@ -166,6 +166,25 @@ bool hasReliableDot(const HazardGrid& g, const std::vector<int>& comp)
            std::any_of(comp.begin(), comp.end(), [&](int i) { return g.reliable[static_cast<size_t>(i)] != 0; });
 }
 
+// Below-ground relief the grid resolves (a trench, a hole, a precipice edge)
+// is crossed by neighbouring beams of one row, which all drop: a finding
+// made only of dots below the plane needs two of them side by side in a
+// row. Dots matched several rows off onto stray light or a JPEG block read
+// low too, but scattered: alone, or diagonal neighbours in consecutive rows.
+bool belowGroundIsResolved(const HazardGrid& g, const std::vector<float>& residual, const std::vector<int>& comp)
+{
+    if (std::any_of(comp.begin(), comp.end(), [&](int i) { return residual[static_cast<size_t>(i)] >= 0.0F; })) {
+        return true;
+    }
+    std::vector<std::uint8_t> member(static_cast<size_t>(g.rows * g.cols), 0);
+    for (int i : comp) {
+        member[static_cast<size_t>(i)] = 1;
+    }
+    return std::any_of(comp.begin(), comp.end(), [&](int i) {
+        return i % g.cols + 1 < g.cols && member[static_cast<size_t>(i + 1)] != 0;
+    });
+}
+
 struct Evidence {
     float positive = 0.0F;
     float negative = 0.0F;
@@ -269,7 +288,7 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
                 maxCol = std::max(maxCol, i % g.cols);
             }
             if (static_cast<int>(comp.size()) < p.minHazardDots || (p.minHazardDots > 1 && maxCol == minCol) ||
-                !hasReliableDot(g, comp)) {
+                !hasReliableDot(g, comp) || (p.minHazardDots > 1 && !belowGroundIsResolved(g, out.residual, comp))) {
                 continue;
             }
             float best = 0.0F;
@@ -337,7 +356,7 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
             maxCol = std::max(maxCol, i % g.cols);
         }
         if (static_cast<int>(comp.size()) >= p.minHazardDots && (p.minHazardDots <= 1 || maxCol > minCol) &&
-            hasReliableDot(g, comp)) {
+            hasReliableDot(g, comp) && (p.minHazardDots <= 1 || belowGroundIsResolved(g, out.residual, comp))) {
             marked.insert(marked.end(), comp.begin(), comp.end());
         }
     }
