@@ -1,5 +1,6 @@
 // Tests of the segmentation methods on hand-made images with known laser pixels.
 #include "activelight/vision/segmentation.h"
+#include "synthetic_scene.h"
 
 #include <gtest/gtest.h>
 
@@ -286,6 +287,62 @@ TEST(Segmenter, ContrastMatchesItsDefinitionOnRandomColours)
         (*s)->segment(image, roi, mask);
         ASSERT_GT(cv::countNonZero(expected), 100);
         EXPECT_EQ(mismatches(mask, expected), 0) << "white cores " << white;
+    }
+}
+
+// The contrast rule on ordinary scenes (the ground's redness within -128..127,
+// computed on 8 bits) and on ground redder or greener than that (16 bits):
+// the same mask as the definition, computed with 16-bit OpenCV calls.
+TEST(Segmenter, ContrastMatchesItsDefinitionOnScenesAndExtremeGround)
+{
+    using namespace activelight::vision::testing;
+    const auto definition = [](const cv::Mat& part, const SegmentationParams& p) {
+        std::vector<cv::Mat> bgr;
+        cv::split(part, bgr);
+        cv::Mat b;
+        cv::Mat g;
+        cv::Mat r;
+        bgr[0].convertTo(b, CV_16S);
+        bgr[1].convertTo(g, CV_16S);
+        bgr[2].convertTo(r, CV_16S);
+        const cv::Mat redness = r - cv::max(g, b);
+        cv::Mat ambient;
+        cv::morphologyEx(redness, ambient, cv::MORPH_OPEN,
+                         cv::getStructuringElement(cv::MORPH_RECT,
+                                                   cv::Size(p.contrastBlock, p.contrastBlock)),
+                         cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+        cv::Mat laser;
+        cv::compare(redness - ambient, 2.0 * p.contrastK, laser, cv::CMP_GT);
+        return laser;
+    };
+    const cv::Mat dark = render(flat());
+    cv::Mat daylight;
+    dark.convertTo(daylight, CV_8UC3, 0.25, 110.0);
+    // Ground far redder (redness 170) and far greener (-180) than 127,
+    // with strong laser spots on it.
+    cv::Mat red(240, 320, CV_8UC3, cv::Scalar(20, 30, 200));
+    cv::Mat green(240, 320, CV_8UC3, cv::Scalar(30, 210, 20));
+    for (cv::Mat* m : {&red, &green}) {
+        for (int i = 0; i < 40; ++i) {
+            cv::circle(*m, cv::Point(20 + 7 * i, 40 + 4 * i), 2, cv::Scalar(10, 10, 255), cv::FILLED);
+        }
+        cv::Mat noise(m->size(), CV_8UC3);
+        cv::RNG(3).fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(3));
+        cv::add(*m, noise, *m);
+    }
+    SegmentationParams p;
+    p.method = "contrast";
+    p.whiteCores = false;
+    const cv::Rect roi(5, 7, 301, 220);
+    for (const cv::Mat* image : std::vector<const cv::Mat*>{&dark, &daylight, &red, &green}) {
+        auto s = createSegmenter(p);
+        ASSERT_TRUE(s);
+        cv::Mat mask;
+        (*s)->segment(*image, roi, mask);
+        const cv::Mat expected = definition((*image)(roi), p);
+        ASSERT_GT(cv::countNonZero(expected), 50);
+        EXPECT_EQ(mismatches(mask(roi), expected), 0);
+        EXPECT_EQ(cv::countNonZero(mask), cv::countNonZero(mask(roi)));
     }
 }
 

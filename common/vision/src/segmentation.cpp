@@ -392,11 +392,13 @@ private:
     bool score(const cv::Mat& bgr, cv::Mat* white = nullptr)
     {
         red_.create(bgr.size(), CV_16S);
+        red8_.create(bgr.size(), CV_8U);
         const int whiteLevel = params_.whiteMin;
         int anyWhite = 0;
         for (int y = 0; y < bgr.rows; ++y) {
             const std::uint8_t* px = bgr.ptr<std::uint8_t>(y);
             std::int16_t* o = red_.ptr<std::int16_t>(y);
+            std::uint8_t* o8 = red8_.ptr<std::uint8_t>(y);
             std::uint8_t* w = white != nullptr ? white->ptr<std::uint8_t>(y) : nullptr;
             int x = 0;
 #if CV_SIMD128
@@ -417,6 +419,8 @@ private:
                 cv::v_expand(gb, gbLo, gbHi);
                 cv::v_store(o + x, cv::v_reinterpret_as_s16(rLo) - cv::v_reinterpret_as_s16(gbLo));
                 cv::v_store(o + x + 8, cv::v_reinterpret_as_s16(rHi) - cv::v_reinterpret_as_s16(gbHi));
+                // 128 + redness, saturated to 0..255 (u8 arithmetic saturates).
+                cv::v_store(o8 + x, (cv::v_setall_u8(128) + (r - gb)) - (gb - r));
                 if (w != nullptr) {
                     const cv::v_uint8x16 on = cv::v_max(gb, r) >= level;
                     cv::v_store(w + x, on);
@@ -428,6 +432,7 @@ private:
             for (; x < bgr.cols; ++x, px += 3) {
                 const int gb = std::max(px[0], px[1]);
                 o[x] = static_cast<std::int16_t>(px[2] - gb);
+                o8[x] = static_cast<std::uint8_t>(std::clamp(px[2] - gb + 128, 0, 255));
                 if (w != nullptr) {
                     const int on = std::max<int>(gb, px[2]) >= whiteLevel ? 255 : 0;
                     w[x] = static_cast<std::uint8_t>(on);
@@ -435,15 +440,60 @@ private:
                 }
             }
         }
+        // The opening on the redness clamped to -128..127 (8 bits: twice the
+        // pixels per SIMD step of 16). Min and max commute with clamping, so
+        // the result is the 16-bit opening clamped: exact wherever it is
+        // inside the range. Ground that red, green or blue (an ambient
+        // beyond the range somewhere) takes the 16-bit opening.
         const int k = params_.contrastBlock;
-        cv::morphologyEx(red_, ambient_, cv::MORPH_OPEN,
-                         cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)),
-                         cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
-        cv::subtract(red_, ambient_, score_);
+        const cv::Mat rect = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k));
+        cv::morphologyEx(red8_, ambient8_, cv::MORPH_OPEN, rect, cv::Point(-1, -1), 1,
+                         cv::BORDER_REPLICATE);
+        if (!subtractAmbient8()) {
+            cv::morphologyEx(red_, ambient_, cv::MORPH_OPEN, rect, cv::Point(-1, -1), 1,
+                             cv::BORDER_REPLICATE);
+            cv::subtract(red_, ambient_, score_);
+        }
         return anyWhite != 0;
     }
 
+    // score_ = red_ - (ambient8_ - 128); false (score_ unfinished) when the
+    // 8-bit ambient reached its range's ends somewhere, where it may be clamped.
+    bool subtractAmbient8()
+    {
+        score_.create(red_.size(), CV_16S);
+        int clamped = 0;
+        for (int y = 0; y < red_.rows; ++y) {
+            const std::int16_t* r = red_.ptr<std::int16_t>(y);
+            const std::uint8_t* a = ambient8_.ptr<std::uint8_t>(y);
+            std::int16_t* o = score_.ptr<std::int16_t>(y);
+            int x = 0;
+#if CV_SIMD128
+            cv::v_uint8x16 ends = cv::v_setzero_u8();
+            const cv::v_uint8x16 top = cv::v_setall_u8(255);
+            const cv::v_int16x8 bias = cv::v_setall_s16(128);
+            for (; x + 16 <= red_.cols; x += 16) {
+                const cv::v_uint8x16 amb = cv::v_load(a + x);
+                ends = ends | (amb == cv::v_setzero_u8()) | (amb == top);
+                cv::v_uint16x8 lo;
+                cv::v_uint16x8 hi;
+                cv::v_expand(amb, lo, hi);
+                cv::v_store(o + x, cv::v_load(r + x) - (cv::v_reinterpret_as_s16(lo) - bias));
+                cv::v_store(o + x + 8, cv::v_load(r + x + 8) - (cv::v_reinterpret_as_s16(hi) - bias));
+            }
+            clamped |= cv::v_check_any(ends) ? 1 : 0;
+#endif
+            for (; x < red_.cols; ++x) {
+                clamped |= a[x] == 0 || a[x] == 255 ? 1 : 0;
+                o[x] = static_cast<std::int16_t>(r[x] - (a[x] - 128));
+            }
+        }
+        return clamped == 0;
+    }
+
     cv::Mat red_;
+    cv::Mat red8_;      // 128 + redness, clamped to 0..255
+    cv::Mat ambient8_;  // its opening
     cv::Mat ambient_;
     cv::Mat score_;
     double level_ = 0.0;
