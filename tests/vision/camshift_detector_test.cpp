@@ -123,6 +123,30 @@ TEST(CamShiftDetector, VibrationOffMissesShiftsAsDeformation)
     EXPECT_TRUE(det.obstacle);
 }
 
+// The sparse back-projection indexes columns with 16 bits: a wider pattern
+// region is refused at calibration with a clear error, not mid-frame.
+TEST(CamShiftDetector, RefusesPatternRegionsWiderThanItsColumnIndex)
+{
+    std::vector<cv::Mat> frames;
+    cv::RNG rng(9);
+    for (int i = 0; i < 4; ++i) {
+        cv::Mat f(24, 65600, CV_8UC3, cv::Scalar(30, 35, 40));
+        cv::Mat noise(f.size(), CV_8UC3);
+        rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(2));
+        cv::add(f, noise, f);
+        for (const int x : {20, 60, 100, 32000, 65480, 65560}) {
+            cv::circle(f, cv::Point(x, 12), 2, cv::Scalar(40, 40, 230), cv::FILLED);
+        }
+        frames.push_back(f);
+    }
+    auto d = createDetector("camshift");
+    ASSERT_TRUE(d);
+    const Status s = (*d)->calibrate(frames);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.message().find("65534"), std::string::npos) << s.message();
+    EXPECT_FALSE((*d)->calibrated());
+}
+
 TEST(CamShiftDetector, RejectsBadParameters)
 {
     auto d = createDetector("camshift");

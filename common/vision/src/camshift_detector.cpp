@@ -947,6 +947,10 @@ Status CamShiftDetector::learn(std::span<const cv::Mat> frames)
     lastDeformed_.clear();
     // Laser hue histogram from the reference pattern's pixels.
     const cv::Rect roi = stage_.roi();
+    if (roi.width >= std::numeric_limits<std::uint16_t>::max()) {
+        return Status::error("camshift: the pattern's region is " + std::to_string(roi.width) +
+                             " px wide; at most 65534 px are supported");
+    }
     const int channel = 0;
     const std::array<float, 2> hueSpan{0.0F, 180.0F};
     const float* ranges = hueSpan.data();
