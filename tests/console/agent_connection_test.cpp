@@ -16,24 +16,13 @@
 namespace activelight::console::test {
 namespace {
 
-ConnectionSettings to(const TestAgent& agent, QByteArray key = {})
-{
-    ConnectionSettings s;
-    s.host = QStringLiteral("127.0.0.1");
-    s.port = agent.port();
-    s.insecurePlaintext = true;  // TLS sessions: the AgentConnectionTls tests below
-    s.operatorName = QStringLiteral("ada");
-    s.key = std::move(key);
-    return s;
-}
-
 TEST(AgentConnection, ReachesConnectedAndSendsHello)
 {
     TestAgent agent;
     ASSERT_TRUE(agent.listen());
     AgentConnection c;
     QSignalSpy ready(&c, &AgentConnection::sessionReady);
-    c.connectToAgent(to(agent));
+    c.connectToAgent(agent.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.isReady(); }, kWaitMs));
     EXPECT_EQ(ready.count(), 1);
     EXPECT_EQ(c.roverName(), QStringLiteral("test-rover"));
@@ -50,7 +39,7 @@ TEST(AgentConnection, AuthenticatesWithTheOperatorKey)
     agent.key = "correct horse battery staple";
     ASSERT_TRUE(agent.listen());
     AgentConnection c;
-    c.connectToAgent(to(agent, QByteArray("correct horse battery staple")));
+    c.connectToAgent(agent.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.isReady(); }, kWaitMs));
     ASSERT_EQ(agent.count(proto::Envelope::kAuth), 1);
     EXPECT_EQ(agent.all(proto::Envelope::kAuth).front().auth().operator_name(), "ada");
@@ -64,7 +53,9 @@ TEST(AgentConnection, WrongKeyFailsWithoutRetrying)
     ASSERT_TRUE(agent.listen());
     AgentConnection c;
     c.setReconnectDelays(20, 50);
-    c.connectToAgent(to(agent, QByteArray("wrong")));
+    ConnectionSettings wrong = agent.connectionSettings();
+    wrong.key = QByteArray("wrong");
+    c.connectToAgent(wrong);
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.state() == ConnectionState::Failed; }, kWaitMs));
     EXPECT_TRUE(c.lastError().contains(QStringLiteral("refused operator 'ada'"))) << c.lastError().toStdString();
     QTest::qWait(200);
@@ -78,7 +69,9 @@ TEST(AgentConnection, MissingKeyIsReportedWhenAuthIsRequired)
     agent.key = "k";
     ASSERT_TRUE(agent.listen());
     AgentConnection c;
-    c.connectToAgent(to(agent));
+    ConnectionSettings keyless = agent.connectionSettings();
+    keyless.key.clear();
+    c.connectToAgent(keyless);
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.state() == ConnectionState::Failed; }, kWaitMs));
     EXPECT_TRUE(c.lastError().contains(QStringLiteral("operator key")));
 }
@@ -91,7 +84,7 @@ TEST(AgentConnection, ReconnectsAfterTheAgentRestarts)
     AgentConnection c;
     c.setReconnectDelays(50, 200);
     QSignalSpy lost(&c, &AgentConnection::sessionLost);
-    c.connectToAgent(to(agent));
+    c.connectToAgent(agent.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.isReady(); }, kWaitMs));
     agent.shutDown();
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.state() == ConnectionState::Reconnecting; }, kWaitMs));
@@ -109,7 +102,7 @@ TEST(AgentConnection, OversizeFrameFromAgentEndsTheSession)
     ASSERT_TRUE(agent.listen());
     AgentConnection c;
     c.setReconnectDelays(5000, 5000);
-    c.connectToAgent(to(agent));
+    c.connectToAgent(agent.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.isReady(); }, kWaitMs));
     const quint32 tooBig = static_cast<quint32>(net::kAgentToConsoleMaxPayload + 1);
     const char header[4] = {char(tooBig >> 24), char(tooBig >> 16), char(tooBig >> 8), char(tooBig)};
@@ -124,7 +117,7 @@ TEST(AgentConnection, PongsGiveTheAgentClockOffset)
     agent.clockSkewUs = 5'000'000;
     ASSERT_TRUE(agent.listen());
     AgentConnection c;
-    c.connectToAgent(to(agent));
+    c.connectToAgent(agent.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.clock().hasEstimate(); }, kWaitMs));
     // Loopback round trips are short; the estimate is within half of one.
     EXPECT_NEAR(double(c.clock().offsetUs()), 5e6, double(c.clock().roundTripUs()) / 2 + 3000);  // + clock granularity (ms)
@@ -136,7 +129,7 @@ TEST(AgentConnection, DrivesCarryTheirSendTimeOnTheAgentsClock)
     agent.clockSkewUs = 5'000'000;  // the agent's clock runs 5 s ahead
     ASSERT_TRUE(agent.listen());
     AgentConnection c;
-    c.connectToAgent(to(agent));
+    c.connectToAgent(agent.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.clock().hasEstimate(); }, kWaitMs));
     const auto consoleUs = QDateTime::currentMSecsSinceEpoch() * 1000;
     ASSERT_TRUE(c.sendDrive(0.3, 0.0, true));
@@ -153,7 +146,7 @@ TEST(AgentConnection, NoDriveIsSentBeforeTheAgentsClockIsKnown)
     TestAgent agent;
     ASSERT_TRUE(agent.listen());
     AgentConnection c;
-    c.connectToAgent(to(agent));
+    c.connectToAgent(agent.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c.isReady(); }, kWaitMs));
     // Ready, but the first Pong may still be on its way: Drive only with an estimate.
     EXPECT_EQ(c.sendDrive(0.3, 0.0, true), c.clock().hasEstimate());
@@ -185,16 +178,6 @@ protected:
         c_.setKnownAgentsSettings(settings_.get());
         c_.setReconnectDelays(20, 50);
     }
-    ConnectionSettings tls() const
-    {
-        ConnectionSettings s;
-        s.host = QStringLiteral("127.0.0.1");
-        s.port = agent_.port();
-        s.operatorName = QStringLiteral("ada");
-        s.key = QByteArray("operator key 0123456789");
-        return s;
-    }
-
     QTemporaryDir dir_;
     std::unique_ptr<QSettings> settings_;
     TestAgent agent_;
@@ -205,7 +188,7 @@ TEST_F(AgentConnectionTls, FirstUseAsksAndSendsNothingUntilTheOperatorTrustsTheF
 {
     QSignalSpy asked(&c_, &AgentConnection::certificateConfirmationRequired);
     QSignalSpy pinned(&c_, &AgentConnection::agentCertificatePinned);
-    c_.connectToAgent(tls());  // FirstUse::Ask is the default
+    c_.connectToAgent(agent_.connectionSettings());  // FirstUse::Ask is the default
     ASSERT_TRUE(QTest::qWaitFor([&] { return asked.count() == 1; }, kWaitMs)) << c_.lastError().toStdString();
     EXPECT_EQ(asked.front().at(0).toString(), QStringLiteral("127.0.0.1:%1").arg(agent_.port()));
     EXPECT_EQ(asked.front().at(1).toString(), testIdentity(0).fingerprint);
@@ -228,7 +211,7 @@ TEST_F(AgentConnectionTls, FirstUseAsksAndSendsNothingUntilTheOperatorTrustsTheF
 TEST_F(AgentConnectionTls, FirstUseNotTrustedFailsForGoodAndPinsNothing)
 {
     QSignalSpy asked(&c_, &AgentConnection::certificateConfirmationRequired);
-    c_.connectToAgent(tls());
+    c_.connectToAgent(agent_.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return asked.count() == 1; }, kWaitMs));
     c_.confirmCertificate(false);
     EXPECT_EQ(c_.state(), ConnectionState::Failed);
@@ -245,7 +228,7 @@ TEST_F(AgentConnectionTls, FirstUseNotTrustedFailsForGoodAndPinsNothing)
 TEST_F(AgentConnectionTls, TrustGivenAfterTheAgentDroppedTheHeldSessionAppliesToTheNextAttempt)
 {
     QSignalSpy asked(&c_, &AgentConnection::certificateConfirmationRequired);
-    c_.connectToAgent(tls());
+    c_.connectToAgent(agent_.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return asked.count() == 1; }, kWaitMs));
     // The agent gives up on the silent console (its login timeout closes it).
     ASSERT_TRUE(QTest::qWaitFor([&] { return agent_.clientCount() == 1; }, kWaitMs));
@@ -260,7 +243,7 @@ TEST_F(AgentConnectionTls, TrustGivenAfterTheAgentDroppedTheHeldSessionAppliesTo
 
 TEST_F(AgentConnectionTls, FirstUseRefusedWithoutAPinNamesTheFingerprint)
 {
-    ConnectionSettings s = tls();
+    ConnectionSettings s = agent_.connectionSettings();
     s.firstUse = ConnectionSettings::FirstUse::Refuse;
     c_.connectToAgent(s);
     ASSERT_TRUE(QTest::qWaitFor([&] { return c_.state() == ConnectionState::Failed; }, kWaitMs));
@@ -273,7 +256,7 @@ TEST_F(AgentConnectionTls, FirstUseAcceptPinsTheFingerprintAndAuthenticatesOverT
 {
     QSignalSpy pinned(&c_, &AgentConnection::agentCertificatePinned);
     QSignalSpy asked(&c_, &AgentConnection::certificateConfirmationRequired);
-    ConnectionSettings s = tls();
+    ConnectionSettings s = agent_.connectionSettings();
     s.firstUse = ConnectionSettings::FirstUse::Accept;  // --accept-new-agent
     c_.connectToAgent(s);
     EXPECT_EQ(asked.count(), 0);
@@ -295,7 +278,7 @@ TEST_F(AgentConnectionTls, SecondConnectionToAPinnedAgentDoesNotPinAgain)
 {
     KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(0).fingerprint);
     QSignalSpy pinned(&c_, &AgentConnection::agentCertificatePinned);
-    c_.connectToAgent(tls());
+    c_.connectToAgent(agent_.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
     EXPECT_EQ(pinned.count(), 0);
 }
@@ -306,7 +289,7 @@ TEST_F(AgentConnectionTls, ChangedCertificateIsRefusedForGoodBeforeAnythingIsSen
     ASSERT_FALSE(testIdentity(1).fingerprint.isEmpty());
     ASSERT_NE(testIdentity(1).fingerprint, testIdentity(0).fingerprint);
     KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(1).fingerprint);
-    c_.connectToAgent(tls());
+    c_.connectToAgent(agent_.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return c_.state() == ConnectionState::Failed; }, kWaitMs));
     EXPECT_TRUE(c_.certificateMismatch());
     EXPECT_TRUE(c_.lastError().contains(QStringLiteral("SECURITY"))) << c_.lastError().toStdString();
@@ -324,7 +307,7 @@ TEST_F(AgentConnectionTls, ForgettingThePinAcceptsTheNewCertificate)
 {
     KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(1).fingerprint);
     EXPECT_TRUE(KnownAgents(settings_.get()).forget(QStringLiteral("127.0.0.1"), agent_.port()));
-    ConnectionSettings s = tls();
+    ConnectionSettings s = agent_.connectionSettings();
     s.firstUse = ConnectionSettings::FirstUse::Accept;
     c_.connectToAgent(s);
     ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
@@ -335,7 +318,7 @@ TEST_F(AgentConnectionTls, ForgettingThePinAcceptsTheNewCertificate)
 TEST_F(AgentConnectionTls, ExpectedFingerprintOverridesAndReplacesThePin)
 {
     KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(1).fingerprint);
-    ConnectionSettings s = tls();
+    ConnectionSettings s = agent_.connectionSettings();
     s.expectedFingerprint = testIdentity(0).fingerprint;
     c_.connectToAgent(s);
     ASSERT_TRUE(QTest::qWaitFor([&] { return c_.isReady(); }, kWaitMs)) << c_.lastError().toStdString();
@@ -345,7 +328,7 @@ TEST_F(AgentConnectionTls, ExpectedFingerprintOverridesAndReplacesThePin)
 
 TEST_F(AgentConnectionTls, WrongExpectedFingerprintIsRefused)
 {
-    ConnectionSettings s = tls();
+    ConnectionSettings s = agent_.connectionSettings();
     s.expectedFingerprint = testIdentity(1).fingerprint;
     c_.connectToAgent(s);
     ASSERT_TRUE(QTest::qWaitFor([&] { return c_.state() == ConnectionState::Failed; }, kWaitMs));
@@ -358,7 +341,7 @@ TEST_F(AgentConnectionTls, TlsConsoleOnAPlaintextAgentFailsWithAClearError)
 {
     TestAgent plain;
     ASSERT_TRUE(plain.listen());
-    ConnectionSettings s = tls();
+    ConnectionSettings s = agent_.connectionSettings();
     s.port = plain.port();
     c_.connectToAgent(s);
     ASSERT_TRUE(QTest::qWaitFor([&] { return !c_.lastError().isEmpty(); }, kWaitMs));
@@ -370,7 +353,7 @@ TEST_F(AgentConnectionTls, TlsConsoleOnAPlaintextAgentFailsWithAClearError)
 
 TEST_F(AgentConnectionTls, PlaintextIsRefusedForANonLoopbackHost)
 {
-    ConnectionSettings s = tls();
+    ConnectionSettings s = agent_.connectionSettings();
     s.host = QStringLiteral("192.0.2.10");  // never contacted: refused before any socket exists
     s.insecurePlaintext = true;
     c_.connectToAgent(s);

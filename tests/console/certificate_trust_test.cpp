@@ -39,15 +39,6 @@ protected:
         window_->show();
     }
     void TearDown() override { window_.reset(); }
-    ConnectionSettings target() const
-    {
-        ConnectionSettings s;
-        s.host = QStringLiteral("127.0.0.1");
-        s.port = agent_.port();
-        s.operatorName = QStringLiteral("ada");
-        s.key = QByteArray("operator key 0123456789");
-        return s;
-    }
     QString pinned() const { return KnownAgents(settings_.get()).fingerprint(QStringLiteral("127.0.0.1"), agent_.port()); }
     QMessageBox* waitForDialog(const char* name)
     {
@@ -68,7 +59,7 @@ protected:
 
 TEST_F(CertificateTrust, TheOperatorSeesTheFingerprintAndTrustingItConnects)
 {
-    window_->connectToAgent(target());
+    window_->connectToAgent(agent_.connectionSettings());
     QMessageBox* box = waitForDialog("agentFirstUseDialog");
     ASSERT_NE(box, nullptr);
     EXPECT_TRUE(box->text().contains(testIdentity(0).fingerprint)) << box->text().toStdString();
@@ -88,7 +79,7 @@ TEST_F(CertificateTrust, TheOperatorSeesTheFingerprintAndTrustingItConnects)
 
 TEST_F(CertificateTrust, DecliningOrEscapingTheQuestionDoesNotConnect)
 {
-    window_->connectToAgent(target());
+    window_->connectToAgent(agent_.connectionSettings());
     QMessageBox* box = waitForDialog("agentFirstUseDialog");
     ASSERT_NE(box, nullptr);
     // The default button is "Do not connect": Enter, Escape and closing all decline.
@@ -108,7 +99,7 @@ TEST_F(CertificateTrust, APinnedAgentWithAnotherCertificateIsRefusedWithBothFing
 {
     ASSERT_FALSE(testIdentity(1).fingerprint.isEmpty());
     KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(1).fingerprint);
-    window_->connectToAgent(target());
+    window_->connectToAgent(agent_.connectionSettings());
     QMessageBox* box = waitForDialog("agentCertificateMismatchDialog");
     ASSERT_NE(box, nullptr);
     EXPECT_EQ(box->icon(), QMessageBox::Critical);
@@ -122,7 +113,7 @@ TEST_F(CertificateTrust, APinnedAgentWithAnotherCertificateIsRefusedWithBothFing
 TEST_F(CertificateTrust, APrePinnedAgentConnectsWithoutAsking)
 {
     KnownAgents(settings_.get()).pin(QStringLiteral("127.0.0.1"), agent_.port(), testIdentity(0).fingerprint);
-    window_->connectToAgent(target());
+    window_->connectToAgent(agent_.connectionSettings());
     ASSERT_TRUE(QTest::qWaitFor([&] { return window_->connection()->isReady(); }, kWaitMs));
     EXPECT_EQ(window_->certificateDialog(), nullptr);
 }

@@ -43,12 +43,7 @@ protected:
 
     void connectWindow()
     {
-        ConnectionSettings s;
-        s.host = QStringLiteral("127.0.0.1");
-        s.port = agent_->port();
-        s.insecurePlaintext = true;  // the fixture's TestAgent listens without TLS
-        s.operatorName = QStringLiteral("tester");
-        window_->connectToAgent(s);
+        window_->connectToAgent(agent_->connectionSettings(QStringLiteral("tester")));
         ASSERT_TRUE(QTest::qWaitFor([&] { return window_->connection()->isReady(); }, kWaitMs));
     }
 

@@ -6,6 +6,8 @@
 #include <QSignalSpy>
 #include <QTest>
 
+#include <optional>
+
 #include <gtest/gtest.h>
 
 namespace activelight::console {
@@ -36,8 +38,13 @@ TEST(LatestFrameDecoder, KeepsOnlyTheNewestAndCountsTheRest)
     }
     // Every frame is either waiting, decoded and waiting, or dropped; never queued.
     ASSERT_TRUE(QTest::qWaitFor([&] { return decoder.dropped() == kFrames - 1; }, 10000));
-    auto frame = decoder.take();
-    ASSERT_TRUE(frame.has_value());
+    // The one left may still be waiting for the decoding thread.
+    std::optional<DecodedFrame> frame;
+    ASSERT_TRUE(QTest::qWaitFor([&] {
+        frame = decoder.take();
+        return frame.has_value();
+    }, 10000));
+    EXPECT_EQ(decoder.dropped(), kFrames - 1);
     EXPECT_EQ(frame->bundle->frame_index(), static_cast<std::uint64_t>(kFrames));
 }
 

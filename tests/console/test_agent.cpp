@@ -69,6 +69,17 @@ bool TestAgent::listen(quint16 port)
     return true;
 }
 
+ConnectionSettings TestAgent::connectionSettings(const QString& operatorName) const
+{
+    ConnectionSettings s;
+    s.host = QStringLiteral("127.0.0.1");
+    s.port = port_;
+    s.insecurePlaintext = certificateSha256_.empty();
+    s.operatorName = operatorName;
+    s.key = QByteArray::fromStdString(key);
+    return s;
+}
+
 bool TestAgent::listenTls(const TlsIdentity& identity, quint16 port)
 {
     const QSslCertificate cert(identity.certificatePem, QSsl::Pem);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "activelight.pb.h"
+#include "activelight/console/agent_connection.h"
 
 #include <QByteArray>
 #include <QObject>
@@ -44,6 +45,10 @@ public:
     // covers the certificate's SHA-256 as with the real agent.
     bool listenTls(const TlsIdentity& identity, quint16 port = 0);
     quint16 port() const { return port_; }
+    // What a console needs to reach this agent: 127.0.0.1 and its port,
+    // plaintext unless it listens with TLS, operator `operatorName` with the
+    // key the agent accepts (change `key` afterwards to test a wrong one).
+    ConnectionSettings connectionSettings(const QString& operatorName = QStringLiteral("ada")) const;
     // Stops listening and drops every client (an agent restart's first half).
     void shutDown();
     // Drops clients but keeps listening.
