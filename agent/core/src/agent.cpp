@@ -132,7 +132,10 @@ Status Agent::start()
     recorder_ = std::make_unique<Recorder>(config_.recorder.dir, config_.detector.calibrationFrames,
                                            capture_->describe());
     pipeline_ = std::make_unique<Pipeline>(config_.detector, frames_, [this] {
-        QMetaObject::invokeMethod(this, [this] { onPipelineResult(); }, Qt::QueuedConnection);
+        // A member function, not a lambda: the queued call then carries no
+        // captures that the main thread reads from memory the pipeline
+        // thread wrote (ThreadSanitizer cannot see Qt's event-queue lock).
+        QMetaObject::invokeMethod(this, &Agent::onPipelineResult, Qt::QueuedConnection);
     });
     pipeline_->setRecorder(recorder_.get());
     pipeline_->setLossless(config_.camera.asFastAsPossible);
