@@ -38,7 +38,7 @@ target_link_libraries(activelight_agent_core
   PUBLIC activelight_base activelight_merlin_protocol activelight_proto activelight_net
          activelight_media activelight_vision
          Qt6::Core Qt6::Network Qt6::SerialPort Threads::Threads opencv_core
-  PRIVATE yaml-cpp spdlog::spdlog PkgConfig::FFMPEG nlohmann_json::nlohmann_json OpenSSL::Crypto)
+  PRIVATE opencv_imgproc yaml-cpp spdlog::spdlog PkgConfig::FFMPEG nlohmann_json::nlohmann_json OpenSSL::Crypto)
 # The live simulator is optional: without it sim:// sources report an error.
 if(TARGET activelight_sim)
   target_link_libraries(activelight_agent_core PRIVATE activelight_sim)

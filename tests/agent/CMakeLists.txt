@@ -1,6 +1,6 @@
 # Unit tests of the agent's parts (protocol, supervisor, config, slots,
 # capture incl. an in-test Axis-style HTTP camera with Basic/Digest auth,
-# recorder).
+# recorder, the reduced segmented view).
 add_executable(agent_tests
   auth_limiter_test.cpp
   merlin_protocol_test.cpp
@@ -10,7 +10,8 @@ add_executable(agent_tests
   capture_test.cpp
   capture_http_test.cpp
   mjpeg_http_server.cpp
-  recorder_test.cpp)
+  recorder_test.cpp
+  segmented_view_test.cpp)
 activelight_target_defaults(agent_tests)
 target_link_libraries(agent_tests PRIVATE activelight_agent_core activelight_media opencv_imgproc
   nlohmann_json::nlohmann_json GTest::gtest_main)

@@ -185,6 +185,21 @@ TEST(AgentConfig, StallStopIsParsedAndChecked)
     expectError("server: {auth: none}\nsafety: {stall_stop_ms: later}", "safety.stall_stop_ms must be a number");
 }
 
+TEST(AgentConfig, SegmentedMaxWidthIsParsedAndChecked)
+{
+    EXPECT_EQ(DetectorConfig{}.segmentedMaxWidth, 320);
+    auto config = parseConfig("server: {auth: none}\ndetector: {segmented_max_width: 0}", "ok.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_EQ(config->detector.segmentedMaxWidth, 0);
+    config = parseConfig("server: {auth: none}\ndetector: {segmented_max_width: 640}", "ok.yaml");
+    ASSERT_TRUE(config) << config.error();
+    EXPECT_EQ(config->detector.segmentedMaxWidth, 640);
+    expectError("server: {auth: none}\ndetector: {segmented_max_width: 32}",
+                "detector.segmented_max_width must be 0 (the frame's size) or in [64, 4096], got 32");
+    expectError("server: {auth: none}\ndetector: {segmented_max_width: 5000}",
+                "detector.segmented_max_width must be an integer in [0, 4096], got '5000'");
+}
+
 TEST(AgentConfig, DriveMaxAgeIsParsedAndChecked)
 {
     auto config = parseConfig("server: {auth: none, drive_max_age_ms: 120}", "ok.yaml");

@@ -16,7 +16,13 @@ namespace activelight::agent {
 
 namespace {
 
+// The supervisor's evaluation period while the drive output is non-zero, and
+// the longest one while it is zero (see Agent::tickPeriodMs).
 constexpr int kTickMs = 20;
+constexpr int kIdleTickMaxMs = 50;
+// A heartbeat is due this much before its period is over, so a tick that
+// fires on the period boundary never postpones it to the next tick.
+constexpr std::int64_t kSendEarlyUs = 5'000;
 constexpr std::int64_t kReasonStatusMinUs = 100'000;
 constexpr std::int64_t kTelemetryBroadcastMinUs = 100'000;
 
@@ -218,7 +224,7 @@ void Agent::evaluateAndSend(bool force)
     const std::int64_t now = clock_.nowUs();
     const bool changed = out.speedMps != lastOutput_.speedMps || out.steeringRad != lastOutput_.steeringRad;
     const std::int64_t periodUs = 1'000'000 / config_.merlin.sendRateHz;
-    if (force || changed || now - lastSendUs_ >= periodUs) {
+    if (force || changed || now - lastSendUs_ >= periodUs - kSendEarlyUs) {
         link_->sendOutput(out.speedMps, out.steeringRad);
         lastSendUs_ = now;
     }
@@ -231,10 +237,26 @@ void Agent::evaluateAndSend(bool force)
     }
     const bool reasonsChanged = out.reasons != lastOutput_.reasons || out.estopLatched != lastOutput_.estopLatched;
     lastOutput_ = out;
+    if (const int period = tickPeriodMs(out); tickTimer_.isActive() && tickTimer_.interval() != period) {
+        tickTimer_.start(period);
+    }
     if (reasonsChanged && now - lastReasonStatusUs_ >= kReasonStatusMinUs) {
         lastReasonStatusUs_ = now;
         sendStatus();
     }
+}
+
+int Agent::tickPeriodMs(const DriveOutput& out) const
+{
+    // While the output is zero no stop deadline is pending (every timeout can
+    // only keep it zero, and a Drive is evaluated as it arrives), so the
+    // supervisor runs at the heartbeat period, at most a third of the stall
+    // limit so that a frozen agent is still recognised.
+    if (!out.isZero()) {
+        return kTickMs;
+    }
+    const int heartbeatMs = 1000 / config_.merlin.sendRateHz;
+    return std::clamp(std::min(heartbeatMs, supervisor_.params().stallStopMs / 3), kTickMs, kIdleTickMaxMs);
 }
 
 void Agent::onPipelineResult()
@@ -309,6 +331,9 @@ void Agent::onControllerChanged(bool present, const std::string& operatorName)
 
 void Agent::onDrive(const proto::Drive& drive)
 {
+    // The newest frame's arrival, not the last tick's view of it: the tick
+    // may be a slow one (the output was zero).
+    supervisor_.onFrame(capture_->stats().lastFrameSteadyUs.load());
     supervisor_.onDrive(drive.speed_mps(), drive.steering_rad(), drive.deadman_held());
     evaluateAndSend(false);
 }

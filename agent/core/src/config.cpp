@@ -167,6 +167,11 @@ void readDetector(Section s, DetectorConfig& d)
     s.getNumber("calibration_frames", d.calibrationFrames, 1, 1000);
     s.getString("rig_calibration", d.rigCalibration);
     s.getNumber("segmented_jpeg_quality", d.segmentedJpegQuality, 1, 100);
+    s.getNumber("segmented_max_width", d.segmentedMaxWidth, 0, 4096);
+    if (d.segmentedMaxWidth != 0 && d.segmentedMaxWidth < 64) {
+        s.fail("segmented_max_width", "must be 0 (the frame's size) or in [64, 4096], got " +
+                                          std::to_string(d.segmentedMaxWidth));
+    }
     const YAML::Node params = s.child("params");
     if (params && !params.IsNull()) {
         if (!params.IsMap()) {

@@ -5,6 +5,7 @@
 #include "activelight/media/clip.h"
 #include "capture_sources.h"
 
+#include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
 #include <malloc.h>
@@ -29,6 +30,17 @@ double median(std::vector<double> values)
 }
 
 }  // namespace
+
+cv::Mat reduceToWidth(const cv::Mat& image, int maxWidth, cv::Mat& buffer)
+{
+    if (maxWidth <= 0 || image.cols <= maxWidth) {
+        return image;
+    }
+    const int factor = (image.cols + maxWidth - 1) / maxWidth;
+    const cv::Size size(std::max(1, image.cols / factor), std::max(1, image.rows / factor));
+    cv::resize(image, buffer, size, 0.0, 0.0, cv::INTER_AREA);
+    return buffer;
+}
 
 Pipeline::Pipeline(DetectorConfig config, LatestSlot<CapturedFrame>& frames, std::function<void()> notify)
     : config_(std::move(config)), frames_(frames), notify_(std::move(notify))
@@ -193,7 +205,9 @@ void Pipeline::calibrateNow()
 void Pipeline::run()
 {
     while (!stop_) {
-        auto frame = frames_.take(std::chrono::milliseconds(100));
+        // No polling: a frame or the slot's close() (the agent's shutdown, before
+        // stop()) wakes the thread; the timeout only bounds a stop() without it.
+        auto frame = frames_.take(std::chrono::seconds(1));
         if (!frame) {
             continue;
         }
@@ -281,7 +295,8 @@ void Pipeline::process(CapturedFrame& frame)
     if (detector_ && watched) {
         const cv::Mat segmented = detector_->lastSegmented();
         if (!segmented.empty()) {
-            if (auto jpeg = media::encodeJpeg(segmented, config_.segmentedJpegQuality)) {
+            const cv::Mat view = reduceToWidth(segmented, config_.segmentedMaxWidth, segmentedView_);
+            if (auto jpeg = media::encodeJpeg(view, config_.segmentedJpegQuality)) {
                 bundle.set_subtracted_jpeg(std::move(*jpeg));
             }
         }

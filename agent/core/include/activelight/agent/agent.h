@@ -1,7 +1,9 @@
 // The agent: wires capture, pipeline, supervisor, MERLIN link, console server
-// and recorder together in the Qt thread. The supervisor is evaluated at
-// 50 Hz and on every event that can stop the rover; its output goes to the
-// C167 at merlin.send_rate_hz (immediately when it changes).
+// and recorder together in the Qt thread. The supervisor is evaluated on
+// every event that can stop the rover, and by a timer: at 50 Hz while the
+// drive output is non-zero, at the heartbeat period (20 Hz by default) while
+// it is zero; its output goes to the C167 at merlin.send_rate_hz
+// (immediately when it changes).
 #pragma once
 
 #include "activelight/agent/capture.h"
@@ -51,6 +53,7 @@ private:
     void onTelemetry(const merlin::Telemetry& telemetry);
     void tick();
     void evaluateAndSend(bool force);
+    int tickPeriodMs(const DriveOutput& out) const;
     void sendStatus();
     proto::Status buildStatus();
     proto::RecordState recordState() const;

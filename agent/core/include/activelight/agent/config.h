@@ -37,6 +37,10 @@ struct DetectorConfig {
     std::string rigCalibration;        // optional RigCalibration file (metric heights)
     std::map<std::string, std::string> params;  // detector parameter overrides (text form)
     int segmentedJpegQuality = 70;     // 1-100
+    // The background-subtracted view is sent reduced by a whole factor to at
+    // most this width (0 = the frame's size): a 640x480 frame's view is
+    // encoded at 320x240, a quarter of the JPEG work.
+    int segmentedMaxWidth = 320;       // 0 or 64-4096
 };
 
 struct OperatorKey {

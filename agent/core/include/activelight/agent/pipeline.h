@@ -64,7 +64,8 @@ public:
     // overwriting an untaken result. Call before start().
     void setLossless(bool lossless) { lossless_ = lossless; }
     // Whether any console is connected. Without one the segmented image is
-    // not encoded (and a raw source's frame is encoded only for a recording).
+    // not computed or encoded (and a raw source's frame is encoded only for a
+    // recording).
     void setWatched(bool watched) { watched_ = watched; }
     std::uint64_t framesProcessed() const { return processed_.load(); }
 
@@ -98,6 +99,7 @@ private:
     std::shared_ptr<const vision::RigCalibration> rigApplied_;
     std::vector<std::int64_t> detectTimesUs_;
     std::vector<double> detectMs_;
+    cv::Mat segmentedView_;  // the reduced segmented image, reused frame to frame
 
     mutable std::mutex mutex_;  // guards snapshot_, pending*, recorder_
     PipelineSnapshot snapshot_;
@@ -114,6 +116,10 @@ proto::Detection toProto(const vision::Detection& detection, std::uint64_t frame
 proto::ParamDescriptor toProto(const vision::ParamDescriptor& descriptor);
 proto::ParamValue toProto(const std::string& name, const vision::ParamValue& value);
 std::optional<vision::ParamValue> fromProto(const proto::ParamValue& value);
+// `image` reduced by the smallest whole factor that makes it at most
+// `maxWidth` pixels wide (area average, aspect kept); unchanged when it is no
+// wider or `maxWidth` is 0. The reduced pixels live in `buffer`.
+cv::Mat reduceToWidth(const cv::Mat& image, int maxWidth, cv::Mat& buffer);
 // Parses a config-file text value for a descriptor's type.
 Expected<vision::ParamValue> parseParamText(const vision::ParamDescriptor& descriptor,
                                             const std::string& text);
