@@ -40,6 +40,9 @@ fi
 
 clk_tck="$(getconf CLK_TCK)"
 cpu_ticks() { awk '{print $14 + $15}' "/proc/$1/stat"; }
+# Context switches of all the agent's threads: each is a wake-up (timer,
+# frame, socket), which costs far more than its instructions on a VM.
+ctx_switches() { cat /proc/"$1"/task/*/status 2>/dev/null | awk '/^(non)?voluntary_ctxt_switches:/ {n += $2} END {print n + 0}'; }
 status_kb() { awk -v k="$2:" '$1 == k {print $2}' "/proc/$1/status"; }
 
 render_clip() {
@@ -70,24 +73,26 @@ run_case() {
     echo "(no console)" > "$work/client.txt"
   fi
   sleep 4
-  local t0 c0 t1 c1 rss max_rss=0 load0 load1
+  local t0 c0 w0 t1 c1 w1 rss max_rss=0 load0 load1
   load0="$(cut -d' ' -f1 /proc/loadavg)"
-  t0="$(date +%s.%N)"; c0="$(cpu_ticks "$agent_pid")"
+  t0="$(date +%s.%N)"; c0="$(cpu_ticks "$agent_pid")"; w0="$(ctx_switches "$agent_pid")"
   for _ in $(seq "$seconds"); do
     sleep 1
     rss="$(status_kb "$agent_pid" VmRSS)"
     [ "$rss" -gt "$max_rss" ] && max_rss="$rss"
   done
-  t1="$(date +%s.%N)"; c1="$(cpu_ticks "$agent_pid")"
+  t1="$(date +%s.%N)"; c1="$(cpu_ticks "$agent_pid")"; w1="$(ctx_switches "$agent_pid")"
   load1="$(cut -d' ' -f1 /proc/loadavg)"
   local anon file
   anon="$(status_kb "$agent_pid" RssAnon)"; file="$(status_kb "$agent_pid" RssFile)"
   if [ -n "$client" ]; then wait "$client"; fi
   kill "$agent_pid"; wait "$agent_pid" 2>/dev/null || true; agent_pid=""
-  local cpu
+  local cpu wakeups
   cpu="$(awk -v c0="$c0" -v c1="$c1" -v t0="$t0" -v t1="$t1" -v hz="$clk_tck" \
         'BEGIN {printf "%.2f", 100 * (c1 - c0) / hz / (t1 - t0)}')"
-  printf '%-22s agent_cpu_percent=%s max_rss_mb=%.1f (anon %.1f, files %.1f) load=%s..%s %s\n' "$label" "$cpu" \
+  wakeups="$(awk -v w0="$w0" -v w1="$w1" -v t0="$t0" -v t1="$t1" 'BEGIN {printf "%.0f", (w1 - w0) / (t1 - t0)}')"
+  printf '%-22s agent_cpu_percent=%s ctx_switches_per_s=%s max_rss_mb=%.1f (anon %.1f, files %.1f) load=%s..%s %s\n' \
+      "$label" "$cpu" "$wakeups" \
       "$(awk -v k="$max_rss" 'BEGIN {print k / 1024}')" "$(awk -v k="$anon" 'BEGIN {print k / 1024}')" \
       "$(awk -v k="$file" 'BEGIN {print k / 1024}')" "$load0" "$load1" "$(cat "$work/client.txt")"
 }
