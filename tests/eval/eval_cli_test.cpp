@@ -166,6 +166,29 @@ TEST(EvalCli, DirectoryWithoutClipsIsAnError)
     EXPECT_NE(result.err.find("no clips found"), std::string::npos) << result.err;
 }
 
+TEST(EvalCli, DirectorySearchFollowsLinkedClipFoldersOnce)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("store/linked"), 8, 6);
+    writeClip(tmp.sub("set/real"), 8, 6);
+    fs::create_directory_symlink(tmp.sub("store/linked"), tmp.sub("set/linked"));
+    fs::create_directory_symlink(tmp.sub("store"), tmp.sub("set/store_again"));  // the same clip
+    fs::create_directory_symlink(tmp.sub("set"), tmp.sub("set/loop"));           // a cycle
+    const Result result =
+        runEval(tmp, "--quiet --method camshift --frames-csv " + tmp.sub("f.csv") + " " + tmp.sub("set"));
+    ASSERT_EQ(result.exitCode, 0) << result.err;
+    const auto csv = lines(readFile(tmp.sub("f.csv")));
+    ASSERT_EQ(csv.size(), 17U);  // header and 8 rows per clip, each clip once
+    int linked = 0;
+    int real = 0;
+    for (size_t i = 1; i < csv.size(); ++i) {
+        linked += csv[i].rfind("linked,", 0) == 0U ? 1 : 0;
+        real += csv[i].rfind("real,", 0) == 0U ? 1 : 0;
+    }
+    EXPECT_EQ(linked, 8);
+    EXPECT_EQ(real, 8);
+}
+
 TEST(EvalCli, BadProfileIsAnError)
 {
     TempDir tmp;

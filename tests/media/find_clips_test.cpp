@@ -1,4 +1,5 @@
-// isClipDir/findClips: clip folders found recursively, sorted, not searched inside.
+// isClipDir/findClips: clip folders found recursively, sorted, not searched inside,
+// linked folders followed once.
 #include "media_test_util.h"
 
 #include <gtest/gtest.h>
@@ -27,6 +28,26 @@ TEST(FindClips, FindsClipFoldersRecursivelyInOrder)
     EXPECT_EQ(clips[0], tmp.sub("set/a_clip"));
     EXPECT_EQ(clips[1], tmp.sub("set/b_clip"));
     EXPECT_EQ(clips[2], tmp.sub("set/deeper/c_clip"));
+}
+
+TEST(FindClips, FollowsLinkedFoldersOnceEvenInCycles)
+{
+    testing::TempDir tmp;
+    namespace fs = std::filesystem;
+    makeClipFiles(tmp.path() / "store/x_clip");
+    makeClipFiles(tmp.path() / "store/more/y_clip");
+    makeClipFiles(tmp.path() / "set/a_clip");
+    fs::create_directory_symlink(tmp.path() / "store/x_clip", tmp.path() / "set/b_link");
+    fs::create_directory_symlink(tmp.path() / "store/more", tmp.path() / "set/c_more");
+    fs::create_directory_symlink(tmp.path() / "store/more", tmp.path() / "set/d_more_again");
+    fs::create_directory_symlink(tmp.path() / "set", tmp.path() / "set/e_loop");
+    fs::create_directory_symlink(tmp.path() / "store/gone", tmp.path() / "set/f_dangling");
+    fs::create_symlink(tmp.path() / "store/x_clip/meta.json", tmp.path() / "set/g_file_link");
+    const auto clips = findClips(tmp.sub("set"));
+    ASSERT_EQ(clips.size(), 3U);
+    EXPECT_EQ(clips[0], tmp.sub("set/a_clip"));
+    EXPECT_EQ(clips[1], tmp.sub("set/b_link"));
+    EXPECT_EQ(clips[2], tmp.sub("set/c_more/y_clip"));
 }
 
 TEST(FindClips, ClipItselfIsReturnedAlone)
