@@ -113,10 +113,10 @@ private:
 
     void updateNoise() { assignCalibrationNoise(model_, calibrationShifts_, hazardParams()); }
 
-    cv::Point2f coarseMotion(const cv::Mat& frame) const
+    cv::Point2f coarseMotion(const cv::Mat& frame)
     {
         if (settings_.method == "meanshift") {
-            return meanShiftMotion(frame, model_, lastMotion_);
+            return meanShiftMotion(plane_, model_, lastMotion_);
         }
         if (settings_.method == "phase") {
             return phaseMotion(frame, model_);
@@ -151,6 +151,7 @@ private:
     FrameMatch retryMatch_;
     // Valid dots a calibration frame showed on average (sum of their detection rates).
     float expectedFound_ = 0.0F;
+    ScorePlane plane_;  // the current frame's scores, shared by the stages
     cv::Point2f lastMotion_{0.0F, 0.0F};
     bool previousEvidence_ = false;
     cv::Mat lastPatch_;  // copy of the last frame's pattern region, for lastSegmented()
@@ -166,18 +167,19 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
         return out;
     }
     auto stageStart = Clock::now();
+    plane_.reset(frameBgr, model_.scorer);
     cv::Point2f motion = coarseMotion(frameBgr);
     out.stages.push_back({"motion", msSince(stageStart)});
 
     stageStart = Clock::now();
-    motion = matchWithMotion(frameBgr, model_, settings_, motion, match_);
+    motion = matchWithMotion(plane_, model_, settings_, motion, match_);
     // A coarse motion off by about half a lattice step (the MeanShift window
     // pulled sideways by reddish ground) leaves most dots between two
     // columns, where neither the refinement nor the alias check recovers
     // them: such a frame is matched again from the previous frame's motion
     // and the match that finds more of the reliably seen dots is kept.
     if (settings_.method != "previous" && foundValid(match_) < kRetryFraction * expectedFound_) {
-        const cv::Point2f again = matchWithMotion(frameBgr, model_, settings_, lastMotion_, retryMatch_);
+        const cv::Point2f again = matchWithMotion(plane_, model_, settings_, lastMotion_, retryMatch_);
         if (foundValid(retryMatch_) > foundValid(match_)) {
             std::swap(match_, retryMatch_);
             motion = again;

@@ -3,6 +3,7 @@
 // column's search path.
 #include "lattice_model.h"
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -65,7 +66,7 @@ float pathXAt(const ColumnPath& path, float t)
 // neighbouring dots of a packed column do not pull, sub-pixel x from the
 // centroid across the band. The path is placed by the common motion: a
 // reference point p lies at p + motion + deform * (p - origin) in the image.
-void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const ColumnPath& path,
+void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPath& path,
                    int column, cv::Point2f motion, const cv::Matx22f& deform, const MatchParams& params,
                    std::vector<Peak>& peaks)
 {
@@ -99,14 +100,14 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
         position[static_cast<size_t>(s)] = t;
         const float xr = pathXAt(path, t);
         const int xc = cvRound(xr + motion.x + deform(0, 0) * (xr - o.x) + deform(0, 1) * (t - o.y));
-        if (y < 0 || y >= frame.rows || xc - band < 0 || xc + band >= frame.cols) {
+        if (y < 0 || y >= plane.rows() || xc - band < 0 || xc + band >= plane.cols()) {
             continue;
         }
-        const std::uint8_t* row = frame.ptr<std::uint8_t>(y);
+        const float* row = plane.row(y, xc - band, xc + band + 1);
         float best = -std::numeric_limits<float>::max();
         float worst = std::numeric_limits<float>::max();
         for (int x = xc - band; x <= xc + band; ++x) {
-            const float v = model.scorer.score(row + 3 * x);
+            const float v = row[x];
             if (v > best) {
                 best = v;
                 where[static_cast<size_t>(s)] = x;
@@ -136,11 +137,13 @@ void findPathPeaks(const cv::Mat& frame, const LatticeModel& model, const Column
         const float offset = peakOffset(profile[us - 1] - level, strength, profile[us + 1] - level);
         const int y = yFirst + s;
         const int xPeak = where[us];
-        const std::uint8_t* pixels = frame.ptr<std::uint8_t>(y);
+        const int xLo = std::max(0, xPeak - 2);
+        const int xHi = std::min(plane.cols() - 1, xPeak + 2);
+        const float* scores = plane.row(y, xLo, xHi + 1);
         double sw = 0.0;
         double sx = 0.0;
-        for (int x = std::max(0, xPeak - 2); x <= std::min(frame.cols - 1, xPeak + 2); ++x) {
-            const float w = model.scorer.score(pixels + 3 * x) - level - 0.3F * strength;
+        for (int x = xLo; x <= xHi; ++x) {
+            const float w = scores[x] - level - 0.3F * strength;
             if (w > 0.0F) {
                 sw += w;
                 sx += w * x;
@@ -302,6 +305,13 @@ cv::Point2f expectedPosition(const LatticeModel& model, size_t dot, cv::Point2f 
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                 const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform)
 {
+    ScorePlane plane(frameBgr, model.scorer);
+    matchFrame(plane, model, motion, params, out, deform);
+}
+
+void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
+                const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform)
+{
     const size_t n = model.dots.size();
     out.measured.resize(n);
     out.found.assign(n, 0);
@@ -312,13 +322,17 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
     for (size_t d = 0; d < n; ++d) {
         out.measured[d] = expectedPosition(model, d, motion, deform);
     }
+    // Whole rows at once (SIMD) rather than band by band; one pixel more on
+    // every side for the rounding of the motion.
+    const cv::Rect box = model.pathBox + cv::Point(cvRound(motion.x), cvRound(motion.y));
+    plane.cover(cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2));
     thread_local std::vector<Peak> peaks;
     for (int c = 0; c < model.cols; ++c) {
         const ColumnPath& path = model.columns[static_cast<size_t>(c)];
         if (path.rows.empty()) {
             continue;
         }
-        findPathPeaks(frameBgr, model, path, c, motion, deform, params, peaks);
+        findPathPeaks(plane, model, path, c, motion, deform, params, peaks);
         assignPeaks(model, path, c, peaks, params, out);
         markLit(model, path, c, params, out);
     }
@@ -326,25 +340,46 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
 
 std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeModel& model, cv::Rect box)
 {
+    ScorePlane plane(frameBgr, model.scorer);
+    return scoreCentroid(plane, box);
+}
+
+std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box)
+{
     // Only clearly laser pixels pull the window: a third of a mean spot's score.
     constexpr float kFloor = 0.35F;
-    const int step = std::max(1, frameBgr.cols / 320);
-    box &= cv::Rect(0, 0, frameBgr.cols, frameBgr.rows);
+    const int step = std::max(1, plane.cols() / 320);
+    box &= cv::Rect(0, 0, plane.cols(), plane.rows());
     double sw = 0.0;
     double sx = 0.0;
     double sy = 0.0;
     // Whole rows are scored at once (SIMD), even with step 2, then summed in
-    // the same order as pixel by pixel.
-    thread_local std::vector<float> scores;
-    scores.resize(static_cast<size_t>(std::max(0, box.width)));
+    // the same order as pixel by pixel; runs of background pixels (most of
+    // the box) are skipped eight at a time.
+    const int x1 = box.x + box.width;
     for (int y = box.y; y < box.y + box.height; y += step) {
-        scoreRow(model.scorer, frameBgr.ptr<std::uint8_t>(y) + 3 * box.x, box.width, scores.data());
-        for (int x = box.x; x < box.x + box.width; x += step) {
-            const float v = scores[static_cast<size_t>(x - box.x)] - kFloor;
-            if (v > 0.0F) {
-                sw += v;
-                sx += v * x;
-                sy += v * y;
+        const float* scores = plane.row(y, box.x, x1);
+        int x = box.x;
+        while (x < x1) {
+#if CV_SIMD128
+            if (8 % step == 0 && x + 8 <= x1) {
+                const cv::v_float32x4 floor = cv::v_setall_f32(kFloor);
+                const cv::v_float32x4 a = cv::v_load(scores + x);
+                const cv::v_float32x4 b = cv::v_load(scores + x + 4);
+                if (!cv::v_check_any((a > floor) | (b > floor))) {
+                    x += 8;
+                    continue;
+                }
+            }
+#endif
+            const int end = std::min(x1, x + 8);
+            for (; x < end; x += step) {
+                const float v = scores[x] - kFloor;
+                if (v > 0.0F) {
+                    sw += v;
+                    sx += v * x;
+                    sy += v * y;
+                }
             }
         }
     }
@@ -356,9 +391,15 @@ std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeM
 
 cv::Point2f meanShiftMotion(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f start)
 {
+    ScorePlane plane(frameBgr, model.scorer);
+    return meanShiftMotion(plane, model, start);
+}
+
+cv::Point2f meanShiftMotion(ScorePlane& plane, const LatticeModel& model, cv::Point2f start)
+{
     cv::Point2f motion = start;
     for (int iteration = 0; iteration < 5; ++iteration) {
-        const auto c = scoreCentroid(frameBgr, model,
+        const auto c = scoreCentroid(plane,
                                      model.nearBox + cv::Point(cvRound(motion.x), cvRound(motion.y)));
         if (!c) {
             return motion;
@@ -393,10 +434,9 @@ namespace {
 
 // latticeEvidence with each valid dot's deformation term deform * (ref -
 // origin) given (the same for every candidate motion of resolveAlias).
-float evidenceWithDeformation(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
+float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
                               const std::vector<cv::Point2f>& deformed)
 {
-    const auto step = static_cast<std::ptrdiff_t>(frameBgr.step);
     float sum = 0.0F;
     for (size_t i = 0; i < model.dots.size(); ++i) {
         const DotModel& dot = model.dots[i];
@@ -407,14 +447,14 @@ float evidenceWithDeformation(const cv::Mat& frameBgr, const LatticeModel& model
         const int x = cvRound(p.x);
         const int y = cvRound(p.y);
         float best = -0.5F;
-        if (x >= 1 && y >= 1 && x + 1 < frameBgr.cols && y + 1 < frameBgr.rows) {
+        if (x >= 1 && y >= 1 && x + 1 < plane.cols() && y + 1 < plane.rows()) {
             // The pixel and its four neighbours cover the sub-pixel position.
-            const std::uint8_t* c = frameBgr.ptr<std::uint8_t>(y) + 3 * x;
-            float v = model.scorer.score(c);
-            v = std::max(v, model.scorer.score(c + 3));
-            v = std::max(v, model.scorer.score(c - 3));
-            v = std::max(v, model.scorer.score(c + step));
-            v = std::max(v, model.scorer.score(c - step));
+            const float* c = plane.row(y, x - 1, x + 2);
+            float v = c[x];
+            v = std::max(v, c[x + 1]);
+            v = std::max(v, c[x - 1]);
+            v = std::max(v, plane.row(y + 1, x, x + 1)[x]);
+            v = std::max(v, plane.row(y - 1, x, x + 1)[x]);
             best = std::clamp(v / dot.peak, -0.5F, 1.0F);
         }
         sum += best;
@@ -437,7 +477,8 @@ const std::vector<cv::Point2f>& deformationTerms(const LatticeModel& model, cons
 float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                       const cv::Matx22f& deform)
 {
-    return evidenceWithDeformation(frameBgr, model, motion, deformationTerms(model, deform));
+    ScorePlane plane(frameBgr, model.scorer);
+    return evidenceWithDeformation(plane, model, motion, deformationTerms(model, deform));
 }
 
 std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
@@ -510,8 +551,15 @@ std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
 cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin,
                          const cv::Matx22f& deform)
 {
+    ScorePlane plane(frameBgr, model.scorer);
+    return resolveAlias(plane, model, motion, margin, deform);
+}
+
+cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion, float margin,
+                         const cv::Matx22f& deform)
+{
     const std::vector<cv::Point2f>& deformed = deformationTerms(model, deform);
-    const float here = evidenceWithDeformation(frameBgr, model, motion, deformed);
+    const float here = evidenceWithDeformation(plane, model, motion, deformed);
     float best = here + margin;
     cv::Point2f chosen = motion;
     for (int dr = -1; dr <= 1; ++dr) {
@@ -520,7 +568,7 @@ cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv:
                 continue;
             }
             const cv::Point2f candidate = motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
-            const float e = evidenceWithDeformation(frameBgr, model, candidate, deformed);
+            const float e = evidenceWithDeformation(plane, model, candidate, deformed);
             if (e > best) {
                 best = e;
                 chosen = candidate;

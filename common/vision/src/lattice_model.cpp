@@ -413,6 +413,23 @@ void buildColumnPaths(LatticeModel& model, float marginPx)
             path.x.push_back(a.x + std::clamp(f, 0.0F, 1.0F) * (b.x - a.x));
         }
     }
+    // Band and sub-pixel centroid (two pixels beside the band's best) either side.
+    const int reach = static_cast<int>(std::ceil(model.bandHalf)) + 2;
+    int minX = std::numeric_limits<int>::max();
+    int maxX = std::numeric_limits<int>::min();
+    int minY = minX;
+    int maxY = maxX;
+    for (const ColumnPath& path : model.columns) {
+        if (path.x.empty()) {
+            continue;
+        }
+        const auto [lo, hi] = std::minmax_element(path.x.begin(), path.x.end());
+        minX = std::min(minX, cvFloor(*lo) - reach);
+        maxX = std::max(maxX, cvCeil(*hi) + reach);
+        minY = std::min(minY, path.yStart);
+        maxY = std::max(maxY, path.yStart + static_cast<int>(path.x.size()) - 1);
+    }
+    model.pathBox = minX <= maxX ? cv::Rect(minX, minY, maxX - minX + 1, maxY - minY + 1) : cv::Rect();
 }
 
 namespace {

@@ -14,6 +14,51 @@
 
 namespace activelight::vision {
 
+// Spot scores of one frame (SpotScorer::score of each pixel), computed on
+// demand one row segment at a time (scoreRow: SIMD, bit-identical to the
+// scalar score) and kept for the frame: MeanShift, every matching pass and
+// the alias check read the same pixels several times. Each row keeps one
+// scored interval, grown to cover every request.
+class ScorePlane {
+public:
+    ScorePlane() = default;
+    ScorePlane(const cv::Mat& frameBgr, const SpotScorer& scorer) { reset(frameBgr, scorer); }
+
+    // A new frame (CV_8UC3): every score is forgotten, the storage kept.
+    void reset(const cv::Mat& frameBgr, const SpotScorer& scorer);
+
+    const cv::Mat& frame() const { return frame_; }
+    int cols() const { return frame_.cols; }
+    int rows() const { return frame_.rows; }
+
+    // Scores every pixel of `box` (clipped to the frame) not scored yet.
+    void cover(cv::Rect box);
+
+    // The scores of image row y (0 <= y < rows()), indexed by image x: those
+    // for x0 <= x < x1 (clipped to the frame) are valid on return.
+    const float* row(int y, int x0, int x1)
+    {
+        const auto uy = static_cast<size_t>(y);
+        if (x0 < lo_[uy] || x1 > hi_[uy]) {
+            extend(y, x0, x1);
+        }
+        return scores_.ptr<float>(y);
+    }
+
+    // Pixels scored since reset() (for tests and profiling).
+    long scoredPixels() const { return scored_; }
+
+private:
+    void extend(int y, int x0, int x1);
+
+    cv::Mat frame_;
+    SpotScorer scorer_;
+    cv::Mat scores_;  // CV_32F, frame size; only the rows' intervals are valid
+    std::vector<int> lo_;
+    std::vector<int> hi_;
+    long scored_ = 0;
+};
+
 struct DotModel {
     cv::Point2f ref{0.0F, 0.0F};      // flat-ground position, pixels
     cv::Point2f raised{0.0F, -1.0F};  // unit image direction the dot moves as the surface rises
@@ -59,6 +104,7 @@ struct LatticeModel {
     cv::Point2f colStep{4.0F, 0.0F};
     cv::Point2f rowStep{0.0F, -4.0F};
     std::vector<ColumnPath> columns;
+    cv::Rect pathBox;                 // pixels the matching reads at zero motion (paths, bands, centroids)
     cv::Rect patternBox;              // reference pattern bounding box with margin
     cv::Rect nearBox;                 // the same for the near half of the rows (MeanShift)
     cv::Point2f meanShiftRef{0.0F, 0.0F};  // pattern centroid at zero motion
@@ -141,11 +187,18 @@ float motionFitWeight(const LatticeModel& model, size_t dot);
 // Every dot of the frame matched along its column path (ordered dynamic
 // programming, so shifts of several rows keep their identities), the paths
 // placed by the common motion (translation `motion`, deformation `deform`).
+// The ScorePlane overloads share one frame's scores between calls (the
+// plane must hold that frame, scored with model.scorer); the cv::Mat ones
+// score what they read for the call alone.
+void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
+                const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform = cv::Matx22f::zeros());
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                 const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform = cv::Matx22f::zeros());
 
 // Coarse common motion of the pattern against the reference.
+std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box);
 std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeModel& model, cv::Rect box);
+cv::Point2f meanShiftMotion(ScorePlane& plane, const LatticeModel& model, cv::Point2f start);
 cv::Point2f meanShiftMotion(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f start);
 cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model);
 
@@ -157,6 +210,8 @@ float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Po
 
 // `motion` or the alias one lattice step away (rows and/or columns) that the
 // image supports better; `margin` is the evidence gain an alias must show.
+cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion, float margin,
+                         const cv::Matx22f& deform = cv::Matx22f::zeros());
 cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion, float margin,
                          const cv::Matx22f& deform = cv::Matx22f::zeros());
 

@@ -34,25 +34,32 @@ std::optional<RigMotion> refineMotion(const LatticeModel& model, const FrameMatc
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
                             cv::Point2f motion, FrameMatch& match)
 {
-    matchFrame(frameBgr, model, motion, settings.match, match);
+    ScorePlane plane(frameBgr, model.scorer);
+    return matchWithMotion(plane, model, settings, motion, match);
+}
+
+cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                            cv::Point2f motion, FrameMatch& match)
+{
+    matchFrame(plane, model, motion, settings.match, match);
     if (!settings.refine) {
         return motion;
     }
-    refineWithMatch(frameBgr, model, settings, motion, match);
+    refineWithMatch(plane, model, settings, motion, match);
     // A common motion off by a whole lattice step matches every dot to its
     // neighbour and fits as well inside the pattern; only the edges, where
     // one alias sees laser and the other background, tell them apart.
     const float margin = 0.25F * static_cast<float>(std::min(model.rows, model.cols));
-    const cv::Point2f resolved = resolveAlias(frameBgr, model, motion, margin, match.deform);
+    const cv::Point2f resolved = resolveAlias(plane, model, motion, margin, match.deform);
     if (resolved != motion) {
         motion = resolved;
-        matchFrame(frameBgr, model, motion, settings.match, match, match.deform);
-        refineWithMatch(frameBgr, model, settings, motion, match);
+        matchFrame(plane, model, motion, settings.match, match, match.deform);
+        refineWithMatch(plane, model, settings, motion, match);
     }
     return motion;
 }
 
-void refineWithMatch(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
+void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                      cv::Point2f& motion, FrameMatch& match)
 {
     for (int pass = 0; pass < 2; ++pass) {
@@ -67,7 +74,7 @@ void refineWithMatch(const cv::Mat& frameBgr, const LatticeModel& model, const L
             match.deform = refined->linear;
             break;
         }
-        matchFrame(frameBgr, model, motion, settings.match, match, refined->linear);
+        matchFrame(plane, model, motion, settings.match, match, refined->linear);
     }
 }
 

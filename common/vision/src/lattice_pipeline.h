@@ -41,11 +41,14 @@ void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<f
 
 // Matches the frame starting from `motion`, refines the common motion with a
 // robust fit when enabled (re-matching once if it moved), returns the motion.
+// `plane` holds the frame (see ScorePlane).
+cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                            cv::Point2f motion, FrameMatch& match);
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
                             cv::Point2f motion, FrameMatch& match);
 
 // Robust refinement of `motion` from the matched dots, re-matching once if it moved.
-void refineWithMatch(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
+void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                      cv::Point2f& motion, FrameMatch& match);
 
 // Heights of the matched dots; dots off their epipolar line count as missing.
