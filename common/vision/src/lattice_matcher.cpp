@@ -179,8 +179,8 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
     const size_t w = k + 1;
     thread_local std::vector<float> cost;
     thread_local std::vector<std::uint8_t> move;  // 0 skip row, 1 skip peak, 2 match
-    cost.assign((m + 1) * w, std::numeric_limits<float>::max());
-    move.assign((m + 1) * w, 0);
+    cost.resize((m + 1) * w);
+    move.resize((m + 1) * w);
     float refPeak = 0.0F;
     for (int r : path.rows) {
         refPeak += model.dots[static_cast<size_t>(r * model.cols + column)].peak;
@@ -204,53 +204,76 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         skipPeak[j] = params.skipCost * std::min(1.0F, peaks[j].strength / refPeak);
         peakT[j] = peaks[j].t;
     }
-    constexpr float kUnreached = std::numeric_limits<float>::max();
+    // A match of row i to peak j is allowed within maxShiftRows.
+    auto allowed = [&](size_t i, size_t j) {
+        return std::abs(peakT[j] - path.rowT[i]) / path.rowGap[i] <= params.maxShiftRows;
+    };
+    // Each cell takes the cheapest of: row i-1 matched to peak j-1, row i-1
+    // skipped, peak j-1 left over; on a tie the first in that order. Peaks
+    // come in path order, so the peaks a row may match are one run of them,
+    // found from the row's position.
+    const bool sortedPeaks = std::is_sorted(peakT.begin(), peakT.end());
     cost[0] = 0.0F;
-    for (size_t i = 0; i <= m; ++i) {
+    for (size_t j = 1; j <= k; ++j) {
+        cost[j] = cost[j - 1] + skipPeak[j - 1];
+        move[j] = 1;
+    }
+    for (size_t i = 1; i <= m; ++i) {
+        const size_t r = i - 1;
+        const float* up = cost.data() + r * w;
         float* row = cost.data() + i * w;
-        float* next = row + w;
         std::uint8_t* moveRow = move.data() + i * w;
-        std::uint8_t* moveNext = moveRow + w;
-        const float rowT = i < m ? path.rowT[i] : 0.0F;
-        const float rowGap = i < m ? path.rowGap[i] : 1.0F;
-        for (size_t j = 0; j <= k; ++j) {
-            const float here = row[j];
-            if (here == kUnreached) {
-                continue;
+        const float rowT = path.rowT[r];
+        const float rowGap = path.rowGap[r];
+        const float skip = skipRow[r];
+        size_t first = 0;
+        size_t last = k;
+        if (sortedPeaks) {
+            // From below the run by a margin, step to its first and last peak.
+            const float reach = 2.0F * params.maxShiftRows * rowGap + 1.0F;
+            first = static_cast<size_t>(std::lower_bound(peakT.begin(), peakT.end(), rowT - reach) - peakT.begin());
+            while (first < k && peakT[first] < rowT && !allowed(r, first)) {
+                ++first;
             }
-            if (i < m) {
-                const float c = here + skipRow[i];
-                if (c < next[j]) {
-                    next[j] = c;
-                    moveNext[j] = 0;
-                }
+            last = first;
+            while (last < k && allowed(r, last)) {
+                ++last;
             }
-            if (j < k) {
-                const float c = here + skipPeak[j];
-                if (c < row[j + 1]) {
-                    row[j + 1] = c;
-                    moveRow[j + 1] = 1;
-                }
-            }
-            if (i < m && j < k) {
-                const float shiftPx = peakT[j] - rowT;
+        }
+        row[0] = up[0] + skip;
+        moveRow[0] = 0;
+        for (size_t j = 1; j <= k; ++j) {
+            float best = std::numeric_limits<float>::max();
+            std::uint8_t how = 0;
+            const size_t p = j - 1;
+            if (p >= first && p < last) {
+                const float shiftPx = peakT[p] - rowT;
                 const float shift = std::abs(shiftPx) / rowGap;
                 if (shift <= params.maxShiftRows) {
-                    float z = shiftPx / noise3[i];
-                    if (params.followRuns && i > 0 && j > 0 && moveRow[j] == 2) {
-                        const DotModel& dot = model.dots[static_cast<size_t>(path.rows[i] * model.cols + column)];
-                        const DotModel& prev = model.dots[static_cast<size_t>(path.rows[i - 1] * model.cols + column)];
-                        const float change = shiftPx - (peaks[j - 1].t - path.rowT[i - 1]);
+                    float z = shiftPx / noise3[r];
+                    if (params.followRuns && r > 0 && p > 0 && move[r * w + p] == 2) {
+                        const DotModel& dot = model.dots[static_cast<size_t>(path.rows[r] * model.cols + column)];
+                        const DotModel& prev = model.dots[static_cast<size_t>(path.rows[r - 1] * model.cols + column)];
+                        const float change = shiftPx - (peaks[p - 1].t - path.rowT[r - 1]);
                         const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
                         z = std::abs(zChange) < std::abs(z) ? zChange : z;
                     }
-                    const float c = here + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
-                    if (c < next[j + 1]) {
-                        next[j + 1] = c;
-                        moveNext[j + 1] = 2;
-                    }
+                    best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
+                    how = 2;
                 }
             }
+            float c = up[j] + skip;
+            if (c < best) {
+                best = c;
+                how = 0;
+            }
+            c = row[p] + skipPeak[p];
+            if (c < best) {
+                best = c;
+                how = 1;
+            }
+            row[j] = best;
+            moveRow[j] = how;
         }
     }
     size_t i = m;
