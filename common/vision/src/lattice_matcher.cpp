@@ -376,33 +376,60 @@ std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box)
     double sw = 0.0;
     double sx = 0.0;
     double sy = 0.0;
-    // Whole rows are scored at once (SIMD), even with step 2, then summed in
-    // the same order as pixel by pixel; runs of background pixels (most of
-    // the box) are skipped eight at a time.
+    // Whole rows are scored at once (SIMD), even with step 2. Every term
+    // (v, v * x, v * y, as floats) is a multiple of 2^-25: v = score - 0.35
+    // with score > 0.35, x and y integers. Sums of such terms below 2^27
+    // are exact in double, so any summation order gives the same bits as
+    // the pixel-by-pixel loop; the SIMD sums are used when the largest
+    // possible total stays below that.
     const int x1 = box.x + box.width;
+    const SpotScorer& scorer = plane.scorer();
+    const double maxScore = 255.0 * (std::max(scorer.weights[0], 0.0F) + std::max(scorer.weights[1], 0.0F) +
+                                     std::max(scorer.weights[2], 0.0F)) +
+                            scorer.offset;
+    const double samples = static_cast<double>(box.width) * box.height / (static_cast<double>(step) * step) + 1.0;
+    const double maxTotal = samples * std::max(0.0, maxScore - kFloor) * std::max(1, std::max(x1, box.y + box.height));
     for (int y = box.y; y < box.y + box.height; y += step) {
         const float* scores = plane.row(y, box.x, x1);
         int x = box.x;
-        while (x < x1) {
-#if CV_SIMD128
-            if (8 % step == 0 && x + 8 <= x1) {
-                const cv::v_float32x4 floor = cv::v_setall_f32(kFloor);
-                const cv::v_float32x4 a = cv::v_load(scores + x);
-                const cv::v_float32x4 b = cv::v_load(scores + x + 4);
-                if (!cv::v_check_any((a > floor) | (b > floor))) {
-                    x += 8;
-                    continue;
+#if CV_SIMD128 && CV_SIMD128_64F
+        if (4 % step == 0 && maxTotal < 134217728.0) {  // 2^27
+            const cv::v_float32x4 floor = cv::v_setall_f32(kFloor);
+            const cv::v_float32x4 zero = cv::v_setzero_f32();
+            const cv::v_float32x4 four = cv::v_setall_f32(4.0F);
+            const cv::v_float32x4 yv = cv::v_setall_f32(static_cast<float>(y));
+            // Lanes off the sampling grid (step 2: every other pixel) count nothing.
+            const cv::v_float32x4 lane(1.0F, step == 1 ? 1.0F : 0.0F, step <= 2 ? 1.0F : 0.0F, step == 1 ? 1.0F : 0.0F);
+            const cv::v_float32x4 onGrid = lane == cv::v_setall_f32(1.0F);
+            cv::v_float32x4 xv(static_cast<float>(x), static_cast<float>(x + 1), static_cast<float>(x + 2),
+                               static_cast<float>(x + 3));
+            cv::v_float64x2 accW = cv::v_setzero_f64();
+            cv::v_float64x2 accX = cv::v_setzero_f64();
+            cv::v_float64x2 accY = cv::v_setzero_f64();
+            for (; x + 4 <= x1; x += 4, xv += four) {
+                cv::v_float32x4 v = cv::v_load(scores + x) - floor;
+                const cv::v_float32x4 laser = (v > zero) & onGrid;
+                if (!cv::v_check_any(laser)) {
+                    continue;  // background, most of the box
                 }
+                v = cv::v_select(laser, v, zero);
+                const cv::v_float32x4 vx = v * xv;
+                const cv::v_float32x4 vy = v * yv;
+                accW += cv::v_cvt_f64(v) + cv::v_cvt_f64_high(v);
+                accX += cv::v_cvt_f64(vx) + cv::v_cvt_f64_high(vx);
+                accY += cv::v_cvt_f64(vy) + cv::v_cvt_f64_high(vy);
             }
+            sw += cv::v_reduce_sum(accW);
+            sx += cv::v_reduce_sum(accX);
+            sy += cv::v_reduce_sum(accY);
+        }
 #endif
-            const int end = std::min(x1, x + 8);
-            for (; x < end; x += step) {
-                const float v = scores[x] - kFloor;
-                if (v > 0.0F) {
-                    sw += v;
-                    sx += v * x;
-                    sy += v * y;
-                }
+        for (; x < x1; x += step) {
+            const float v = scores[x] - kFloor;
+            if (v > 0.0F) {
+                sw += v;
+                sx += v * x;
+                sy += v * y;
             }
         }
     }
@@ -501,6 +528,11 @@ float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Po
                       const cv::Matx22f& deform)
 {
     ScorePlane plane(frameBgr, model.scorer);
+    return latticeEvidence(plane, model, motion, deform);
+}
+
+float latticeEvidence(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion, const cv::Matx22f& deform)
+{
     return evidenceWithDeformation(plane, model, motion, deformationTerms(model, deform));
 }
 

@@ -28,6 +28,7 @@ public:
     void reset(const cv::Mat& frameBgr, const SpotScorer& scorer);
 
     const cv::Mat& frame() const { return frame_; }
+    const SpotScorer& scorer() const { return scorer_; }
     int cols() const { return frame_.cols; }
     int rows() const { return frame_.rows; }
 
@@ -205,6 +206,8 @@ cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model);
 // Laser evidence of the whole reference lattice placed at `motion`: per valid
 // dot the best score near its predicted position relative to its calibration
 // peak, clipped to [-0.5, 1], summed.
+float latticeEvidence(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
+                      const cv::Matx22f& deform = cv::Matx22f::zeros());
 float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                       const cv::Matx22f& deform = cv::Matx22f::zeros());
 
