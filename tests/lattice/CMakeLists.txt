@@ -7,8 +7,11 @@ add_executable(lattice_tests
   lattice_index_test.cpp
   lattice_hazard_test.cpp
   lattice_detector_test.cpp
-  lattice_motion_test.cpp)
+  lattice_motion_test.cpp
+  lattice_score_plane_test.cpp)
 activelight_target_defaults(lattice_tests)
+# The score plane test reads the detector's internal header.
+target_include_directories(lattice_tests PRIVATE ${PROJECT_SOURCE_DIR}/common/vision/src)
 target_link_libraries(lattice_tests PRIVATE activelight_vision opencv_imgcodecs opencv_imgproc GTest::gtest_main)
 include(GoogleTest)
 gtest_discover_tests(lattice_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,112 @@
+// The per-frame score plane shared by the lattice detector's stages: every
+// score it hands out equals SpotScorer::score, whatever the order of the
+// requests, and the MeanShift centroid over it equals the pixel-by-pixel sum.
+#include "activelight/vision/lattice.h"
+#include "lattice_model.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <vector>
+
+namespace activelight::vision {
+namespace {
+
+// Random BGR pixels with every tenth red value clipped (the white-core branch).
+cv::Mat randomPlaneFrame(int cols, int rows, unsigned seed)
+{
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> byte(0, 255);
+    cv::Mat frame(rows, cols, CV_8UC3);
+    for (int y = 0; y < rows; ++y) {
+        for (int x = 0; x < cols; ++x) {
+            cv::Vec3b& p = frame.at<cv::Vec3b>(y, x);
+            p = cv::Vec3b(static_cast<std::uint8_t>(byte(rng)), static_cast<std::uint8_t>(byte(rng)),
+                          static_cast<std::uint8_t>(byte(rng) % 10 == 0 ? 252 : byte(rng)));
+        }
+    }
+    return frame;
+}
+
+TEST(LatticeScorePlane, RowsEqualScalarScoreInAnyRequestOrder)
+{
+    const cv::Mat frame = randomPlaneFrame(97, 23, 5);
+    const SpotScorer scorer{cv::Vec3f(0.013F, -0.0071F, 0.0093F), -0.77F};
+    ScorePlane plane(frame, scorer);
+    std::mt19937 rng(9);
+    std::uniform_int_distribution<int> row(0, frame.rows - 1);
+    std::uniform_int_distribution<int> at(-20, frame.cols + 20);
+    std::uniform_int_distribution<int> length(0, 40);
+    for (int k = 0; k < 400; ++k) {
+        const int y = row(rng);
+        const int x0 = at(rng);
+        const int x1 = x0 + length(rng);
+        const float* scores = plane.row(y, x0, x1);
+        for (int x = std::max(0, x0); x < std::min(frame.cols, x1); ++x) {
+            ASSERT_EQ(scores[x], scorer.score(frame.ptr<std::uint8_t>(y) + 3 * x)) << "request " << k << " x " << x;
+        }
+    }
+    // One interval per row, each pixel scored once.
+    EXPECT_LE(plane.scoredPixels(), static_cast<long>(frame.rows) * frame.cols);
+    plane.cover(cv::Rect(-5, -5, frame.cols + 10, frame.rows + 10));
+    EXPECT_EQ(plane.scoredPixels(), static_cast<long>(frame.rows) * frame.cols);
+    const long covered = plane.scoredPixels();
+    for (int y = 0; y < frame.rows; ++y) {
+        const float* scores = plane.row(y, 0, frame.cols);
+        for (int x = 0; x < frame.cols; ++x) {
+            ASSERT_EQ(scores[x], scorer.score(frame.ptr<std::uint8_t>(y) + 3 * x));
+        }
+    }
+    EXPECT_EQ(plane.scoredPixels(), covered);  // nothing scored twice
+    // A new frame forgets the old scores.
+    const cv::Mat other = randomPlaneFrame(97, 23, 6);
+    plane.reset(other, scorer);
+    EXPECT_EQ(plane.scoredPixels(), 0);
+    EXPECT_EQ(plane.row(3, 10, 30)[17], scorer.score(other.ptr<std::uint8_t>(3) + 3 * 17));
+}
+
+// The centroid as the MeanShift stage defines it: pixels above a third of a
+// mean spot's score, weighted by the excess, every `step`-th row and column.
+cv::Point2f centroidPixelByPixel(const cv::Mat& frame, const SpotScorer& scorer, cv::Rect box)
+{
+    const int step = std::max(1, frame.cols / 320);
+    double sw = 0.0;
+    double sx = 0.0;
+    double sy = 0.0;
+    for (int y = box.y; y < box.y + box.height; y += step) {
+        for (int x = box.x; x < box.x + box.width; x += step) {
+            const float v = scorer.score(frame.ptr<std::uint8_t>(y) + 3 * x) - 0.35F;
+            if (v > 0.0F) {
+                sw += v;
+                sx += v * x;
+                sy += v * y;
+            }
+        }
+    }
+    return {static_cast<float>(sx / sw), static_cast<float>(sy / sw)};
+}
+
+TEST(LatticeScorePlane, CentroidEqualsPixelByPixelSum)
+{
+    // Scores of a learned scorer (about 0..1.5) and of a raw one (0..255,
+    // too large for the exact SIMD sums), at one and two pixels per step.
+    const std::vector<SpotScorer> scorers{SpotScorer{cv::Vec3f(-0.0012F, -0.0021F, 0.0061F), -0.3F},
+                                          SpotScorer{cv::Vec3f(-0.25F, -0.25F, 1.0F), 0.0F}};
+    for (const int cols : {320, 640}) {
+        const cv::Mat frame = randomPlaneFrame(cols, cols * 3 / 4, static_cast<unsigned>(cols));
+        for (const SpotScorer& scorer : scorers) {
+            for (const cv::Rect box : {cv::Rect(13, 20, cols - 40, cols / 4), cv::Rect(0, 1, cols, 37), cv::Rect(7, 9, 3, 5)}) {
+                ScorePlane plane(frame, scorer);
+                const auto c = scoreCentroid(plane, box);
+                ASSERT_TRUE(c.has_value());
+                const cv::Point2f expected = centroidPixelByPixel(frame, scorer, box);
+                EXPECT_EQ(c->x, expected.x) << cols << " box at " << box.x << "," << box.y;
+                EXPECT_EQ(c->y, expected.y) << cols << " box at " << box.x << "," << box.y;
+            }
+        }
+    }
+}
+
+}  // namespace
+}  // namespace activelight::vision
