@@ -129,6 +129,10 @@ void BM_Vibration(benchmark::State& state, const char* method)
 }  // namespace
 
 BENCHMARK(BM_Lattice)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+// A fixed count for instruction counts: every bench frame twice. Under
+// valgrind --tool=callgrind --toggle-collect='*LatticeDetector::detect*'
+// the total divided by 32 is the instructions per frame.
+BENCHMARK(BM_Lattice)->Name("BM_LatticeCount")->Arg(320)->Arg(640)->Iterations(32)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CamShiftPipeline)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Vibration, meanshift, "meanshift")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Vibration, phase, "phase")->Unit(benchmark::kMillisecond);
