@@ -27,6 +27,7 @@ detector:
   calibration_frames: 10   # flat-ground frames learnt at start and after a size change
   rig_calibration: ""      # optional rig file for metric heights (sim:// supplies its own)
   segmented_jpeg_quality: 70
+  segmented_max_width: 320 # background-subtracted view reduced to at most this width (0: full size)
   params: {}               # detector parameter overrides, e.g. {"hsv.hue_low": 170}
 
 server:
