@@ -4,10 +4,12 @@
 #include "activelight/vision/pattern_shift.h"
 #include "activelight/vision/segmentation.h"
 #include "synthetic_scene.h"
+#include "template_match.h"
 
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <string>
 
@@ -90,6 +92,50 @@ void shiftBench(benchmark::State& state)
     }
 }
 
+// The template detector's correlation alone: the blurred flat-ground pattern of
+// a 320x240 (or 640x480) frame over a search window grown by state.range(1)
+// pixels on each side, computed directly (`direct`) or by cv::matchTemplate
+// (`dft`), ccoeff_normed. Where the two cross sets the direct path's limit.
+void templateMatchBench(benchmark::State& state, bool direct)
+{
+    cv::setNumThreads(1);
+    const int width = static_cast<int>(state.range(0));
+    const int radius = static_cast<int>(state.range(1));
+    auto seg = createSegmenter([] {
+        SegmentationParams p;
+        p.method = "rgb";
+        return p;
+    }());
+    const cv::Size size(width, width * 3 / 4);
+    const cv::Rect all(0, 0, size.width, size.height);
+    Scene flatScene = sceneOf(width, false);
+    flatScene.shift = {0.0F, 0.0F};
+    cv::Mat ref;
+    cv::Mat now;
+    (*seg)->segment(render(flatScene), all, ref);
+    (*seg)->segment(render(sceneOf(width, true)), all, now);
+    const double sigma = 0.3 * width / 32.0;  // about 0.3 spot spacings
+    cv::GaussianBlur(ref, ref, cv::Size(), sigma);
+    cv::GaussianBlur(now, now, cv::Size(), sigma);
+    const cv::Rect box = cv::boundingRect(ref);
+    const cv::Rect search = cv::Rect(box.x - radius, box.y - radius, box.width + 2 * radius,
+                                     box.height + 2 * radius) & all;
+    const cv::Mat templ = ref(box).clone();
+    const cv::Mat image = now(search);
+    activelight::vision::detail::DirectTemplateMatcher matcher;
+    matcher.setTemplate(templ);
+    cv::Mat result;
+    for (auto _ : state) {
+        if (direct) {
+            matcher.match(image, cv::TM_CCOEFF_NORMED, result);
+        } else {
+            cv::matchTemplate(image, templ, result, cv::TM_CCOEFF_NORMED);
+        }
+        benchmark::DoNotOptimize(result.data);
+    }
+    state.counters["positions"] = static_cast<double>(result.total());
+}
+
 }  // namespace
 
 BENCHMARK_CAPTURE(detectorBench, camshift, "camshift")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
@@ -100,6 +146,10 @@ BENCHMARK_CAPTURE(detectorBench, camshift, "camshift")->Arg(320)->Arg(640)->Unit
 BENCHMARK_CAPTURE(detectorBench, camshift_20_frames, "camshift")->Arg(320)->Arg(640)->Iterations(20)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, camshift_hsv, "camshift", "hsv")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, template, "template")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
+// Exactly 20 frames, for instruction counts under callgrind.
+BENCHMARK_CAPTURE(detectorBench, template_20_frames, "template")->Arg(320)->Arg(640)->Iterations(20)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(templateMatchBench, direct, true)->ArgsProduct({{320, 640}, {2, 4, 6, 8, 10, 12}})->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(templateMatchBench, dft, false)->ArgsProduct({{320, 640}, {2, 4, 6, 8, 10, 12}})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, boundary, "boundary")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, flow, "flow")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(segmentBench, threshold, "threshold")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);

@@ -5,7 +5,8 @@ add_executable(activelight_vision_tests ${ACTIVELIGHT_VISION_TEST_SOURCES})
 activelight_target_defaults(activelight_vision_tests)
 target_compile_definitions(activelight_vision_tests PRIVATE
   ACTIVELIGHT_PROFILES_DIR="${PROJECT_SOURCE_DIR}/resources/profiles")
-# camshift_window_test checks the detector's internal CamShift against OpenCV's.
+# camshift_window_test checks the detector's internal CamShift against OpenCV's,
+# template_match_test the template detector's correlation against matchTemplate.
 target_include_directories(activelight_vision_tests PRIVATE
   ${PROJECT_SOURCE_DIR}/common/vision/src)
 target_link_libraries(activelight_vision_tests PRIVATE activelight_vision opencv_imgproc
@@ -14,10 +15,15 @@ gtest_discover_tests(activelight_vision_tests DISCOVERY_TIMEOUT 60)
 
 # The same detectors on scenes rendered by the simulator, when it is built.
 if(TARGET activelight_sim)
-  add_executable(activelight_vision_rendered_tests rendered/rendered_scene_test.cpp)
+  add_executable(activelight_vision_rendered_tests rendered/rendered_scene_test.cpp
+    rendered/template_match_rendered_test.cpp)
   activelight_target_defaults(activelight_vision_rendered_tests)
   target_compile_definitions(activelight_vision_rendered_tests PRIVATE
     ACTIVELIGHT_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/resources/scenarios")
+  # template_match_rendered_test checks the template detector's internal
+  # correlation against OpenCV's.
+  target_include_directories(activelight_vision_rendered_tests PRIVATE
+    ${PROJECT_SOURCE_DIR}/common/vision/src)
   target_link_libraries(activelight_vision_rendered_tests PRIVATE activelight_sim
     activelight_vision GTest::gtest_main)
   gtest_discover_tests(activelight_vision_rendered_tests DISCOVERY_TIMEOUT 60)
