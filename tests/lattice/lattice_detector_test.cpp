@@ -441,5 +441,41 @@ TEST(LatticeDetector, SegmentedImageShowsTheDots)
     EXPECT_EQ(seg.at<std::uint8_t>(5, 5), 0);
 }
 
+// A reduced view is scored on block-averaged colour at the reduced size; the
+// score being affine in the colour, it must match scoring at full size and
+// then reducing, up to the clipping of negative scores and rounding.
+TEST(LatticeDetector, SegmentedImageReducedOnRequest)
+{
+    for (const int width : {320, 640}) {
+        Rig rig = calibratedRig(width, false);
+        const Detection d = detectScene(rig, test::withBox(test::flatGround(), 2.6, 2.9, -0.15, 0.15, 0.15));
+        const cv::Mat full = rig.detector->lastSegmented(0);
+        ASSERT_EQ(full.size(), cv::Size(width, width * 3 / 4));
+        EXPECT_EQ(cv::norm(full, rig.detector->lastSegmented(), cv::NORM_INF), 0.0);
+        EXPECT_EQ(cv::norm(full, rig.detector->lastSegmented(width), cv::NORM_INF), 0.0);
+        for (const int maxWidth : {width / 2, width / 3}) {
+            const cv::Mat reduced = rig.detector->lastSegmented(maxWidth);
+            cv::Mat buffer;
+            const cv::Mat expected = reduceToWidth(full, maxWidth, buffer);
+            ASSERT_EQ(reduced.size(), expected.size()) << width << " " << maxWidth;
+            ASSERT_LE(reduced.cols, maxWidth);
+            cv::Mat diff;
+            cv::absdiff(reduced, expected, diff);
+            const double bright = cv::mean(expected, expected > 30)[0];
+            EXPECT_LT(cv::mean(diff)[0], 2.0) << width << " " << maxWidth;
+            EXPECT_LT(cv::mean(diff, expected > 30)[0], 0.1 * bright) << width << " " << maxWidth;
+            // Every dot still shows where its block is.
+            const int f = width / expected.cols;
+            for (const cv::Point2f& m : d.dots.measured) {
+                const cv::Point p(cvFloor(m.x / static_cast<float>(f)), cvFloor(m.y / static_cast<float>(f)));
+                if (m.x >= 0.0F && m.y >= 0.0F && p.x < expected.cols && p.y < expected.rows &&
+                    expected.at<std::uint8_t>(p) > 60) {
+                    EXPECT_GT(reduced.at<std::uint8_t>(p), 30) << width << " " << maxWidth << " " << p;
+                }
+            }
+        }
+    }
+}
+
 }  // namespace
 }  // namespace activelight::vision

@@ -69,6 +69,31 @@ TEST_P(ThesisDetector, SegmentedViewIsEmptyOutsideThePatternRegion)
     EXPECT_GT(cv::countNonZero(view), 1000);
 }
 
+// Asked for a narrower view, the detector reduces its mask by the same whole
+// factor and block average as reduceToWidth; 0 keeps the frame size.
+TEST_P(ThesisDetector, SegmentedViewReducedOnRequest)
+{
+    auto created = createDetector(GetParam());
+    ASSERT_TRUE(created);
+    auto& d = *created;
+    const auto frames = calibrationFrames(flat());
+    const Status s = d->calibrate(frames);
+    ASSERT_TRUE(s) << s.message();
+    ASSERT_TRUE(d->detect(render(flat())).ready);
+    const cv::Mat full = d->lastSegmented(0);
+    ASSERT_EQ(full.size(), frames.front().size());
+    const int half = full.cols / 2;
+    const cv::Mat reduced = d->lastSegmented(half);
+    ASSERT_EQ(reduced.size(), cv::Size(full.cols / 2, full.rows / 2));
+    cv::Mat buffer;
+    EXPECT_EQ(cv::norm(reduced, reduceToWidth(full, half, buffer), cv::NORM_INF), 0.0);
+    EXPECT_GT(cv::countNonZero(reduced), 250);
+    // No wider than asked: the full view, not one shared with the detector.
+    const cv::Mat same = d->lastSegmented(full.cols);
+    EXPECT_EQ(cv::norm(same, full, cv::NORM_INF), 0.0);
+    EXPECT_NE(same.data, d->lastSegmented(full.cols).data);
+}
+
 INSTANTIATE_TEST_SUITE_P(All, ThesisDetector,
                          ::testing::Values("camshift", "flow", "boundary", "template"));
 

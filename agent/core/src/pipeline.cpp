@@ -33,13 +33,7 @@ double median(std::vector<double> values)
 
 cv::Mat reduceToWidth(const cv::Mat& image, int maxWidth, cv::Mat& buffer)
 {
-    if (maxWidth <= 0 || image.cols <= maxWidth) {
-        return image;
-    }
-    const int factor = (image.cols + maxWidth - 1) / maxWidth;
-    const cv::Size size(std::max(1, image.cols / factor), std::max(1, image.rows / factor));
-    cv::resize(image, buffer, size, 0.0, 0.0, cv::INTER_AREA);
-    return buffer;
+    return vision::reduceToWidth(image, maxWidth, buffer);
 }
 
 Pipeline::Pipeline(DetectorConfig config, LatestSlot<CapturedFrame>& frames, std::function<void()> notify)
@@ -293,9 +287,9 @@ void Pipeline::process(CapturedFrame& frame)
 
     const std::int64_t encodeStart = steadyNowUs();
     if (detector_ && watched) {
-        const cv::Mat segmented = detector_->lastSegmented();
-        if (!segmented.empty()) {
-            const cv::Mat view = reduceToWidth(segmented, config_.segmentedMaxWidth, segmentedView_);
+        // Built at the reduced size by the detector itself.
+        const cv::Mat view = detector_->lastSegmented(config_.segmentedMaxWidth);
+        if (!view.empty()) {
             if (auto jpeg = media::encodeJpeg(view, config_.segmentedJpegQuality)) {
                 bundle.set_subtracted_jpeg(std::move(*jpeg));
             }

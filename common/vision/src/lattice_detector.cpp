@@ -67,7 +67,7 @@ public:
 
     Detection detect(const cv::Mat& frameBgr) override;
 
-    cv::Mat lastSegmented() const override;
+    cv::Mat lastSegmented(int maxWidth = 0) const override;
 
     std::vector<ParamDescriptor> describeParams() const override { return descriptors_; }
     ParamValues params() const override { return values_; }
@@ -238,18 +238,39 @@ void LatticeDetector::fillDetection(const HazardGrid& grid, const HazardResult& 
     describeHazard(model_, grid, result, match_, hazardParams().heightThreshold, out);
 }
 
-cv::Mat LatticeDetector::lastSegmented() const
+cv::Mat LatticeDetector::lastSegmented(int maxWidth) const
 {
     if (!calibrated_) {
         return {};
     }
-    cv::Mat out(frameSize_, CV_8UC1, cv::Scalar(0));
+    const int f = reductionFactor(frameSize_.width, maxWidth);
+    const cv::Size size(std::max(1, frameSize_.width / f), std::max(1, frameSize_.height / f));
+    cv::Mat out(size, CV_8UC1, cv::Scalar(0));
     if (lastPatch_.empty()) {
         return out;
     }
     // Score 0 is the mean background, 1 a mean spot centre: show 0..1.6 as 0..255.
-    cv::Mat region = out(lastPatchRect_);
-    scoreImage(lastPatch_, model_.scorer).convertTo(region, CV_8U, 160.0);
+    if (f == 1) {
+        cv::Mat region = out(lastPatchRect_);
+        scoreImage(lastPatch_, model_.scorer).convertTo(region, CV_8U, 160.0);
+        return out;
+    }
+    // The score is affine in the colour, so the patch's whole blocks are
+    // averaged first and scored at the reduced size (f * f fewer pixels);
+    // blocks the patch covers only in part stay background.
+    const auto blockStart = [f](int v) { return (v + f - 1) / f; };
+    const int x0 = blockStart(lastPatchRect_.x);
+    const int y0 = blockStart(lastPatchRect_.y);
+    const int x1 = std::min(lastPatchRect_.br().x / f, size.width);
+    const int y1 = std::min(lastPatchRect_.br().y / f, size.height);
+    if (x1 <= x0 || y1 <= y0) {
+        return out;
+    }
+    const cv::Rect blocks(x0 * f - lastPatchRect_.x, y0 * f - lastPatchRect_.y, (x1 - x0) * f, (y1 - y0) * f);
+    cv::Mat averaged;
+    cv::resize(lastPatch_(blocks), averaged, cv::Size(x1 - x0, y1 - y0), 0.0, 0.0, cv::INTER_AREA);
+    cv::Mat region = out(cv::Rect(x0, y0, x1 - x0, y1 - y0));
+    scoreImage(averaged, model_.scorer).convertTo(region, CV_8U, 160.0);
     return out;
 }
 

@@ -48,7 +48,12 @@ public:
     }
 
     bool calibrated() const override { return calibrated_; }
-    cv::Mat lastSegmented() const override { return stage_.mask().clone(); }
+    cv::Mat lastSegmented(int maxWidth = 0) const override
+    {
+        cv::Mat reduced;
+        const cv::Mat view = reduceToWidth(stage_.mask(), maxWidth, reduced);
+        return view.data == reduced.data ? reduced : view.clone();
+    }
 
     // The shared frame pipeline: segment inside the ROI, estimate the
     // vibration shift, let the detector decide, time every stage.

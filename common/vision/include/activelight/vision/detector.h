@@ -37,9 +37,12 @@ public:
     // returns a Detection with ready = false. Fills detectMs and stages.
     virtual Detection detect(const cv::Mat& frameBgr) = 0;
 
-    // The background-subtracted image of the last detect() (8UC1 or 8UC3,
-    // frame size): what the console shows beside the live view.
-    virtual cv::Mat lastSegmented() const = 0;
+    // The background-subtracted image of the last detect() (8UC1 or 8UC3):
+    // what the console shows beside the live view. Frame size when maxWidth
+    // is 0 or the frame is no wider; otherwise built directly at the size
+    // reduceToWidth(frame, maxWidth) gives (each pixel the mean of a whole
+    // block, within rounding of reducing the full-size image).
+    virtual cv::Mat lastSegmented(int maxWidth = 0) const = 0;
 
     // Every tunable parameter, and the current values.
     virtual std::vector<ParamDescriptor> describeParams() const = 0;
@@ -55,6 +58,15 @@ public:
 protected:
     Detector() = default;
 };
+
+// The smallest whole factor that makes `width` pixels at most `maxWidth`
+// wide; 1 when it is no wider or `maxWidth` is 0.
+int reductionFactor(int width, int maxWidth);
+
+// `image` reduced by reductionFactor(image.cols, maxWidth), each pixel the
+// area average of its block (aspect kept, leftover edge pixels dropped);
+// `image` itself when the factor is 1. The reduced pixels live in `buffer`.
+cv::Mat reduceToWidth(const cv::Mat& image, int maxWidth, cv::Mat& buffer);
 
 // Names of all registered detectors, default ("lattice") first.
 std::vector<std::string> detectorNames();
