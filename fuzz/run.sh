@@ -25,12 +25,12 @@ max_len() {
 }
 
 # AddressSanitizer keeps freed memory in a quarantine (256 MB by default) to
-# catch use-after-free. One execution allocates far less than 16 MB (inputs are
-# at most a few KB), so a use-after-free within an execution, or of the
-# previous few thousand executions' memory, is still caught with 16 MB; the
-# default made every harness fault in 250 MB of fresh pages and more than
-# doubled resident memory (clip_labels 483 -> 98 MB, clip_meta 493 -> 114 MB)
-# and cost 1.4x (clip_labels) and 1.6x (clip_meta) the CPU per execution.
+# catch use-after-free. Inputs are at most a few KB, so what one execution
+# frees is small against 16 MB and a use-after-free within an execution, or of
+# the executions just before, is still caught; the default made every harness
+# fault in 250 MB of fresh pages, quadrupled resident memory (clip_labels
+# 483 -> 98 MB, clip_meta 493 -> 114 MB) and cost 1.4x (clip_labels) and 1.6x
+# (clip_meta) the CPU per execution.
 # Set ASAN_OPTIONS to override.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-quarantine_size_mb=16}
 
