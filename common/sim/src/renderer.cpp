@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 namespace activelight::sim {
@@ -504,8 +505,12 @@ void Renderer::composite(const cv::Vec3f& ambient, cv::RNG& rng, cv::Mat& out)
     const float top = static_cast<float>(kLutSize - 1);
     const int level = scenario_.camera.colourLevel;
     const float sat = level / 100.0F;
-    // Reuse the last output buffer once the caller has let go of it.
-    if (out_.empty() || out_.size() != cv::Size(rig_.width, rig_.height) || (out_.u && out_.u->refcount > 1)) {
+    // Reuse the last output buffer once the caller has let go of it. The
+    // caller may release it on another thread (OpenCV's atomic decrement):
+    // an acquire load orders its last reads before the writes below.
+    const bool shared =
+        out_.u != nullptr && std::atomic_ref<int>(out_.u->refcount).load(std::memory_order_acquire) > 1;
+    if (out_.empty() || out_.size() != cv::Size(rig_.width, rig_.height) || shared) {
         out_ = cv::Mat(rig_.height, rig_.width, CV_8UC3);
     }
     out = out_;

@@ -61,6 +61,12 @@ LatestFrameDecoder::~LatestFrameDecoder()
 {
     thread_.quit();
     thread_.wait();
+    // The worker has stopped; release what it left under the lock it wrote it
+    // under, so the hand-over is visible to ThreadSanitizer (QThread::wait is
+    // not, in an uninstrumented Qt).
+    QMutexLocker lock(&mutex_);
+    pending_.reset();
+    ready_.reset();
 }
 
 void LatestFrameDecoder::submit(std::shared_ptr<const proto::FrameBundle> bundle, std::int64_t receivedUs)
