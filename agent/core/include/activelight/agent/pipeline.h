@@ -99,7 +99,6 @@ private:
     std::shared_ptr<const vision::RigCalibration> rigApplied_;
     std::vector<std::int64_t> detectTimesUs_;
     std::vector<double> detectMs_;
-    cv::Mat segmentedView_;  // the reduced segmented image, reused frame to frame
 
     mutable std::mutex mutex_;  // guards snapshot_, pending*, recorder_
     PipelineSnapshot snapshot_;
