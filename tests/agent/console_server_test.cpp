@@ -101,6 +101,12 @@ public:
     }
     // Source address of the next connect (any 127.0.0.0/8 address works on loopback).
     void setSource(const QString& address) { source_ = address; }
+    // Connects from a loopback source address other than 127.0.0.1.
+    bool connectFrom(const QString& address, quint16 port)
+    {
+        setSource(address);
+        return connect(port);
+    }
     bool connect(quint16 port)
     {
         if (!source_.isEmpty() && !socket_->bind(QHostAddress(source_))) {
@@ -406,8 +412,7 @@ TEST_F(ConsoleServerTest, ConfigSetRateLimitRejectsTheExcessAndKeepsTheConnectio
 bool refusedBeforeHandshake(quint16 port, const QString& source)
 {
     Peer peer(true);
-    peer.setSource(source);
-    return !peer.connect(port) && peer.closedByServer();
+    return !peer.connectFrom(source, port) && peer.closedByServer();
 }
 
 TEST_F(ConsoleServerTest, FailedLoginsBlockTheAddressBeforeTheTlsHandshake)
@@ -419,8 +424,7 @@ TEST_F(ConsoleServerTest, FailedLoginsBlockTheAddressBeforeTheTlsHandshake)
     const std::string wrongKey(16, '\x5a');
     for (const char* name : {"alice", "mallory"}) {  // wrong key, unknown operator: both count
         Peer guess(true);
-        guess.setSource(QStringLiteral("127.0.0.2"));
-        ASSERT_TRUE(guess.connect(server_->port()));
+        ASSERT_TRUE(guess.connectFrom(QStringLiteral("127.0.0.2"), server_->port()));
         auto result = guess.login(name, wrongKey);
         ASSERT_TRUE(result.has_value());
         EXPECT_FALSE(result->ok());
@@ -437,14 +441,12 @@ TEST_F(ConsoleServerTest, FailedLoginsBlockTheAddressBeforeTheTlsHandshake)
     EXPECT_EQ(server_->connections(), 0U);
     // Another address is served meanwhile.
     Peer operatorPeer(true);
-    operatorPeer.setSource(QStringLiteral("127.0.0.1"));
-    ASSERT_TRUE(operatorPeer.connect(server_->port()));
+    ASSERT_TRUE(operatorPeer.connectFrom(QStringLiteral("127.0.0.1"), server_->port()));
     ASSERT_TRUE(operatorPeer.login("alice", kKey).value_or(proto::AuthResult{}).ok());
     // When the block is over the address may log in again.
     ASSERT_TRUE(spinUntil([&] { return server_->blockedAddresses() == 0; }));
     Peer later(true);
-    later.setSource(QStringLiteral("127.0.0.2"));
-    ASSERT_TRUE(later.connect(server_->port()));
+    ASSERT_TRUE(later.connectFrom(QStringLiteral("127.0.0.2"), server_->port()));
     EXPECT_TRUE(later.login("alice", kKey).value_or(proto::AuthResult{}).ok());
 }
 
@@ -454,16 +456,13 @@ TEST_F(ConsoleServerTest, ABlockClosesOtherSessionsOfTheAddressStillLoggingIn)
     config_.authLimit.blockMs = 60'000;
     start();
     Peer waiting(true);
-    waiting.setSource(QStringLiteral("127.0.0.3"));
-    ASSERT_TRUE(waiting.connect(server_->port()));
+    ASSERT_TRUE(waiting.connectFrom(QStringLiteral("127.0.0.3"), server_->port()));
     ASSERT_TRUE(waiting.receive(M::kHello).has_value());
     Peer loggedIn(true);
-    loggedIn.setSource(QStringLiteral("127.0.0.3"));
-    ASSERT_TRUE(loggedIn.connect(server_->port()));
+    ASSERT_TRUE(loggedIn.connectFrom(QStringLiteral("127.0.0.3"), server_->port()));
     ASSERT_TRUE(loggedIn.login("alice", kKey).value_or(proto::AuthResult{}).ok());
     Peer guess(true);
-    guess.setSource(QStringLiteral("127.0.0.3"));
-    ASSERT_TRUE(guess.connect(server_->port()));
+    ASSERT_TRUE(guess.connectFrom(QStringLiteral("127.0.0.3"), server_->port()));
     EXPECT_FALSE(guess.login("alice", std::string(16, '\x01')).value_or(proto::AuthResult{}).ok());
     EXPECT_TRUE(waiting.closedByServer());
     // An operator already logged in from that address keeps the session.
@@ -479,8 +478,7 @@ TEST_F(ConsoleServerTest, LoginTimeoutsCountAsFailedLogins)
     start();
     for (int i = 0; i < 2; ++i) {
         Peer idle(true);
-        idle.setSource(QStringLiteral("127.0.0.4"));
-        ASSERT_TRUE(idle.connect(server_->port()));
+        ASSERT_TRUE(idle.connectFrom(QStringLiteral("127.0.0.4"), server_->port()));
         EXPECT_TRUE(idle.closedByServer());
     }
     EXPECT_EQ(server_->stats().loginTimeouts, 2U);
@@ -495,8 +493,7 @@ TEST_F(ConsoleServerTest, StatusCarriesTheServerCounters)
     start();
     {
         Peer guess(true);
-        guess.setSource(QStringLiteral("127.0.0.5"));
-        ASSERT_TRUE(guess.connect(server_->port()));
+        ASSERT_TRUE(guess.connectFrom(QStringLiteral("127.0.0.5"), server_->port()));
         EXPECT_FALSE(guess.login("alice", std::string(16, '\x02')).value_or(proto::AuthResult{}).ok());
         EXPECT_TRUE(guess.closedByServer());
     }
