@@ -72,11 +72,14 @@ TEST_F(AgentFault, SigstoppedAgentIsStoppedByTheC167WatchdogAndResumesAtZero)
     }, 15s)) << agentLog();
     drivePeriods(op, 0.5, 5);
     events = serial();
-    EXPECT_FALSE(firstMotionAfter(events, stopped).has_value()) << "drove on commands from before the freeze";
+    // Counted from the watchdog's trip, not from SIGSTOP: a packet the agent
+    // wrote just before the signal took effect can reach merlin-sim after
+    // `stopped` was read, and is then the last one before the trip.
+    EXPECT_FALSE(firstMotionAfter(events, trip->us).has_value()) << "drove on commands from before the freeze";
     EXPECT_TRUE(agent_->process->running());
     const auto rearmed = rearmAndDrive(op, 0.5);
     ASSERT_TRUE(rearmed.has_value()) << agentLog();
-    EXPECT_GT(firstMotionAfter(serial(), stopped)->us, *rearmed);
+    EXPECT_GT(firstMotionAfter(serial(), trip->us)->us, *rearmed);
 }
 
 TEST_F(AgentFault, FreezeLongerThanTheC167WatchdogButShorterThanTheDeadmanDoesNotResume)
@@ -259,12 +262,14 @@ TEST_F(AgentFault, SerialDeviceRemovedAndRecreatedWithoutRestart)
         return st && st->merlin_link() == proto::LINK_STATE_UP && onlyAwaitingCommand(*st);
     }, 20s)) << agentLog();
     drivePeriods(op, 0.5, 5);
-    EXPECT_FALSE(firstMotionAfter(serial(), removed).has_value()) << "drove on the held command after the link returned";
+    // From the trip on: a packet already in the pty when socat got the signal
+    // may be logged after `removed`.
+    EXPECT_FALSE(firstMotionAfter(serial(), trip->us).has_value()) << "drove on the held command after the link returned";
     const std::string log = readFile(rig_->simLog);
     EXPECT_NE(log.find(" closed device"), std::string::npos);
     const auto rearmed = rearmAndDrive(op, 0.5);
     ASSERT_TRUE(rearmed.has_value()) << agentLog();
-    EXPECT_GT(firstMotionAfter(serial(), removed)->us, *rearmed);
+    EXPECT_GT(firstMotionAfter(serial(), trip->us)->us, *rearmed);
     EXPECT_TRUE(agent_->process->running());
 }
 
