@@ -246,6 +246,29 @@ protected:
         ASSERT_GT(server_->port(), 0);
     }
 
+    // Connects `peer`, logs in as alice and takes control.
+    ::testing::AssertionResult connectAsController(Peer& peer)
+    {
+        if (!peer.connect(server_->port())) {
+            return ::testing::AssertionFailure() << "could not connect";
+        }
+        const auto auth = peer.login("alice", kKey);
+        if (!auth || !auth->ok()) {
+            return ::testing::AssertionFailure() << "login failed: " << (auth ? auth->reason() : "no reply");
+        }
+        return takeControl(peer);
+    }
+    ::testing::AssertionResult takeControl(Peer& peer)
+    {
+        proto::Envelope take;
+        take.mutable_control_request()->set_take(true);
+        peer.send(take);
+        if (!spinUntil([&] { return handler_.controller; })) {
+            return ::testing::AssertionFailure() << "control was not granted";
+        }
+        return ::testing::AssertionSuccess();
+    }
+
     std::string dir_;
     ServerConfig config_;
     RecordingHandler handler_;
@@ -264,10 +287,7 @@ TEST_F(ConsoleServerTest, TlsSessionAuthenticatesWithTheCertificateBoundHmac)
     auto result = peer.login("alice", kKey);
     ASSERT_TRUE(result.has_value());
     EXPECT_TRUE(result->ok()) << result->reason();
-    proto::Envelope take;
-    take.mutable_control_request()->set_take(true);
-    peer.send(take);
-    ASSERT_TRUE(spinUntil([&] { return handler_.controller; }));
+    ASSERT_TRUE(takeControl(peer));
     peer.drive(0.5, 1);
     ASSERT_TRUE(spinUntil([&] { return handler_.drives.size() == 1; }));
     EXPECT_DOUBLE_EQ(handler_.drives[0].speed_mps(), 0.5);
@@ -382,12 +402,7 @@ TEST_F(ConsoleServerTest, ConfigSetRateLimitRejectsTheExcessAndKeepsTheConnectio
     config_.configSetRatePerS = 0.1;
     start();
     Peer peer(true);
-    ASSERT_TRUE(peer.connect(server_->port()));
-    ASSERT_TRUE(peer.login("alice", kKey).value_or(proto::AuthResult{}).ok());
-    proto::Envelope take;
-    take.mutable_control_request()->set_take(true);
-    peer.send(take);
-    ASSERT_TRUE(spinUntil([&] { return handler_.controller; }));
+    ASSERT_TRUE(connectAsController(peer));
     for (int i = 1; i <= 5; ++i) {
         proto::Envelope set;
         set.mutable_config_set()->set_request_id(static_cast<std::uint64_t>(i));
@@ -531,12 +546,7 @@ TEST_F(ConsoleServerTest, StaleFutureAndUntimedDrivesAreRefusedAndFreshOnesAppli
     config_.driveMaxAgeMs = 200;
     start();
     Peer peer(true);
-    ASSERT_TRUE(peer.connect(server_->port()));
-    ASSERT_TRUE(peer.login("alice", kKey).value_or(proto::AuthResult{}).ok());
-    proto::Envelope take;
-    take.mutable_control_request()->set_take(true);
-    peer.send(take);
-    ASSERT_TRUE(spinUntil([&] { return handler_.controller; }));
+    ASSERT_TRUE(connectAsController(peer));
     peer.drive(0.1, 1, 500);  // held back 500 ms by the network
     auto reject = peer.receive(M::kReject);
     ASSERT_TRUE(reject.has_value());
