@@ -102,16 +102,21 @@ Disparity disparityIn(const cv::Mat& mask, const cv::Mat& reference, cv::Point2f
     if (r.empty()) {
         return d;
     }
-    const auto centre = [&](const cv::Mat& m, double& mass, cv::Point2f& c) {
-        const cv::Moments mo = cv::moments(m, true);
-        mass = mo.m00;
-        if (mo.m00 > 0.0) {
-            c = {static_cast<float>(mo.m10 / mo.m00) + static_cast<float>(r.x),
-                 static_cast<float>(mo.m01 / mo.m00) + static_cast<float>(r.y)};
+    // Binary moments of the region (cv::moments(m(rect), true)'s m00, m10 and
+    // m01, exact integers counted directly: cv::moments thresholds a copy
+    // of every tile first).
+    const auto centre = [&](const cv::Mat& m, cv::Rect rect, double& mass, cv::Point2f& c) {
+        const MaskMoments mo = maskMoments(m, rect);
+        mass = static_cast<double>(mo.count);
+        if (mo.count > 0) {
+            const double m10 = static_cast<double>(mo.sumX - rect.x * mo.count);
+            const double m01 = static_cast<double>(mo.sumY - rect.y * mo.count);
+            c = {static_cast<float>(m10 / mass) + static_cast<float>(r.x),
+                 static_cast<float>(m01 / mass) + static_cast<float>(r.y)};
         }
     };
-    centre(mask(r), d.mass, d.centre);
-    centre(reference(r - s), d.referenceMass, d.referenceCentre);
+    centre(mask, r, d.mass, d.centre);
+    centre(reference, r - s, d.referenceMass, d.referenceCentre);
     // The reference was placed at the rounded shift: add back the fraction.
     d.referenceCentre += shift - cv::Point2f(s);
     return d;

@@ -6,10 +6,147 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 
 namespace activelight::vision {
+
+namespace {
+
+// Adds row[from, to)'s non-zero pixels to n and their columns to sx; `cols`
+// is the row's length, which no load passes.
+void addMaskRow(const std::uint8_t* row, int from, int to, int cols, std::int64_t& n,
+                std::int64_t& sx)
+{
+    int x = from;
+#if CV_SIMD128
+    const cv::v_uint8x16 zero = cv::v_setzero_u8();
+    const cv::v_uint8x16 one = cv::v_setall_u8(1);
+    // Sixteen pixels a step. Every lane counts its laser pixels (c) and adds
+    // that running count up after each step (q): over the steps k of a group,
+    // sum k * on = steps * count - sum q, so the columns' sum needs no
+    // multiplication per step. At most 255 steps a group: no lane overflows
+    // (c <= 255, q <= 255 * 255).
+    while (to - x >= 16) {
+        const int steps = std::min((to - x) / 16, 255);
+        cv::v_uint8x16 c = zero;
+        cv::v_uint16x8 qLo = cv::v_setzero_u16();
+        cv::v_uint16x8 qHi = cv::v_setzero_u16();
+        for (int k = 0; k < steps; ++k) {
+            c = c + ((cv::v_load(row + x + 16 * k) != zero) & one);
+            cv::v_uint16x8 lo;
+            cv::v_uint16x8 hi;
+            cv::v_expand(c, lo, hi);
+            qLo = qLo + lo;
+            qHi = qHi + hi;
+        }
+        cv::v_uint16x8 cLo;
+        cv::v_uint16x8 cHi;
+        cv::v_expand(c, cLo, cHi);
+        const cv::v_int16x8 lanesLo(0, 1, 2, 3, 4, 5, 6, 7);
+        const cv::v_int16x8 lanesHi(8, 9, 10, 11, 12, 13, 14, 15);
+        const std::int64_t count = cv::v_reduce_sum(c);
+        const std::int64_t lanes = cv::v_reduce_sum(
+            cv::v_dotprod(cv::v_reinterpret_as_s16(cLo), lanesLo) +
+            cv::v_dotprod(cv::v_reinterpret_as_s16(cHi), lanesHi));
+        const std::int64_t q = static_cast<std::int64_t>(cv::v_reduce_sum(qLo)) +
+                               static_cast<std::int64_t>(cv::v_reduce_sum(qHi));
+        n += count;
+        sx += x * count + lanes + 16 * (steps * count - q);
+        x += 16 * steps;
+    }
+    // The last (or only) pixels: one load of the sixteen that end the row
+    // there, or start at x, lanes outside [x, to) masked off.
+    if (x < to && cols >= 16) {
+        const int base = std::min(x, cols - 16);
+        const cv::v_uint8x16 lane(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+        const cv::v_uint8x16 keep =
+            (lane >= cv::v_setall_u8(static_cast<std::uint8_t>(x - base))) &
+            (lane < cv::v_setall_u8(static_cast<std::uint8_t>(to - base)));
+        const cv::v_uint8x16 on = (cv::v_load(row + base) != zero) & keep;
+        const std::int64_t count = cv::v_reduce_sum(on & one);
+        n += count;
+        sx += base * count + cv::v_reduce_sum(on & lane);
+        x = to;
+    }
+#endif
+    for (; x < to; ++x) {
+        const int on = row[x] != 0 ? 1 : 0;
+        n += on;
+        sx += on * x;
+    }
+}
+
+#if CV_SIMD128
+// Sixteen 0xFF then sixteen 0: the sixteen bytes from kLaneEdge + 16 - k keep
+// the lanes below k.
+alignas(16) constexpr std::array<std::uint8_t, 32> kLaneEdge = {
+    255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+
+// A small window (a spot's: at most 16 wide and 15 high) inside a mask at
+// least 16 wide: one load a row, the lanes outside the window masked off.
+// Per lane, the laser pixels so far (c) and the sum of c after every row (q)
+// stay in 8 bits (at most 15 x 15); over the rows k, sum k * on =
+// rows * count - sum q, so everything is reduced once, at the end.
+inline MaskMoments smallWindowMoments(const cv::Mat& mask, cv::Rect r)
+{
+    const int base = std::min(r.x, mask.cols - 16);
+    const cv::v_uint8x16 zero = cv::v_setzero_u8();
+    const cv::v_uint8x16 keep =
+        cv::v_load(kLaneEdge.data() + 16 - (r.x + r.width - base)) &
+        ~cv::v_load(kLaneEdge.data() + 16 - (r.x - base)) & cv::v_setall_u8(1);
+    cv::v_uint8x16 c = zero;
+    cv::v_uint8x16 q = zero;
+    const std::uint8_t* p = mask.ptr<std::uint8_t>(r.y) + base;
+    for (int k = 0; k < r.height; ++k, p += mask.step) {
+        c = c + (keep & ~(cv::v_load(p) == zero));
+        q = q + c;
+    }
+    cv::v_uint16x8 cLo;
+    cv::v_uint16x8 cHi;
+    cv::v_expand(c, cLo, cHi);
+    const cv::v_int16x8 lanesLo(0, 1, 2, 3, 4, 5, 6, 7);
+    const cv::v_int16x8 lanesHi(8, 9, 10, 11, 12, 13, 14, 15);
+    MaskMoments m;
+    m.count = cv::v_reduce_sum(c);
+    m.sumX = base * m.count + cv::v_reduce_sum(cv::v_dotprod(cv::v_reinterpret_as_s16(cLo), lanesLo) +
+                                               cv::v_dotprod(cv::v_reinterpret_as_s16(cHi), lanesHi));
+    m.sumY = r.y * m.count + r.height * m.count - static_cast<std::int64_t>(cv::v_reduce_sum(q));
+    return m;
+}
+#endif
+
+// maskMoments for an 8UC1 mask and a window inside it.
+inline MaskMoments momentsInside(const cv::Mat& mask, cv::Rect r)
+{
+#if CV_SIMD128
+    if (r.width > 0 && r.width <= 16 && r.height > 0 && r.height <= 15 && mask.cols >= 16) {
+        return smallWindowMoments(mask, r);
+    }
+#endif
+    MaskMoments m;
+    for (int y = r.y; y < r.y + r.height; ++y) {
+        std::int64_t n = 0;
+        std::int64_t sx = 0;
+        addMaskRow(mask.ptr<std::uint8_t>(y), r.x, r.x + r.width, mask.cols, n, sx);
+        m.count += n;
+        m.sumX += sx;
+        m.sumY += n * y;
+    }
+    return m;
+}
+
+}  // namespace
+
+MaskMoments maskMoments(const cv::Mat& mask, cv::Rect r)
+{
+    if (mask.type() != CV_8UC1) {
+        return {};
+    }
+    return momentsInside(mask, r & cv::Rect(0, 0, mask.cols, mask.rows));
+}
 
 std::vector<cv::Point2f> spotCentres(const cv::Mat& mask, cv::Rect roi, int minArea,
                                      cv::Mat& labels, cv::Mat& stats, cv::Mat& centroids)
@@ -126,57 +263,10 @@ bool PatternShiftEstimator::windowCentroid(const cv::Mat& mask, cv::Point offset
     }
     // Binary first moments by hand: cv::moments(binary) thresholds a copy of
     // the window first, and most of the window is empty ground.
-    std::int64_t n = 0;
-    std::int64_t sx = 0;
-    std::int64_t sy = 0;
-    for (int y = w.y; y < w.y + w.height; ++y) {
-        const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
-        int rowN = 0;
-        int rowX = 0;
-        int x = w.x;
-#if CV_SIMD128
-        // 16 pixels at a time: laser flags (0/1) and flag x column, summed
-        // exactly in integers (x < 65536 - 16, checked below).
-        if (w.x + w.width < 65520) {
-            const cv::v_uint8x16 zero = cv::v_setzero_u8();
-            const cv::v_uint8x16 one = cv::v_setall_u8(1);
-            const cv::v_uint16x8 sixteen = cv::v_setall_u16(16);
-            cv::v_uint16x8 xLo(0, 1, 2, 3, 4, 5, 6, 7);
-            cv::v_uint16x8 xHi(8, 9, 10, 11, 12, 13, 14, 15);
-            const cv::v_uint16x8 start = cv::v_setall_u16(static_cast<std::uint16_t>(x));
-            xLo += start;
-            xHi += start;
-            cv::v_uint32x4 accN = cv::v_setzero_u32();
-            cv::v_uint32x4 accX = cv::v_setzero_u32();
-            for (; x + 16 <= w.x + w.width; x += 16) {
-                const cv::v_uint8x16 on = (cv::v_load(row + x) != zero) & one;
-                cv::v_uint16x8 onLo;
-                cv::v_uint16x8 onHi;
-                cv::v_expand(on, onLo, onHi);
-                cv::v_uint32x4 a;
-                cv::v_uint32x4 b;
-                cv::v_expand(onLo + onHi, a, b);
-                accN += a + b;
-                cv::v_expand(onLo * xLo, a, b);
-                accX += a + b;
-                cv::v_expand(onHi * xHi, a, b);
-                accX += a + b;
-                xLo += sixteen;
-                xHi += sixteen;
-            }
-            rowN = static_cast<int>(cv::v_reduce_sum(accN));
-            rowX = static_cast<int>(cv::v_reduce_sum(accX));
-        }
-#endif
-        for (; x < w.x + w.width; ++x) {
-            const int on = row[x] != 0 ? 1 : 0;
-            rowN += on;
-            rowX += on * x;
-        }
-        sx += rowX;
-        n += rowN;
-        sy += rowN * y;
-    }
+    const MaskMoments m = momentsInside(mask, w);
+    const std::int64_t n = m.count;
+    const std::int64_t sx = m.sumX;
+    const std::int64_t sy = m.sumY;
     if (n == 0) {
         return false;
     }
@@ -219,7 +309,7 @@ PatternShift PatternShiftEstimator::estimate(const cv::Mat& mask)
         cv::Point2f prior = d;
         for (int round = 0; round < 2; ++round) {
             cv::Point2f mode;
-            const int support = robustMode(mask, prior, mode, out.iterations);
+            const int support = robustMode(mask, prior, mode, out.iterations, round > 0);
             if (support < 3) {
                 break;
             }
@@ -236,39 +326,50 @@ PatternShift PatternShiftEstimator::estimate(const cv::Mat& mask)
 }
 
 int PatternShiftEstimator::robustMode(const cv::Mat& mask, cv::Point2f prior, cv::Point2f& mode,
-                                      int& iterations)
+                                      int& iterations, bool reusePaths)
 {
     votes_.clear();
+    paths_.resize(spots_.size());
     const cv::Rect area(0, 0, mask.cols, mask.rows);
     for (size_t i = 0; i < spots_.size(); ++i) {
         const int r = spotRadius_[i];
         cv::Point2f c = spots_[i] + prior;
-        bool found = false;
-        for (int it = 0; it < 5; ++it) {  // per-spot MeanShift
-            const cv::Rect w = cv::Rect(cvRound(c.x) - r, cvRound(c.y) - r, 2 * r + 1, 2 * r + 1) & area;
-            // Tiny windows: a plain loop is far cheaper than cv::moments.
-            int n = 0;
-            int sx = 0;
-            int sy = 0;
-            for (int y = w.y; y < w.y + w.height; ++y) {
-                const std::uint8_t* row = mask.ptr<std::uint8_t>(y);
-                for (int x = w.x; x < w.x + w.width; ++x) {
-                    if (row[x] != 0) {
-                        ++n;
-                        sx += x;
-                        sy += y;
-                    }
-                }
+        SpotPath& path = paths_[i];
+        if (reusePaths) {
+            // The windows depend only on the rounded centre: starting on the
+            // path that settled before retraces its end, to the same centre.
+            const cv::Point start(cvRound(c.x), cvRound(c.y));
+            const auto end = path.centres.begin() + path.length;
+            if (std::find(path.centres.begin(), end, start) != end) {
+                votes_.push_back(path.settledAt - spots_[i]);
+                continue;
             }
+        } else {
+            path.length = 0;
+        }
+        bool found = false;
+        for (int it = 0; it < kSpotIterations; ++it) {  // per-spot MeanShift
+            const cv::Point at(cvRound(c.x), cvRound(c.y));
+            const cv::Rect w = cv::Rect(at.x - r, at.y - r, 2 * r + 1, 2 * r + 1) & area;
+            // Tiny windows: a load a row (up to 16 px wide), far cheaper than cv::moments.
+            const MaskMoments m = momentsInside(mask, w);
+            const std::int64_t n = m.count;
+            const std::int64_t sx = m.sumX;
+            const std::int64_t sy = m.sumY;
             if (n == 0) {
                 break;
             }
             const cv::Point2f next(static_cast<float>(sx) / static_cast<float>(n),
                                    static_cast<float>(sy) / static_cast<float>(n));
             found = true;
-            const bool settled = cvRound(next.x) == cvRound(c.x) && cvRound(next.y) == cvRound(c.y);
+            path.centres[static_cast<size_t>(it)] = at;
+            const bool settled = cvRound(next.x) == at.x && cvRound(next.y) == at.y;
             c = next;
             if (settled) {
+                if (!reusePaths) {
+                    path.length = it + 1;
+                    path.settledAt = c;
+                }
                 break;
             }
         }

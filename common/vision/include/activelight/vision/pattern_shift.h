@@ -8,6 +8,8 @@
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 
+#include <array>
+#include <cstdint>
 #include <vector>
 
 namespace activelight::vision {
@@ -50,8 +52,20 @@ public:
 private:
     bool windowCentroid(const cv::Mat& mask, cv::Point offset, cv::Point2f& centroid) const;
     // Votes of every reference spot for a shift near `prior`, then their mode;
-    // returns the number of votes supporting the mode.
-    int robustMode(const cv::Mat& mask, cv::Point2f prior, cv::Point2f& mode, int& iterations);
+    // returns the number of votes supporting the mode. With `reusePaths`, a
+    // spot that starts on the path it settled along in the previous call (on
+    // the same mask) votes as it did then.
+    int robustMode(const cv::Mat& mask, cv::Point2f prior, cv::Point2f& mode, int& iterations,
+                   bool reusePaths);
+
+    static constexpr int kSpotIterations = 5;  // per-spot MeanShift iterations
+    // A spot's MeanShift path: the rounded window centres it visited, when it
+    // settled (length 0 otherwise), and where.
+    struct SpotPath {
+        std::array<cv::Point, kSpotIterations> centres{};
+        int length = 0;
+        cv::Point2f settledAt{0.0F, 0.0F};
+    };
 
     PatternShiftParams params_;
     cv::Rect window_;
@@ -64,9 +78,22 @@ private:
     cv::Mat stats_;
     cv::Mat centroids_;
     std::vector<cv::Point2f> votes_;
+    std::vector<SpotPath> paths_;
     std::vector<float> xs_;
     std::vector<float> ys_;
 };
+
+// The non-zero pixels of an 8UC1 mask inside a rectangle: their number and
+// the sums of their columns and rows (image coordinates), exact integers.
+// cv::moments(mask(r), true) gives the same m00, and m10, m01 once its
+// origin (r's corner) is moved back: m10 = sumX - r.x * count.
+struct MaskMoments {
+    std::int64_t count = 0;
+    std::int64_t sumX = 0;
+    std::int64_t sumY = 0;
+};
+// r is clipped to the mask; the mask must be 8UC1 (empty result otherwise).
+MaskMoments maskMoments(const cv::Mat& mask, cv::Rect r);
 
 // Centres of the connected laser spots of an 8UC1 mask inside roi, pixels;
 // spots smaller than minArea pixels are ignored. Scratch mats are reused.
