@@ -1,5 +1,8 @@
 // Speed of the segmentation methods and the thesis' four detectors per frame
-// (one core, decode excluded), at 320x240 and 640x480, on synthetic scenes.
+// (one core, decode excluded), at 320x240 and 640x480, on synthetic scenes and
+// on runs of the simulator's thesis matrix (what activelight-eval sees).
+#include "activelight/sim/matrix.h"
+#include "activelight/sim/renderer.h"
 #include "activelight/vision/detector.h"
 #include "activelight/vision/pattern_shift.h"
 #include "activelight/vision/segmentation.h"
@@ -9,8 +12,12 @@
 #include <benchmark/benchmark.h>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <map>
+#include <memory>
 #include <string>
 
 namespace {
@@ -53,6 +60,90 @@ void detectorBench(benchmark::State& state, const char* name, const char* segmen
     size_t i = 0;
     for (auto _ : state) {
         benchmark::DoNotOptimize(d->detect(frames[i++ % frames.size()]));
+    }
+}
+
+// Runs of the seed-1 thesis matrix as activelight-eval replays them: rendered
+// by the simulator, JPEG-compressed at the run's quality and decoded. The
+// default-settings box run and obstacle-free runs on textured ground under
+// daylight and dusk light and on mud and rock at night (weak laser, textured
+// ground, the matrix' wider pattern), at the matrix' 320x240 or re-rendered at
+// 640x480. The first calibration_frames frames of a run calibrate.
+struct MatrixRun {
+    std::vector<cv::Mat> calibration;
+    std::vector<cv::Mat> frames;
+    activelight::vision::RigCalibration rig;
+};
+
+const std::vector<MatrixRun>& matrixRuns(int width)
+{
+    static std::map<int, std::vector<MatrixRun>> cache;
+    auto& runs = cache[width];
+    if (!runs.empty()) {
+        return runs;
+    }
+    const std::vector<std::string> wanted{
+        "box-front_indoor-dark_5kmh_c30_col100_5fps_320x240_s1",
+        "cylinder-front_mud_rock-dark_5kmh_c30_col100_5fps_320x240_s1",
+        "none_grass-daylight_4kmh_c30_col100_5fps_320x240_s1",
+        "none_road-dusk_8kmh_c30_col100_5fps_320x240_s1"};
+    constexpr int kDetectFrames = 16;  // per run, after its calibration frames
+    for (activelight::sim::Scenario s : activelight::sim::thesisMatrix(1)) {
+        if (std::find(wanted.begin(), wanted.end(), s.folderName()) == wanted.end()) {
+            continue;
+        }
+        s.camera.width = width;
+        s.camera.height = width * 3 / 4;
+        activelight::sim::FrameSequence seq(s);
+        MatrixRun run;
+        run.rig = seq.renderer().rig();
+        const std::vector<int> quality{cv::IMWRITE_JPEG_QUALITY, s.jpegQuality()};
+        std::vector<uchar> jpeg;
+        activelight::sim::RenderedFrame rf;
+        while (static_cast<int>(run.frames.size()) < kDetectFrames && seq.next(rf)) {
+            cv::imencode(".jpg", rf.bgr, jpeg, quality);
+            cv::Mat decoded = cv::imdecode(jpeg, cv::IMREAD_COLOR);
+            auto& into = static_cast<int>(run.calibration.size()) < s.calibrationFrames
+                             ? run.calibration : run.frames;
+            into.push_back(decoded);
+        }
+        runs.push_back(std::move(run));
+    }
+    return runs;
+}
+
+// A detector on the matrix runs: each iteration is the next frame of the next
+// run (every run has its own calibrated detector), so the runs' frames mix as
+// the eval's clips do.
+void matrixBench(benchmark::State& state, const char* name)
+{
+    cv::setNumThreads(1);
+    const int width = static_cast<int>(state.range(0));
+    const auto& runs = matrixRuns(width);
+    if (runs.empty()) {
+        state.SkipWithError("no matrix runs");
+        return;
+    }
+    std::vector<std::unique_ptr<Detector>> detectors;
+    for (const auto& run : runs) {
+        auto created = createDetector(name);
+        if (!created) {
+            state.SkipWithError(created.error().c_str());
+            return;
+        }
+        (void)(*created)->setRigCalibration(run.rig);
+        if (auto s = (*created)->calibrate(run.calibration); !s) {
+            state.SkipWithError(s.message().c_str());
+            return;
+        }
+        detectors.push_back(std::move(*created));
+    }
+    size_t i = 0;
+    for (auto _ : state) {
+        const size_t r = i % runs.size();
+        const auto& frames = runs[r].frames;
+        benchmark::DoNotOptimize(detectors[r]->detect(frames[(i / runs.size()) % frames.size()]));
+        ++i;
     }
 }
 
@@ -144,6 +235,12 @@ BENCHMARK_CAPTURE(detectorBench, camshift, "camshift")->Arg(320)->Arg(640)->Unit
 //   valgrind --tool=callgrind --toggle-collect='*ThesisDetector*detect*'
 //     activelight_vision_bench --benchmark_filter='camshift_20_frames/320'.
 BENCHMARK_CAPTURE(detectorBench, camshift_20_frames, "camshift")->Arg(320)->Arg(640)->Iterations(20)->Unit(benchmark::kMillisecond);
+// The same on matrix runs; camshift_64_frames: exactly 64 frames (16 rounds
+// over the four runs), for instruction counts under callgrind (collected / 64):
+//   valgrind --tool=callgrind --toggle-collect='*ThesisDetector*detect*'
+//     activelight_vision_bench --benchmark_filter='matrixBench/camshift_64_frames/320'
+BENCHMARK_CAPTURE(matrixBench, camshift, "camshift")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(matrixBench, camshift_64_frames, "camshift")->Arg(320)->Arg(640)->Iterations(64)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, camshift_hsv, "camshift", "hsv")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, template, "template")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 // Exactly 20 frames, for instruction counts under callgrind.
@@ -152,6 +249,9 @@ BENCHMARK_CAPTURE(templateMatchBench, direct, true)->ArgsProduct({{320, 640}, {2
 BENCHMARK_CAPTURE(templateMatchBench, dft, false)->ArgsProduct({{320, 640}, {2, 4, 6, 8, 10, 12}})->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, boundary, "boundary")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(detectorBench, flow, "flow")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(matrixBench, template, "template")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(matrixBench, boundary, "boundary")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(matrixBench, flow, "flow")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(segmentBench, threshold, "threshold")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(segmentBench, adaptive, "adaptive")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(segmentBench, rgb, "rgb")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
