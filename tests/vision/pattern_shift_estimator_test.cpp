@@ -7,6 +7,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
 namespace activelight::vision {
 namespace {
 
@@ -63,6 +67,197 @@ TEST(PatternShiftEstimator, InvalidWithoutReferenceOrLaser)
     auto ok = estimatorFor(flat());
     EXPECT_FALSE(ok.estimate(cv::Mat::zeros(240, 320, CV_8UC1)).valid);
     EXPECT_FALSE(ok.estimate(cv::Mat::zeros(100, 100, CV_8UC1)).valid);
+}
+
+// An estimator keeps scratch between frames (the spots' MeanShift paths, which
+// a second robust round reuses): over a sequence of shifted frames with and
+// without obstacles, each estimate equals a fresh estimator's on that frame.
+TEST(PatternShiftEstimator, EstimatesDoNotDependOnEarlierFrames)
+{
+    PatternShiftEstimator reused = estimatorFor(flat());
+    const std::vector<std::pair<Scene, cv::Point2f>> frames{
+        {flat(), {2.6F, -1.4F}}, {trench(), {-3.2F, 2.7F}}, {box(), {0.4F, 0.6F}},
+        {flat(), {-1.5F, -3.5F}}, {trench(), {3.5F, 3.4F}}, {flat(), {2.6F, -1.4F}}};
+    int seed = 20;
+    for (const auto& [scene, by] : frames) {
+        Scene s = shifted(scene, by);
+        s.seed = static_cast<std::uint64_t>(seed++);
+        const cv::Mat mask = laserMask(s);
+        const PatternShift a = reused.estimate(mask);
+        PatternShiftEstimator fresh = estimatorFor(flat());
+        const PatternShift b = fresh.estimate(mask);
+        ASSERT_TRUE(a.valid);
+        EXPECT_EQ(a.shift, b.shift) << by;
+        EXPECT_EQ(a.votes, b.votes) << by;
+        EXPECT_EQ(a.iterations, b.iterations) << by;
+        EXPECT_NEAR(a.shift.x, by.x, 1.0F) << by;
+        EXPECT_NEAR(a.shift.y, by.y, 1.0F) << by;
+    }
+}
+
+// The estimator as specified, written plainly (cv::moments for every window,
+// every spot's MeanShift run in full in both robust rounds): the reference
+// for the estimator's shortcuts (SIMD window sums, a second round reusing
+// the paths its spots settled along in the first).
+PatternShift referenceEstimate(const cv::Mat& reference, cv::Rect window, const cv::Mat& mask,
+                               const PatternShiftParams& p)
+{
+    const auto centroid = [](const cv::Mat& m, cv::Rect w, cv::Point2f& c) {
+        w &= cv::Rect(0, 0, m.cols, m.rows);
+        if (w.empty()) {
+            return false;
+        }
+        const cv::Moments mo = cv::moments(m(w), true);
+        if (mo.m00 <= 0.0) {
+            return false;
+        }
+        c = {static_cast<float>((mo.m10 + w.x * mo.m00) / mo.m00),
+             static_cast<float>((mo.m01 + w.y * mo.m00) / mo.m00)};
+        return true;
+    };
+    PatternShift out;
+    cv::Point2f refCentroid;
+    EXPECT_TRUE(centroid(reference, window, refCentroid));
+    cv::Point2f d{0.0F, 0.0F};
+    const auto limit = static_cast<float>(p.maxShiftPx);
+    for (int it = 0; it < p.maxIterations; ++it) {
+        const cv::Point offset(cvRound(d.x), cvRound(d.y));
+        cv::Point2f c;
+        if (!centroid(mask, window + offset, c)) {
+            return out;
+        }
+        const cv::Point2f next(std::clamp(c.x - refCentroid.x, -limit, limit),
+                               std::clamp(c.y - refCentroid.y, -limit, limit));
+        ++out.iterations;
+        d = next;
+        if (cvRound(next.x) == offset.x && cvRound(next.y) == offset.y) {
+            break;
+        }
+    }
+    out.valid = true;
+    out.shift = d;
+    const std::vector<cv::Point2f> spots = separatedSpotCentres(reference, window);
+    cv::Point2f prior = d;
+    for (int round = 0; round < 2; ++round) {
+        std::vector<cv::Point2f> votes;
+        for (size_t i = 0; i < spots.size(); ++i) {
+            float nearest = 1e9F;
+            for (size_t j = 0; j < spots.size(); ++j) {
+                if (i != j) {
+                    const cv::Point2f e = spots[i] - spots[j];
+                    nearest = std::min(nearest, std::sqrt(e.dot(e)));
+                }
+            }
+            const int r = std::max(1, static_cast<int>(0.45F * std::min(nearest, 40.0F)));
+            cv::Point2f c = spots[i] + prior;
+            bool found = false;
+            for (int it = 0; it < 5; ++it) {
+                const cv::Rect w(cvRound(c.x) - r, cvRound(c.y) - r, 2 * r + 1, 2 * r + 1);
+                cv::Point2f next;
+                if (!centroid(mask, w, next)) {
+                    break;
+                }
+                found = true;
+                const bool settled = cvRound(next.x) == cvRound(c.x) && cvRound(next.y) == cvRound(c.y);
+                c = next;
+                if (settled) {
+                    break;
+                }
+            }
+            if (found) {
+                votes.push_back(c - spots[i]);
+            }
+        }
+        if (votes.size() < 3) {
+            break;
+        }
+        std::vector<float> xs;
+        std::vector<float> ys;
+        for (const auto& v : votes) {
+            xs.push_back(v.x);
+            ys.push_back(v.y);
+        }
+        const auto mid = static_cast<long>(votes.size() / 2);
+        std::nth_element(xs.begin(), xs.begin() + mid, xs.end());
+        std::nth_element(ys.begin(), ys.begin() + mid, ys.end());
+        cv::Point2f m{xs[static_cast<size_t>(mid)], ys[static_cast<size_t>(mid)]};
+        int support = 0;
+        for (int it = 0; it < p.maxIterations; ++it) {
+            cv::Point2f sum{0.0F, 0.0F};
+            int n = 0;
+            for (const auto& v : votes) {
+                const cv::Point2f e = v - m;
+                if (e.dot(e) <= p.bandwidthPx * p.bandwidthPx) {
+                    sum += v;
+                    ++n;
+                }
+            }
+            ++out.iterations;
+            if (n == 0) {
+                break;
+            }
+            const cv::Point2f next = sum / static_cast<float>(n);
+            support = n;
+            const cv::Point2f step = next - m;
+            m = next;
+            if (step.dot(step) < 1e-4F) {
+                break;
+            }
+        }
+        if (support < 3) {
+            break;
+        }
+        out.shift = m;
+        out.votes = support;
+        const cv::Point2f moved = m - prior;
+        prior = m;
+        if (moved.dot(moved) < 0.25F) {
+            break;
+        }
+    }
+    return out;
+}
+
+// Frames whose centroid an obstacle or extra laser drags off the pattern's
+// shift, so the robust stage runs its second round: the estimate is the
+// reference's, to the last bit.
+TEST(PatternShiftEstimator, EqualsThePlainReferenceWhenTheSecondRoundRuns)
+{
+    const cv::Mat reference = laserMask(flat());
+    const cv::Rect window(40, 40, 240, 200);
+    PatternShiftParams p;
+    p.bandwidthPx = 1.5F;
+    PatternShiftEstimator e(p);
+    ASSERT_TRUE(e.setReference(reference, window));
+    int secondRounds = 0;
+    int seed = 40;
+    for (const Scene& scene : {flat(), box(), trench()}) {
+        for (const cv::Point2f by : {cv::Point2f{0.0F, 0.0F}, cv::Point2f{2.4F, -1.6F},
+                                     cv::Point2f{-3.3F, 2.2F}}) {
+            Scene s = shifted(scene, by);
+            s.seed = static_cast<std::uint64_t>(seed++);
+            cv::Mat mask = laserMask(s);
+            // Extra laser in a corner of the window (a reflection, a red
+            // stone): it drags the centroid by several pixels.
+            cv::rectangle(mask, cv::Rect(45, 45, 12, 10), cv::Scalar(255), cv::FILLED);
+            const PatternShift got = e.estimate(mask);
+            const PatternShift want = referenceEstimate(reference, window, mask, p);
+            ASSERT_TRUE(got.valid);
+            EXPECT_EQ(got.shift, want.shift) << by;
+            EXPECT_EQ(got.votes, want.votes) << by;
+            EXPECT_EQ(got.iterations, want.iterations) << by;
+            EXPECT_NEAR(got.shift.x, by.x, 1.0F) << by;
+            EXPECT_NEAR(got.shift.y, by.y, 1.0F) << by;
+            // The centroid stage alone is off by more than half a pixel.
+            PatternShiftParams centroidOnly = p;
+            centroidOnly.robust = false;
+            PatternShiftEstimator c(centroidOnly);
+            ASSERT_TRUE(c.setReference(reference, window));
+            const cv::Point2f off = c.estimate(mask).shift - got.shift;
+            secondRounds += off.dot(off) >= 0.25F ? 1 : 0;
+        }
+    }
+    EXPECT_GE(secondRounds, 6);
 }
 
 // cv::moments(mask(r), true) for the rectangle maskMoments clips r to.
