@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstring>
 
 namespace activelight::vision {
 
@@ -392,7 +393,9 @@ private:
     bool score(const cv::Mat& bgr, cv::Mat* white = nullptr)
     {
         red_.create(bgr.size(), CV_16S);
-        red8_.create(bgr.size(), CV_8U);
+        // The 8-bit redness is padded to whole SIMD steps (below).
+        const int padded = (bgr.cols + 15) / 16 * 16;
+        red8_.create(bgr.rows, padded, CV_8U);
         const int whiteLevel = params_.whiteMin;
         int anyWhite = 0;
         for (int y = 0; y < bgr.rows; ++y) {
@@ -445,10 +448,27 @@ private:
         // the result is the 16-bit opening clamped: exact wherever it is
         // inside the range. Ground that red, green or blue (an ambient
         // beyond the range somewhere) takes the 16-bit opening.
+        //
+        // OpenCV's morphology takes twice the time on an image whose width is
+        // no multiple of 16 (its leftover columns go one by one), so the
+        // 8-bit image is padded to one with copies of its last column, which
+        // is what its replicated border holds: the erosion is the same on
+        // the real columns. The dilation must see the erosion's last real
+        // column replicated, not the erosion of the padding, so that is
+        // copied over the padding first: the opening is the same too.
         const int k = params_.contrastBlock;
         const cv::Mat rect = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k));
-        cv::morphologyEx(red8_, ambient8_, cv::MORPH_OPEN, rect, cv::Point(-1, -1), 1,
-                         cv::BORDER_REPLICATE);
+        const int w = bgr.cols;
+        for (int y = 0; y < red8_.rows && w < padded; ++y) {
+            std::uint8_t* row = red8_.ptr<std::uint8_t>(y);
+            std::memset(row + w, row[w - 1], static_cast<size_t>(padded - w));
+        }
+        cv::erode(red8_, eroded8_, rect, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+        for (int y = 0; y < eroded8_.rows && w < padded; ++y) {
+            std::uint8_t* row = eroded8_.ptr<std::uint8_t>(y);
+            std::memset(row + w, row[w - 1], static_cast<size_t>(padded - w));
+        }
+        cv::dilate(eroded8_, ambient8_, rect, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
         if (!subtractAmbient8()) {
             cv::morphologyEx(red_, ambient_, cv::MORPH_OPEN, rect, cv::Point(-1, -1), 1,
                              cv::BORDER_REPLICATE);
@@ -492,7 +512,8 @@ private:
     }
 
     cv::Mat red_;
-    cv::Mat red8_;      // 128 + redness, clamped to 0..255
+    cv::Mat red8_;      // 128 + redness, clamped to 0..255 (padded to whole SIMD steps)
+    cv::Mat eroded8_;   // its erosion
     cv::Mat ambient8_;  // its opening
     cv::Mat ambient_;
     cv::Mat score_;
