@@ -31,6 +31,8 @@ void SparseProbability::reset(cv::Size size)
               size.width < std::numeric_limits<std::uint16_t>::max());
     size_ = size;
     used_ = 0;
+    blocksPerRow_ = static_cast<size_t>(size.width / 16 + 1);
+    blocks_.resize(blocksPerRow_ * static_cast<size_t>(size.height));
     rowBegin_.clear();
     rowBegin_.reserve(static_cast<size_t>(size.height) + 1);
     rowBegin_.push_back(0);
@@ -57,6 +59,8 @@ SparseProbability::RowWriter::RowWriter(SparseProbability& image, size_t capacit
     // the slot add() writes past the last kept pixel.
     image.reserve(image.used_ + capacity + 2);
     const size_t at = image.used_;
+    at_ = at;
+    blocks_ = image.blocks_.data() + image.rows() * image.blocksPerRow_;
     xs_ = image.xs_.data() + at;
     c0_ = image.c0_.data() + at;
     c1_ = image.c1_.data() + at;
@@ -73,6 +77,15 @@ void SparseProbability::RowWriter::finish()
     c1_[n_] = r1_;
     c2_[n_] = r2_;
     c3_[n_] = r3_;
+    if (!marked_) {
+        size_t i = 0;
+        for (size_t b = 0; b < image_.blocksPerRow_; ++b) {
+            while (static_cast<int>(xs_[i]) < static_cast<int>(16 * b)) {
+                ++i;
+            }
+            blocks_[b] = static_cast<std::uint32_t>(at_ + i);
+        }
+    }
     image_.used_ += n_ + 1;
     image_.rowBegin_.push_back(static_cast<std::uint32_t>(image_.used_));
 }
@@ -108,23 +121,6 @@ void SparseProbability::assign(const cv::Mat& prob)
     }
 }
 
-size_t SparseProbability::find(size_t begin, size_t end, int x) const
-{
-    // Binary search without branches on the data: rows are short and their
-    // columns arbitrary, so the comparisons are unpredictable.
-    if (begin == end) {
-        return begin;
-    }
-    const std::uint16_t* base = xs_.data() + begin;
-    size_t len = end - begin;
-    while (len > 1) {
-        const size_t half = len / 2;
-        base += static_cast<int>(base[half - 1]) < x ? half : 0;
-        len -= half;
-    }
-    return static_cast<size_t>(base - xs_.data()) + (static_cast<int>(*base) < x ? 1 : 0);
-}
-
 SparseProbability::RowSums SparseProbability::rowSums(int y, int from, int to) const
 {
     RowSums s;
@@ -138,8 +134,8 @@ SparseProbability::RowSums SparseProbability::rowSums(int y, int from, int to) c
     if (from >= to || begin == sentinel) {
         return s;
     }
-    const size_t a = find(begin, sentinel, from);
-    const size_t b = find(a, sentinel, to);
+    const size_t a = find(y, from);
+    const size_t b = find(y, to);
     s.s0 = c0_[b] - c0_[a];
     s.s1 = c1_[b] - c1_[a];
     s.s2 = c2_[b] - c2_[a];
@@ -161,7 +157,7 @@ void SparseProbability::rowRuns(int y, std::span<const int> cuts, std::span<RowS
     }
     // One search for the first cut; the others follow by walking on (the
     // sentinel's column is above every cut).
-    size_t a = find(begin, sentinel, std::max(cuts[0], 0));
+    size_t a = find(y, std::clamp(cuts[0], 0, size_.width));
     for (size_t k = 0; k < out.size(); ++k) {
         size_t b = a;
         const int to = std::min(cuts[k + 1], size_.width);
@@ -247,6 +243,7 @@ void maskedHueBackProjection(const cv::Mat& bgr, const cv::Mat& mask,
         alignas(16) std::array<std::int16_t, 16> numerator{};
         alignas(16) std::array<std::uint8_t, 16> spread{};
         for (; x + 16 <= bgr.cols; x += 16) {
+            row.startBlock(x >> 4);
             const cv::v_uint8x16 on = cv::v_load(m + x) != cv::v_setzero_u8();
             int lanes = cv::v_signmask(on);
             if (lanes == 0) {
@@ -292,6 +289,7 @@ void maskedHueBackProjection(const cv::Mat& bgr, const cv::Mat& mask,
                 row.add(x + i, lut[static_cast<size_t>(h)]);
             }
         }
+        row.startBlock(x >> 4);  // the last block: the columns left, if any
 #endif
         for (; x < bgr.cols; ++x) {
             if (m[x] != 0) {

@@ -30,9 +30,10 @@ struct WindowMoments {
 };
 
 // The non-zero pixels of an 8-bit image, row by row, with running sums of
-// v, v x, v x^2 and v x^3 along each row: the sums over any run of a row
-// cost two binary searches, so a window's moments cost a few operations per
-// row, whatever its size and however often MeanShift moves it.
+// v, v x, v x^2 and v x^3 along each row, and per row the first pixel at or
+// after every 16th column: the sums over any run of a row cost two short
+// walks from there, so a window's moments cost a few operations per row,
+// whatever its size and however often MeanShift moves it.
 class SparseProbability {
 public:
     // Sums over some pixels of one row: v, v x, v x^2 exactly, v x^3 in
@@ -51,10 +52,18 @@ public:
     void appendRow(std::span<const std::uint16_t> columns, std::span<const std::uint8_t> values);
 
     // Writes the next row pixel by pixel: add() by increasing x, at most
-    // `capacity` pixels (zero values are skipped), then finish() once.
+    // `capacity` pixels (zero values are skipped), then finish() once. A
+    // writer that goes by 16-column blocks may call startBlock(b) before the
+    // pixels of each block b = 0, 1, ..., width / 16 in turn (all of them),
+    // else finish() finds the blocks' first pixels itself.
     class RowWriter {
     public:
         RowWriter(SparseProbability& image, size_t capacity);
+        void startBlock(int b)
+        {
+            blocks_[b] = static_cast<std::uint32_t>(at_ + n_);
+            marked_ = true;
+        }
         void add(int x, std::uint8_t value)
         {
             // Written in any case, kept only when non-zero: no branch.
@@ -77,6 +86,9 @@ public:
     private:
         SparseProbability& image_;
         size_t capacity_;
+        size_t at_;                 // the row's first slot
+        std::uint32_t* blocks_;     // the row's block starts
+        bool marked_ = false;
         std::uint16_t* xs_;
         std::int64_t* c0_;
         std::int64_t* c1_;
@@ -109,8 +121,16 @@ public:
 private:
     size_t rows() const { return rowBegin_.size() - 1; }
     void reserve(size_t slots);
-    // First slot of [begin, end) whose x is >= x (end: the row's sentinel).
-    size_t find(size_t begin, size_t end, int x) const;
+    // First slot of row y whose x is >= x (0 <= x <= width; the row's
+    // sentinel when none is).
+    size_t find(int y, int x) const
+    {
+        size_t i = blocks_[static_cast<size_t>(y) * blocksPerRow_ + static_cast<size_t>(x >> 4)];
+        while (static_cast<int>(xs_[i]) < x) {
+            ++i;
+        }
+        return i;
+    }
 
     cv::Size size_;
     // Per row: its pixels' x, then a sentinel slot; c*_ hold, per slot, the
@@ -122,6 +142,10 @@ private:
     std::vector<double> c3_;
     size_t used_ = 0;  // slots in use (the vectors only grow)
     std::vector<std::uint32_t> rowBegin_;  // first slot of each row, and one past the last row
+    // Per row, for each block b of 16 columns (b = 0 .. width / 16), the
+    // first slot whose x is >= 16 b.
+    std::vector<std::uint32_t> blocks_;
+    size_t blocksPerRow_ = 1;
 };
 
 // The laser hue's back-projection of the pixels of `bgr` (8UC3) that `mask`
