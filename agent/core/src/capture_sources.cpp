@@ -204,7 +204,13 @@ public:
         lastStepUs_ = now;
         sim::LiveSimulation::Frame rendered = sim_->step(std::min(dt, 1.0));
         frame.jpeg = std::move(rendered.jpeg);
-        frame.bgr = rendered.bgr;
+        // A copy of its own for the pipeline thread: the renderer reuses its
+        // output buffer once its reference count drops back to one, and
+        // OpenCV 4.6 decrements that count inside libopencv_core
+        // (cv::Mat::release is not inline), where ThreadSanitizer cannot see
+        // the release ordering the pipeline's reads before the renderer's
+        // next writes. The buffer now never leaves this thread.
+        frame.bgr = rendered.bgr.clone();
         frame.width = rendered.bgr.cols;
         frame.height = rendered.bgr.rows;
         frame.truthKnown = true;
