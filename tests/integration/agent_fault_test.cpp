@@ -33,6 +33,7 @@ TEST_F(AgentFault, SigstoppedAgentIsStoppedByTheC167WatchdogAndResumesAtZero)
     Client op;
     connectOperator(op);
     ASSERT_TRUE(rearmAndDrive(op, 0.5)) << agentLog();
+    ASSERT_TRUE(driveUntilMoving(op, 0.5, 10s)) << agentLog();
 
     const std::int64_t stopped = systemUs();
     agent_->process->signal(SIGSTOP);
@@ -94,6 +95,9 @@ TEST_F(AgentFault, FreezeLongerThanTheC167WatchdogButShorterThanTheDeadmanDoesNo
     connectOperator(op);
     ASSERT_TRUE(rearmAndDrive(op, 0.5)) << agentLog();
     drivePeriods(op, 0.5, 3);
+    // The freeze must catch the rover moving: wait until the C167's newest
+    // packet is a forward drive (re-armed if something stopped it meanwhile).
+    ASSERT_TRUE(driveUntilMoving(op, 0.5, 10s)) << agentLog();
 
     constexpr std::int64_t kFreezeUs = 265'000;
     // The last Drive before the freeze goes out just before it, so that the

@@ -149,9 +149,21 @@ TEST_F(AgentSafety, LinkLossZeroesWithinTelemetryTimeout)
     }
     ASSERT_TRUE(zero.has_value());
     EXPECT_LE(zero->us - muted, 500'000 + kSlackUs);
-    auto st = client_.receiveKind(M::kStatus, 3s);
-    ASSERT_TRUE(st.has_value());
+    // The loop above reads one message per period, so Statuses built before
+    // the zero can still be queued: take the first one the agent built after
+    // merlin-sim logged the zero (both stamps are the system clock). By then
+    // the agent had written the zero, so it had seen the link go down.
+    std::optional<proto::Envelope> st;
+    ASSERT_TRUE(waitFor([&] {
+        st = client_.receiveKind(M::kStatus, 1s);
+        return st && static_cast<std::int64_t>(st->status().agent_time_us()) >= zero->us;
+    }, 10s));
     EXPECT_NE(st->status().merlin_link(), proto::LINK_STATE_UP);
+    bool linkDown = false;
+    for (int r : st->status().drive().stop_reasons()) {
+        linkDown = linkDown || r == proto::STOP_REASON_LINK_DOWN;
+    }
+    EXPECT_TRUE(linkDown) << st->status().ShortDebugString();
 }
 
 TEST_F(AgentSafety, UltrasonicObstacleStopsForwardButNotReverse)

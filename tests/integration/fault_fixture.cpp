@@ -1,6 +1,7 @@
 // Implementation of the shared fault-test pieces.
 #include "fault_fixture.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -179,6 +180,20 @@ std::optional<std::int64_t> AgentFaultTest::rearmAndDrive(Client& client, double
         return std::nullopt;
     }
     return rearmUs;
+}
+
+bool AgentFaultTest::driveUntilMoving(Client& client, double speed, std::chrono::milliseconds timeout)
+{
+    return driveUntil(client, speed, [&](const std::optional<proto::Status>& st) {
+        if (st && onlyAwaitingCommand(*st)) {
+            client.drive(0.0, 0.0);
+            return false;
+        }
+        const auto events = serial();
+        const auto it = std::find_if(events.rbegin(), events.rend(),
+                                     [](const SerialEvent& e) { return e.type != "watchdog"; });
+        return it != events.rend() && it->type == "drive" && it->speed != 0.0;
+    }, timeout);
 }
 
 void AgentFaultTest::restartSocat()

@@ -75,6 +75,12 @@ protected:
     // Neutral (re-arms the supervisor), then forward until merlin-sim logs
     // motion after the neutral was sent; returns when the neutral was sent.
     std::optional<std::int64_t> rearmAndDrive(Client& client, double speed);
+    // Holds `speed` until the rover is moving on it: the newest packet
+    // merlin-sim logged is a drive with non-zero speed. When a Status says
+    // that only a fresh command is missing (on a loaded or instrumented build
+    // the agent's stall check or deadman may have stopped it), sends one
+    // neutral command first, as an operator would. False after `timeout`.
+    bool driveUntilMoving(Client& client, double speed, std::chrono::milliseconds timeout);
 
     // Newest bundle seen by driveUntil (agent clock, 0 before the first).
     std::uint64_t lastBundleCaptureUs_ = 0;
