@@ -398,6 +398,21 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
         }
     }
     prepareSearch(model, input.settings, first, motions[chosen]);
+    // The passes may have moved the lattice onto other spots than the first
+    // frame's indexing (weak spots, stray rows): if the rig now places it
+    // elsewhere, it is regrown there and measured again.
+    if (input.rig != nullptr && extendToRig(model, *input.rig, first.size())) {
+        for (int pass = 0; pass < 2; ++pass) {
+            if (pass > 0) {
+                regulariseReferences(model);
+            }
+            prepareSearch(model, input.settings, first, motions[chosen]);
+            if (auto status = referencePass(input, model, motions, motion); !status) {
+                return status;
+            }
+        }
+        prepareSearch(model, input.settings, first, motions[chosen]);
+    }
 
     if (input.rig != nullptr) {
         if (auto status = applyRigCalibration(model, *input.rig, first.size()); !status) {
@@ -430,6 +445,8 @@ void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<f
     const size_t n = model.dots.size();
     std::vector<double> sq(n, 0.0);
     std::vector<int> count(n, 0);
+    // Per frame the plane residual of every found valid dot (NaN otherwise).
+    std::vector<std::vector<float>> residuals;
     for (const auto& frame : shifts) {
         HazardGrid grid;
         grid.rows = model.rows;
@@ -444,10 +461,14 @@ void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<f
             grid.v.push_back(dot.groundY);
         }
         const HazardResult r = evaluateHazards(grid, params);
+        std::vector<float>& kept = residuals.emplace_back(n, std::numeric_limits<float>::quiet_NaN());
         for (size_t i = 0; i < n && !r.residual.empty(); ++i) {
             if (grid.state[i] == DotState::Found) {
                 sq[i] += static_cast<double>(r.residual[i]) * r.residual[i];
                 ++count[i];
+                if (grid.valid[i]) {
+                    kept[i] = r.residual[i];
+                }
             }
         }
     }
@@ -470,6 +491,29 @@ void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<f
         const double k = std::max(0, count[i] - 1);
         model.dots[i].noise = static_cast<float>(std::sqrt((k * sigma[i] * sigma[i] + kPrior * pooled * pooled) / (k + kPrior)));
     }
+    // How often a found dot of flat ground exceeds its height threshold
+    // (mismatched to stray light, a JPEG block or a neighbouring row), each
+    // frame held out: its dots' thresholds from the noise of the other
+    // frames, as a live frame's come from the calibration frames. (With
+    // itself included, a dot's noise absorbs its own mismatch: five RMS of
+    // ten samples always exceed the largest.)
+    long outliers = 0;
+    long found = 0;
+    for (const std::vector<float>& frame : residuals) {
+        for (size_t i = 0; i < n; ++i) {
+            if (!std::isfinite(frame[i])) {
+                continue;
+            }
+            ++found;
+            const double r2 = static_cast<double>(frame[i]) * frame[i];
+            const double k = std::max(0, count[i] - 2);
+            const double own = k > 0.0 ? std::max(0.0, sq[i] - r2) / k : 0.0;
+            const auto noise = static_cast<float>(std::sqrt((k * own + kPrior * pooled * pooled) / (k + kPrior)));
+            const float threshold = std::max(params.heightThreshold, params.noiseFactor * noise);
+            outliers += std::abs(frame[i]) > threshold ? 1 : 0;
+        }
+    }
+    model.outlierRate = found > 0 ? static_cast<float>(outliers) / static_cast<float>(found) : 0.0F;
 }
 
 }  // namespace activelight::vision

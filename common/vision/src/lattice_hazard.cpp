@@ -185,6 +185,20 @@ bool belowGroundIsResolved(const HazardGrid& g, const std::vector<float>& residu
     });
 }
 
+// Connected dots a height, step or max-min finding needs: min_hazard_dots,
+// more where flat ground showed many outliers (chanceClusterSize).
+int supportNeeded(const HazardGrid& g, const HazardParams& p)
+{
+    if (g.outlierRate <= 0.0F) {
+        return p.minHazardDots;
+    }
+    int found = 0;
+    for (size_t i = 0; i < g.state.size(); ++i) {
+        found += g.valid[i] && g.state[i] == DotState::Found ? 1 : 0;
+    }
+    return chanceClusterSize(g.outlierRate, found, p.minHazardDots);
+}
+
 struct Evidence {
     float positive = 0.0F;
     float negative = 0.0F;
@@ -276,6 +290,7 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
             }
         }
     }
+    const int needed = supportNeeded(g, p);
     auto apply = [&](const std::vector<float>& rs, const char* rule) {
         for (const auto& comp : components(g.rows, g.cols, [&](int i) { return rs[static_cast<size_t>(i)] > 1.0F; })) {
             // A run confined to one column is the signature of a column matched
@@ -287,7 +302,7 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
                 minCol = std::min(minCol, i % g.cols);
                 maxCol = std::max(maxCol, i % g.cols);
             }
-            if (static_cast<int>(comp.size()) < p.minHazardDots || (p.minHazardDots > 1 && maxCol == minCol) ||
+            if (static_cast<int>(comp.size()) < needed || (p.minHazardDots > 1 && maxCol == minCol) ||
                 !hasReliableDot(g, comp) || (p.minHazardDots > 1 && !belowGroundIsResolved(g, out.residual, comp))) {
                 continue;
             }
@@ -299,7 +314,7 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
                 (out.residual[k] >= 0.0F ? ev.positive : ev.negative) += rs[k];
             }
             fire(out, rule, best);
-            if (best >= 1.5F || static_cast<int>(comp.size()) >= p.minHazardDots + 1) {
+            if (best >= 1.5F || static_cast<int>(comp.size()) >= needed + 1) {
                 out.strong = true;
             }
         }
@@ -355,7 +370,7 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
             minCol = std::min(minCol, i % g.cols);
             maxCol = std::max(maxCol, i % g.cols);
         }
-        if (static_cast<int>(comp.size()) >= p.minHazardDots && (p.minHazardDots <= 1 || maxCol > minCol) &&
+        if (static_cast<int>(comp.size()) >= supportNeeded(g, p) && (p.minHazardDots <= 1 || maxCol > minCol) &&
             hasReliableDot(g, comp) && (p.minHazardDots <= 1 || belowGroundIsResolved(g, out.residual, comp))) {
             marked.insert(marked.end(), comp.begin(), comp.end());
         }
@@ -371,6 +386,20 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
 }
 
 }  // namespace
+
+int chanceClusterSize(float outlierRate, int dots, int minDots)
+{
+    // Fixed 8-connected polyominoes (polyplets) of k cells: shapes per anchor cell.
+    constexpr std::array<double, 9> kShapes{1.0, 1.0, 4.0, 20.0, 110.0, 638.0, 3832.0, 23592.0, 147941.0};
+    constexpr double kChance = 0.01;
+    const double p = std::clamp(static_cast<double>(outlierRate), 0.0, 1.0);
+    int k = std::max(1, minDots);
+    while (k + 1 < static_cast<int>(kShapes.size()) &&
+           static_cast<double>(dots) * kShapes[static_cast<size_t>(k)] * std::pow(p, k) > kChance) {
+        ++k;
+    }
+    return k;
+}
 
 void interpolateMissing(HazardGrid& g, float consistency)
 {

@@ -242,32 +242,56 @@ Expected<RigProjection> projectRig(const RigCalibration& original, cv::Size fram
     return out;
 }
 
-// Which beams the seen dots are: the row/column offset whose projected
-// flat-ground pattern fits the references best up to a translation.
+// Which beams the seen dots are. A regular grid fits itself shifted by a
+// row or a column almost as well as in place (the perspective changes the
+// spacing only a little from one row to the next: the median residual after
+// removing the best translation differs by a few hundredths of a pixel
+// between offsets), so the fitted shape alone cannot tell the identities
+// apart; the rig calibration also says where on the image the flat-ground
+// dots land. The offset chosen puts the references closest to their
+// projections without a free translation, among the offsets whose shape
+// fits about as well as the best (median residual after the translation at
+// most 1.5 times the best's plus 0.1 px). With `allowOutside`, the seen lattice may also reach beyond
+// the rig's pattern by up to a quarter of its rows and columns: a row or
+// column of stray peaks indexed beside the real pattern (a tile edge, a band
+// of light) then maps outside the rig, so it is no beam.
 struct BeamOffset {
     int dr = 0;
     int dc = 0;
-    cv::Point2f translation{0.0F, 0.0F};  // reference minus projection
-    float error = std::numeric_limits<float>::max();  // median residual, pixels
+    cv::Point2f translation{0.0F, 0.0F};  // reference minus projection (median)
+    float error = std::numeric_limits<float>::max();  // median residual after the translation, pixels
+    float absolute = std::numeric_limits<float>::max();  // median distance reference-projection, pixels
 };
 
-BeamOffset findBeamOffset(const LatticeModel& model, const RigProjection& projection)
+BeamOffset findBeamOffset(const LatticeModel& model, const RigProjection& projection, bool allowOutside)
 {
     const RigCalibration& rig = projection.rig;
-    BeamOffset best;
-    for (int dr = 0; dr <= rig.rows - model.rows; ++dr) {
-        for (int dc = 0; dc <= rig.cols - model.cols; ++dc) {
+    const int slackRows = allowOutside ? model.rows / 4 : 0;
+    const int slackCols = allowOutside ? model.cols / 4 : 0;
+    std::vector<BeamOffset> candidates;
+    size_t mostMapped = 0;
+    std::vector<size_t> mapped;
+    for (int dr = -slackRows; dr <= rig.rows - model.rows + slackRows; ++dr) {
+        for (int dc = -slackCols; dc <= rig.cols - model.cols + slackCols; ++dc) {
             std::vector<float> ex;
             std::vector<float> ey;
+            std::vector<float> distance;
             for (int r = 0; r < model.rows; ++r) {
                 for (int c = 0; c < model.cols; ++c) {
                     const DotModel& dot = model.dots[static_cast<size_t>(r * model.cols + c)];
-                    if (dot.valid) {
-                        const cv::Point2f p = projection.projected[static_cast<size_t>((r + dr) * rig.cols + c + dc)];
-                        ex.push_back(dot.ref.x - p.x);
-                        ey.push_back(dot.ref.y - p.y);
+                    const int br = r + dr;
+                    const int bc = c + dc;
+                    if (!dot.valid || br < 0 || br >= rig.rows || bc < 0 || bc >= rig.cols) {
+                        continue;
                     }
+                    const cv::Point2f p = projection.projected[static_cast<size_t>(br * rig.cols + bc)];
+                    ex.push_back(dot.ref.x - p.x);
+                    ey.push_back(dot.ref.y - p.y);
+                    distance.push_back(std::hypot(ex.back(), ey.back()));
                 }
+            }
+            if (ex.empty()) {
+                continue;
             }
             const float mx = medianOf(ex, 0.0F);
             const float my = medianOf(ey, 0.0F);
@@ -275,10 +299,24 @@ BeamOffset findBeamOffset(const LatticeModel& model, const RigProjection& projec
             for (size_t k = 0; k < ex.size(); ++k) {
                 residual.push_back(std::hypot(ex[k] - mx, ey[k] - my));
             }
-            const float error = medianOf(residual, std::numeric_limits<float>::max());
-            if (error < best.error) {
-                best = BeamOffset{dr, dc, cv::Point2f(mx, my), error};
-            }
+            candidates.push_back(BeamOffset{dr, dc, cv::Point2f(mx, my), medianOf(residual, std::numeric_limits<float>::max()),
+                                            medianOf(distance, std::numeric_limits<float>::max())});
+            mapped.push_back(ex.size());
+            mostMapped = std::max(mostMapped, ex.size());
+        }
+    }
+    float bestShape = std::numeric_limits<float>::max();
+    for (size_t k = 0; k < candidates.size(); ++k) {
+        // Offsets that leave most of the seen dots outside the rig explain less.
+        if (4 * mapped[k] >= 3 * mostMapped) {
+            bestShape = std::min(bestShape, candidates[k].error);
+        }
+    }
+    BeamOffset best;
+    for (size_t k = 0; k < candidates.size(); ++k) {
+        const BeamOffset& c = candidates[k];
+        if (4 * mapped[k] >= 3 * mostMapped && c.error <= 1.5F * bestShape + 0.1F && c.absolute < best.absolute) {
+            best = c;
         }
     }
     return best;
@@ -293,11 +331,9 @@ bool extendToRig(LatticeModel& model, const RigCalibration& original, cv::Size f
         return false;
     }
     const RigCalibration& rig = projection->rig;
-    if (model.rows == rig.rows && model.cols == rig.cols) {
-        return false;
-    }
-    const BeamOffset offset = findBeamOffset(model, *projection);
-    if (!(offset.error < 0.5F * model.colSpacing)) {
+    const BeamOffset offset = findBeamOffset(model, *projection, true);
+    if (!(offset.error < 0.5F * model.colSpacing) ||
+        (model.rows == rig.rows && model.cols == rig.cols && offset.dr == 0 && offset.dc == 0)) {
         return false;
     }
     const cv::Rect image(0, 0, frameSize.width, frameSize.height);
@@ -328,7 +364,7 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, 
         return projection.status();
     }
     const RigCalibration& rig = projection->rig;
-    const BeamOffset offset = findBeamOffset(model, *projection);
+    const BeamOffset offset = findBeamOffset(model, *projection, false);
     const float bestError = offset.error;
     const int bestDr = offset.dr;
     const int bestDc = offset.dc;

@@ -117,6 +117,9 @@ struct LatticeModel {
     cv::Mat phaseRef;                 // CV_32F
     cv::Mat phaseWindow;
     cv::Point2f phaseOffset{0.0F, 0.0F};  // motion of the frame phaseRef came from
+    // Fraction of the calibration frames' found dots beyond their height
+    // threshold (HazardGrid::outlierRate).
+    float outlierRate = 0.0F;
 };
 
 struct MatchParams {
@@ -161,7 +164,9 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& rig, cv::S
 // columns) grown to the rig's full pattern: the unseen beams get their
 // projected flat-ground positions, shifted like the seen dots, as
 // candidate references, so spots just beyond the seen edge have their own
-// dots instead of pulling the edge dots. False when nothing changed.
+// dots instead of pulling the edge dots. Seen rows or columns that fall
+// outside the rig's pattern (stray peaks indexed beside it) are dropped.
+// False when nothing changed.
 bool extendToRig(LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
 
 // Height (metres or row spacings) and forward distance for a shift along `raised`.

@@ -29,6 +29,102 @@ std::optional<RigMotion> refineMotion(const LatticeModel& model, const FrameMatc
                            settings.deformPx);
 }
 
+// Dots found in nearly every calibration frame, and how many of them the
+// match found: of one row (row >= 0) or of the whole lattice (row < 0).
+struct ReliableCount {
+    int reliable = 0;
+    int found = 0;
+};
+
+ReliableCount reliableFound(const LatticeModel& model, const FrameMatch& match, int row)
+{
+    ReliableCount count;
+    const int first = row < 0 ? 0 : row;
+    const int last = row < 0 ? model.rows : row + 1;
+    for (int r = first; r < last; ++r) {
+        for (int c = 0; c < model.cols; ++c) {
+            const auto i = static_cast<size_t>(r * model.cols + c);
+            const DotModel& dot = model.dots[i];
+            if (!dot.valid || dot.detectRate < kReliableRate) {
+                continue;
+            }
+            ++count.reliable;
+            count.found += match.found[i] ? 1 : 0;
+        }
+    }
+    return count;
+}
+
+// Laser at `p`: the score of its pixel or one of the four beside it reaches `level`.
+bool laserAt(ScorePlane& plane, cv::Point2f p, float level)
+{
+    const int x = cvRound(p.x);
+    const int y = cvRound(p.y);
+    if (x < 1 || y < 1 || x + 1 >= plane.cols() || y + 1 >= plane.rows()) {
+        return false;
+    }
+    const float* c = plane.row(y, x - 1, x + 2);
+    const float v = std::max({c[x - 1], c[x], c[x + 1], plane.row(y - 1, x, x + 1)[x], plane.row(y + 1, x, x + 1)[x]});
+    return v >= level;
+}
+
+// A pitch jump of about two row spacings in one frame (strong vibration at
+// speed) can leave the coarse motion one row short: every row is matched to
+// its neighbour's spots, which the translation fit and the alias check
+// accept (the pattern also stretches, so the alias's laser evidence,
+// sampled at its undeformed positions, is no better). Its signature: most
+// reliable dots of one end row missing, and laser one row step beyond the
+// other end at most of that row's reliable columns (the real row the alias
+// left out). Then the frame is matched again one row step over, towards the
+// far side of the missing end, with the motion refitted, and that match is
+// kept if it finds at least half an end row more reliable dots: an alias
+// explains the lost row by the unmatched one, where real relief (a hole, a
+// drop-off) does not gain a row by shifting. Without the laser beyond the
+// other end, a far row partly lost in weak light moved a matched frame a
+// row off (sand at dusk).
+void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                   cv::Point2f& motion, FrameMatch& match)
+{
+    for (const int row : {0, model.rows - 1}) {
+        const ReliableCount end = reliableFound(model, match, row);
+        if (end.reliable < 3 || 2 * (end.reliable - end.found) < end.reliable) {
+            continue;
+        }
+        // Row 0 is nearest the rover: its dots missing means the pattern lies one row farther.
+        const cv::Point2f step = row == 0 ? model.rowStep : -model.rowStep;
+        // The real row the alias left out lies one row step beyond the other end.
+        const int other = row == 0 ? model.rows - 1 : 0;
+        const int inner = row == 0 ? model.rows - 2 : 1;
+        int reliable = 0;
+        int lit = 0;
+        for (int c = 0; c < model.cols; ++c) {
+            const auto e = static_cast<size_t>(other * model.cols + c);
+            const auto n = static_cast<size_t>(inner * model.cols + c);
+            const DotModel& dot = model.dots[e];
+            if (!dot.valid || dot.detectRate < kReliableRate) {
+                continue;
+            }
+            ++reliable;
+            const cv::Point2f beyond = expectedPosition(model, e, motion, match.deform) +
+                                       (model.dots[e].ref - model.dots[n].ref);
+            lit += laserAt(plane, beyond, settings.match.spotThreshold * dot.peak) ? 1 : 0;
+        }
+        if (reliable < 3 || 2 * lit < reliable) {
+            return;
+        }
+        cv::Point2f candidate = motion + step;
+        thread_local FrameMatch again;
+        matchFrame(plane, model, candidate, settings.match, again, match.deform);
+        refineWithMatch(plane, model, settings, candidate, again);
+        const float gain = static_cast<float>(reliableFound(model, again, -1).found - reliableFound(model, match, -1).found);
+        if (gain >= 0.5F * static_cast<float>(end.reliable)) {
+            std::swap(match, again);
+            motion = candidate;
+        }
+        return;
+    }
+}
+
 }  // namespace
 
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
@@ -56,6 +152,7 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
         matchFrame(plane, model, motion, settings.match, match, match.deform);
         refineWithMatch(plane, model, settings, motion, match);
     }
+    checkRowAlias(plane, model, settings, motion, match);
     return motion;
 }
 
@@ -92,6 +189,7 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
     grid.noise.resize(n);
     grid.lit = match.lit;
     grid.reliable.resize(n);
+    grid.outlierRate = model.outlierRate;
     // Dots this far off their epipolar line were matched to the wrong spot.
     const float offLine = std::max(1.5F, 0.45F * model.colSpacing);
     for (size_t i = 0; i < n; ++i) {

@@ -40,8 +40,9 @@ void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<f
                             const HazardParams& params);
 
 // Matches the frame starting from `motion`, refines the common motion with a
-// robust fit when enabled (re-matching once if it moved), returns the motion.
-// `plane` holds the frame (see ScorePlane).
+// robust fit when enabled (re-matching once if it moved), resolves lattice
+// aliases (whole-step errors of the motion, including a row lost to a large
+// pitch jump), returns the motion. `plane` holds the frame (see ScorePlane).
 cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                             cv::Point2f motion, FrameMatch& match);
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,

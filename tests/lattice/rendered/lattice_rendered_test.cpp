@@ -75,10 +75,25 @@ TEST(LatticeRendered, QuietOnGrassAtDuskAndUnderNeon)
 // about half a column by the reddish ground, most dots fell between two
 // columns, neither the robust refinement nor the alias check recovered
 // them, and the dots missing from the near rows alarmed. Such frames are
-// matched again from the previous frame's motion.
+// matched again from the previous frame's motion. (Two more frames here,
+// whose far row was partly missing, were moved a row over by the re-match
+// after a pitch jump before it required laser one row beyond the other end.)
 TEST(LatticeRendered, QuietOnSandAtDuskWhenTheCoarseMotionSlipsSideways)
 {
     const Outcome run = runScenario("none_sand_dusk", 10, 31);
+    ASSERT_TRUE(run.calibrated);
+    EXPECT_EQ(run.clearFrames, 31);
+    EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";
+}
+
+// Rough ground at 10 km/h: in frame 29 of the seed-1 run the rig pitches by
+// 15.8 px (2.2 row spacings) in one frame and the pattern stretches; the
+// coarse motion stopped one row short, every row was matched to its
+// neighbour's spots, the near row's predictions fell on bare ground and its
+// 20 missing dots alarmed. The frame is matched again one row over.
+TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpOfTwoRows)
+{
+    const Outcome run = runScenario("none_mud_rock_dark_10kmh", 10, 31);
     ASSERT_TRUE(run.calibrated);
     EXPECT_EQ(run.clearFrames, 31);
     EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";

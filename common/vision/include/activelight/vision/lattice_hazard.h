@@ -44,7 +44,19 @@ struct HazardGrid {
     // 1 where the dot was found in nearly every calibration frame; a height,
     // step or max-min finding needs one such dot (may be empty: all are).
     std::vector<std::uint8_t> reliable;
+    // Fraction of the found dots of flat-ground frames (the calibration
+    // frames) whose height exceeds their threshold: mismatches to stray
+    // light, JPEG blocks or a neighbouring row. Where it is high, small
+    // clusters of such dots arise by chance, so height, step and max-min
+    // findings need more connected dots (chanceClusterSize); 0 = none.
+    float outlierRate = 0.0F;
 };
+
+// Smallest cluster size (at least `minDots`) whose expected number of
+// chance occurrences in a frame of `dots` found dots, each an outlier
+// independently with probability `outlierRate`, is below 1 %: dots x
+// (8-connected shapes of k cells per cell) x rate^k.
+int chanceClusterSize(float outlierRate, int dots, int minDots);
 
 struct HazardResult {
     bool obstacle = false;
