@@ -138,6 +138,30 @@ inline MaskMoments momentsInside(const cv::Mat& mask, cv::Rect r)
     return m;
 }
 
+// Adds (sign 1) or removes (-1) the moments of a \ b (a and b inside the
+// mask): the parts of a above, below, left and right of their overlap.
+void addDifference(const cv::Mat& mask, cv::Rect a, cv::Rect b, int sign, MaskMoments& m)
+{
+    const cv::Rect i = a & b;
+    const auto add = [&](cv::Rect r) {
+        if (r.width <= 0 || r.height <= 0) {
+            return;
+        }
+        const MaskMoments part = momentsInside(mask, r);
+        m.count += sign * part.count;
+        m.sumX += sign * part.sumX;
+        m.sumY += sign * part.sumY;
+    };
+    if (i.empty()) {
+        add(a);
+        return;
+    }
+    add({a.x, a.y, a.width, i.y - a.y});
+    add({a.x, i.y + i.height, a.width, a.y + a.height - i.y - i.height});
+    add({a.x, i.y, i.x - a.x, i.height});
+    add({i.x + i.width, i.y, a.x + a.width - i.x - i.width, i.height});
+}
+
 }  // namespace
 
 MaskMoments maskMoments(const cv::Mat& mask, cv::Rect r)
@@ -255,15 +279,27 @@ Status PatternShiftEstimator::setReference(const cv::Mat& referenceMask, cv::Rec
 }
 
 bool PatternShiftEstimator::windowCentroid(const cv::Mat& mask, cv::Point offset,
-                                           cv::Point2f& centroid) const
+                                           cv::Point2f& centroid, WindowSums* last) const
 {
     const cv::Rect w = (window_ + offset) & cv::Rect(0, 0, mask.cols, mask.rows);
     if (w.empty()) {
         return false;
     }
     // Binary first moments by hand: cv::moments(binary) thresholds a copy of
-    // the window first, and most of the window is empty ground.
-    const MaskMoments m = momentsInside(mask, w);
+    // the window first, and most of the window is empty ground. A window
+    // that moved a little from the last one: the last one's sums, less the
+    // strips it left, plus the strips it entered (exact integers all).
+    MaskMoments m;
+    if (last != nullptr && last->valid && 2 * (w & last->window).area() > w.area()) {
+        m = last->moments;
+        addDifference(mask, last->window, w, -1, m);
+        addDifference(mask, w, last->window, 1, m);
+    } else {
+        m = momentsInside(mask, w);
+    }
+    if (last != nullptr) {
+        *last = {w, m, true};
+    }
     const std::int64_t n = m.count;
     const std::int64_t sx = m.sumX;
     const std::int64_t sy = m.sumY;
@@ -284,10 +320,11 @@ PatternShift PatternShiftEstimator::estimate(const cv::Mat& mask)
     // Stage 1: flat-kernel MeanShift of the window over the laser mass.
     cv::Point2f d{0.0F, 0.0F};
     const float limit = static_cast<float>(params_.maxShiftPx);
+    WindowSums last;
     for (int it = 0; it < params_.maxIterations; ++it) {
         const cv::Point offset(cvRound(d.x), cvRound(d.y));
         cv::Point2f c;
-        if (!windowCentroid(mask, offset, c)) {
+        if (!windowCentroid(mask, offset, c, &last)) {
             return out;
         }
         cv::Point2f next = c - referenceCentroid_;

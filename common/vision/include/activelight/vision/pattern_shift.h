@@ -32,6 +32,18 @@ struct PatternShift {
     bool valid = false;             // false without a reference or without laser pixels
 };
 
+// The non-zero pixels of an 8UC1 mask inside a rectangle: their number and
+// the sums of their columns and rows (image coordinates), exact integers.
+// cv::moments(mask(r), true) gives the same m00, and m10, m01 once its
+// origin (r's corner) is moved back: m10 = sumX - r.x * count.
+struct MaskMoments {
+    std::int64_t count = 0;
+    std::int64_t sumX = 0;
+    std::int64_t sumY = 0;
+};
+// r is clipped to the mask; the mask must be 8UC1 (empty result otherwise).
+MaskMoments maskMoments(const cv::Mat& mask, cv::Rect r);
+
 class PatternShiftEstimator {
 public:
     explicit PatternShiftEstimator(PatternShiftParams params = {});
@@ -50,7 +62,14 @@ public:
     const std::vector<cv::Point2f>& referenceSpots() const { return spots_; }
 
 private:
-    bool windowCentroid(const cv::Mat& mask, cv::Point offset, cv::Point2f& centroid) const;
+    // The window's sums of the last centroid computed, for the next one.
+    struct WindowSums {
+        cv::Rect window;
+        MaskMoments moments;
+        bool valid = false;
+    };
+    bool windowCentroid(const cv::Mat& mask, cv::Point offset, cv::Point2f& centroid,
+                        WindowSums* last = nullptr) const;
     // Votes of every reference spot for a shift near `prior`, then their mode;
     // returns the number of votes supporting the mode. With `reusePaths`, a
     // spot that starts on the path it settled along in the previous call (on
@@ -82,18 +101,6 @@ private:
     std::vector<float> xs_;
     std::vector<float> ys_;
 };
-
-// The non-zero pixels of an 8UC1 mask inside a rectangle: their number and
-// the sums of their columns and rows (image coordinates), exact integers.
-// cv::moments(mask(r), true) gives the same m00, and m10, m01 once its
-// origin (r's corner) is moved back: m10 = sumX - r.x * count.
-struct MaskMoments {
-    std::int64_t count = 0;
-    std::int64_t sumX = 0;
-    std::int64_t sumY = 0;
-};
-// r is clipped to the mask; the mask must be 8UC1 (empty result otherwise).
-MaskMoments maskMoments(const cv::Mat& mask, cv::Rect r);
 
 // Centres of the connected laser spots of an 8UC1 mask inside roi, pixels;
 // spots smaller than minArea pixels are ignored. Scratch mats are reused.
