@@ -14,6 +14,20 @@ namespace activelight::vision {
 
 namespace {
 
+#if CV_SIMD128
+// The sum over the lanes of lane number x count.
+inline std::int64_t laneWeighted(const cv::v_uint8x16& c)
+{
+    cv::v_uint16x8 lo;
+    cv::v_uint16x8 hi;
+    cv::v_expand(c, lo, hi);
+    const cv::v_int16x8 lanesLo(0, 1, 2, 3, 4, 5, 6, 7);
+    const cv::v_int16x8 lanesHi(8, 9, 10, 11, 12, 13, 14, 15);
+    return cv::v_reduce_sum(cv::v_dotprod(cv::v_reinterpret_as_s16(lo), lanesLo) +
+                            cv::v_dotprod(cv::v_reinterpret_as_s16(hi), lanesHi));
+}
+#endif
+
 // Adds row[from, to)'s non-zero pixels to n and their columns to sx; `cols`
 // is the row's length, which no load passes.
 void addMaskRow(const std::uint8_t* row, int from, int to, int cols, std::int64_t& n,
@@ -41,15 +55,8 @@ void addMaskRow(const std::uint8_t* row, int from, int to, int cols, std::int64_
             qLo = qLo + lo;
             qHi = qHi + hi;
         }
-        cv::v_uint16x8 cLo;
-        cv::v_uint16x8 cHi;
-        cv::v_expand(c, cLo, cHi);
-        const cv::v_int16x8 lanesLo(0, 1, 2, 3, 4, 5, 6, 7);
-        const cv::v_int16x8 lanesHi(8, 9, 10, 11, 12, 13, 14, 15);
         const std::int64_t count = cv::v_reduce_sum(c);
-        const std::int64_t lanes = cv::v_reduce_sum(
-            cv::v_dotprod(cv::v_reinterpret_as_s16(cLo), lanesLo) +
-            cv::v_dotprod(cv::v_reinterpret_as_s16(cHi), lanesHi));
+        const std::int64_t lanes = laneWeighted(c);
         const std::int64_t q = static_cast<std::int64_t>(cv::v_reduce_sum(qLo)) +
                                static_cast<std::int64_t>(cv::v_reduce_sum(qHi));
         n += count;
@@ -104,15 +111,9 @@ inline MaskMoments smallWindowMoments(const cv::Mat& mask, cv::Rect r)
         c = c + (keep & ~(cv::v_load(p) == zero));
         q = q + c;
     }
-    cv::v_uint16x8 cLo;
-    cv::v_uint16x8 cHi;
-    cv::v_expand(c, cLo, cHi);
-    const cv::v_int16x8 lanesLo(0, 1, 2, 3, 4, 5, 6, 7);
-    const cv::v_int16x8 lanesHi(8, 9, 10, 11, 12, 13, 14, 15);
     MaskMoments m;
     m.count = cv::v_reduce_sum(c);
-    m.sumX = base * m.count + cv::v_reduce_sum(cv::v_dotprod(cv::v_reinterpret_as_s16(cLo), lanesLo) +
-                                               cv::v_dotprod(cv::v_reinterpret_as_s16(cHi), lanesHi));
+    m.sumX = base * m.count + laneWeighted(c);
     m.sumY = r.y * m.count + r.height * m.count - static_cast<std::int64_t>(cv::v_reduce_sum(q));
     return m;
 }
