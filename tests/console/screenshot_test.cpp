@@ -12,6 +12,9 @@
 
 #include <gtest/gtest.h>
 
+#include <utility>
+#include <vector>
+
 namespace {
 
 // Reads the agent's stderr until it reports its port; 0 on failure.
@@ -27,6 +30,26 @@ quint16 waitForPort(QProcess& agent, QString& log)
         }
     }
     return 0;
+}
+
+// Bad screenshot options are refused before any window opens, naming the
+// option and its range.
+TEST(ConsoleScreenshot, BadScreenshotOptionsNameTheOptionAndRange)
+{
+    const QString consoleBin = QStringLiteral(ACTIVELIGHT_CONSOLE_BIN);
+    const std::vector<std::pair<QStringList, QString>> cases{
+        {{QStringLiteral("--screenshot-after"), QStringLiteral("0")}, QStringLiteral("--screenshot-after: '0' is not a number of seconds in [0.1, 3600]")},
+        {{QStringLiteral("--screenshot-frames"), QStringLiteral("-1")}, QStringLiteral("--screenshot-frames: '-1' is not a whole number in [0, 100000]")},
+        {{QStringLiteral("--screenshot-frames"), QStringLiteral("ten")}, QStringLiteral("--screenshot-frames: 'ten' is not a whole number in [0, 100000]")},
+    };
+    for (const auto& [args, message] : cases) {
+        QProcess console;
+        console.start(consoleBin, QStringList{QStringLiteral("--screenshot"), QStringLiteral("unused.png")} + args);
+        ASSERT_TRUE(console.waitForFinished(30000));
+        EXPECT_NE(console.exitCode(), 0) << args.join(' ').toStdString();
+        const QString err = QString::fromLocal8Bit(console.readAllStandardError());
+        EXPECT_TRUE(err.contains(message)) << err.toStdString();
+    }
 }
 
 TEST(ConsoleScreenshot, RealConsoleOnRealAgentWithSimScene)
@@ -74,10 +97,13 @@ TEST(ConsoleScreenshot, RealConsoleOnRealAgentWithSimScene)
                           QStringLiteral("--host"), QStringLiteral("127.0.0.1"), QStringLiteral("--port"),
                           QString::number(port), QStringLiteral("--agent-fingerprint"), fp.captured(1),
                           QStringLiteral("--take-control"), QStringLiteral("--screenshot"), out,
-                          QStringLiteral("--screenshot-after"), QStringLiteral("8")});
+                          QStringLiteral("--screenshot-after"), QStringLiteral("8"),
+                          // Waits on for frames where a sanitizer slows the agent's start.
+                          QStringLiteral("--screenshot-frames"), QStringLiteral("10")});
     console.start();
     ASSERT_TRUE(console.waitForStarted(10000));
-    const bool finished = console.waitForFinished(45000);
+    // --screenshot-after 8 plus at most 60 s waiting for frames.
+    const bool finished = console.waitForFinished(90000);
     const QString consoleOut = QString::fromLocal8Bit(console.readAllStandardOutput());
     const QString consoleErr = QString::fromLocal8Bit(console.readAllStandardError());
     agent.terminate();

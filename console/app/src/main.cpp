@@ -5,6 +5,7 @@
 
 #include <QApplication>
 #include <QCommandLineParser>
+#include <QElapsedTimer>
 #include <QPalette>
 #include <QSettings>
 #include <QStyleFactory>
@@ -68,13 +69,14 @@ int main(int argc, char** argv)
     const QCommandLineOption showTab({QStringLiteral("show-tab")}, QStringLiteral("Tab shown at start: telemetry, tuning or recording."), QStringLiteral("NAME"), QStringLiteral("telemetry"));
     const QCommandLineOption screenshot({QStringLiteral("screenshot")}, QStringLiteral("Save a PNG of the window to OUT.png and exit (see --screenshot-after)."), QStringLiteral("OUT.png"));
     const QCommandLineOption after({QStringLiteral("screenshot-after")}, QStringLiteral("Seconds to run before the screenshot, 0.1-3600 (default 5)."), QStringLiteral("SECONDS"), QStringLiteral("5"));
+    const QCommandLineOption afterFrames({QStringLiteral("screenshot-frames")}, QStringLiteral("After --screenshot-after, wait until this many frames have been shown, 0-100000 (default 0), at most 60 s more; the screenshot is taken either way."), QStringLiteral("N"), QStringLiteral("0"));
     const QCommandLineOption fingerprint({QStringLiteral("agent-fingerprint")}, QStringLiteral("Expected SHA-256 fingerprint of the agent's TLS certificate (as activelight-agent --print-fingerprint prints it); pins it for HOST:PORT, replacing an old pin."), QStringLiteral("FP"));
     const QCommandLineOption acceptNew({QStringLiteral("accept-new-agent")}, QStringLiteral("Pin the certificate of an agent seen for the first time without asking (scripts; the fingerprint is printed on stderr). Without it the console shows the fingerprint and asks the operator; with --agent-fingerprint nothing is asked either."));
     const QCommandLineOption plaintext({QStringLiteral("insecure-plaintext")}, QStringLiteral("Connect without TLS, to an agent started with --insecure-plaintext on this machine (development only)."));
     const QCommandLineOption forget({QStringLiteral("forget-agent")}, QStringLiteral("Remove the pinned certificate of HOST:PORT (after the agent's certificate was replaced on purpose) and exit."), QStringLiteral("HOST:PORT"));
     const QCommandLineOption listKnown({QStringLiteral("known-agents")}, QStringLiteral("List the pinned agent certificates and exit."));
     const QCommandLineOption settingsFile({QStringLiteral("settings")}, QStringLiteral("Keep settings (recent agents, overlays, tuning) in this INI file instead of the user's."), QStringLiteral("FILE"));
-    parser.addOptions({host, port, op, keyFile, connectNow, takeControl, showTab, screenshot, after, fingerprint,
+    parser.addOptions({host, port, op, keyFile, connectNow, takeControl, showTab, screenshot, after, afterFrames, fingerprint,
                        acceptNew, plaintext, forget, listKnown, settingsFile});
     // Parsed before the QApplication exists so --help works without a display.
     QStringList args;
@@ -167,6 +169,11 @@ int main(int argc, char** argv)
     if (!okAfter || afterSeconds < 0.1 || afterSeconds > 3600) {
         return fail(QStringLiteral("--screenshot-after: '%1' is not a number of seconds in [0.1, 3600]").arg(parser.value(after)));
     }
+    bool okFrames = false;
+    const int minFrames = parser.value(afterFrames).toInt(&okFrames);
+    if (!okFrames || minFrames < 0 || minFrames > 100000) {
+        return fail(QStringLiteral("--screenshot-frames: '%1' is not a whole number in [0, 100000]").arg(parser.value(afterFrames)));
+    }
 
     const QStringList tabs{QStringLiteral("telemetry"), QStringLiteral("tuning"), QStringLiteral("recording")};
     const int tab = static_cast<int>(tabs.indexOf(parser.value(showTab)));
@@ -192,7 +199,17 @@ int main(int argc, char** argv)
     }
     if (parser.isSet(screenshot)) {
         const QString out = parser.value(screenshot);
-        QTimer::singleShot(static_cast<int>(afterSeconds * 1000), &window, [&window, out] {
+        // Polls every 100 ms from --screenshot-after on until enough frames
+        // were shown or the extra wait has run out.
+        constexpr qint64 kMaxFrameWaitMs = 60'000;
+        auto* poll = new QTimer(&window);
+        poll->setInterval(100);
+        auto waited = std::make_shared<QElapsedTimer>();
+        QObject::connect(poll, &QTimer::timeout, &window, [&window, out, poll, waited, minFrames]() {
+            if (window.framesShown() < static_cast<std::uint64_t>(minFrames) && waited->elapsed() < kMaxFrameWaitMs) {
+                return;
+            }
+            poll->stop();
             const bool saved = window.saveScreenshot(out);
             std::fprintf(saved ? stdout : stderr,
                          "%s %s (%llu frames shown, %llu dropped, capture-to-display median %.1f ms, %s)\n",
@@ -202,6 +219,10 @@ int main(int argc, char** argv)
                          window.captureToDisplayMedianMs(),
                          qPrintable(activelight::console::connectionStateName(window.connection()->state())));
             QApplication::exit(saved ? 0 : 1);
+        });
+        QTimer::singleShot(static_cast<int>(afterSeconds * 1000), &window, [poll, waited] {
+            waited->start();
+            poll->start();
         });
     }
     return QApplication::exec();
