@@ -388,30 +388,32 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     // each reference is the mean of the measurements near their median.
     std::vector<cv::Point2f> motions;
     cv::Point2f motion(0.0F, 0.0F);
-    for (int pass = 0; pass < 2; ++pass) {
-        if (pass > 0) {
-            regulariseReferences(model);
-            prepareSearch(model, input.settings, first, motions[chosen]);
-        }
-        if (auto status = referencePass(input, model, motions, motion); !status) {
-            return status;
-        }
-    }
-    prepareSearch(model, input.settings, first, motions[chosen]);
-    // The passes may have moved the lattice onto other spots than the first
-    // frame's indexing (weak spots, stray rows): if the rig now places it
-    // elsewhere, it is regrown there and measured again.
-    if (input.rig != nullptr && extendToRig(model, *input.rig, first.size())) {
+    // Two passes from a model whose search is prepared; the references are
+    // regularised between them and the search prepared again after each.
+    const auto measureTwice = [&]() -> Status {
         for (int pass = 0; pass < 2; ++pass) {
             if (pass > 0) {
                 regulariseReferences(model);
+                prepareSearch(model, input.settings, first, motions[chosen]);
             }
-            prepareSearch(model, input.settings, first, motions[chosen]);
             if (auto status = referencePass(input, model, motions, motion); !status) {
                 return status;
             }
         }
         prepareSearch(model, input.settings, first, motions[chosen]);
+        return Status::ok();
+    };
+    if (auto status = measureTwice(); !status) {
+        return status;
+    }
+    // The passes may have moved the lattice onto other spots than the first
+    // frame's indexing (weak spots, stray rows): if the rig now places it
+    // elsewhere, it is regrown there and measured again.
+    if (input.rig != nullptr && extendToRig(model, *input.rig, first.size())) {
+        prepareSearch(model, input.settings, first, motions[chosen]);
+        if (auto status = measureTwice(); !status) {
+            return status;
+        }
     }
 
     if (input.rig != nullptr) {
