@@ -24,18 +24,6 @@ constexpr std::int64_t kObstacleSlackUs = 150'000;
 // Bundles watched after the first obstacle detection while holding forward.
 constexpr int kBundlesAfterTheStop = 20;
 
-// Nothing but a fresh command keeps the rover still (AWAITING_COMMAND, or
-// the C167's watchdog or the agent's stall check tripped).
-bool onlyAwaitingACommand(const proto::Status& status)
-{
-    if (status.drive().stop_reasons_size() != 1) {
-        return false;
-    }
-    const auto r = status.drive().stop_reasons(0);
-    return r == proto::STOP_REASON_AWAITING_COMMAND || r == proto::STOP_REASON_C167_WATCHDOG ||
-           r == proto::STOP_REASON_AGENT_STALLED;
-}
-
 // The newest packet merlin-sim logged before `us` is a drive with non-zero speed.
 bool movingAt(const std::vector<SerialEvent>& events, std::int64_t us)
 {
@@ -82,7 +70,7 @@ TEST(AgentObstacle, ForwardDriveStopsWithinOneFrameOfTheDetection)
         }
         auto env = client.receive(20ms);
         if (env && env->has_status() && ready && !firstObstacleWhileMoving &&
-            onlyAwaitingACommand(env->status())) {
+            onlyAwaitingCommand(env->status())) {
             client.drive(0.0, 0.0);
             lastDrive = std::chrono::steady_clock::now();
             continue;

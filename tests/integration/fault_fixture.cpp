@@ -100,18 +100,6 @@ bool hasReason(const proto::Status& status, proto::StopReason reason)
     return false;
 }
 
-bool onlyAwaitingCommand(const proto::Status& status)
-{
-    // Awaiting a fresh command, whatever stopped the rover first (a gap in the
-    // commands, a trip of the C167's watchdog, the agent's own stall).
-    if (status.drive().stop_reasons_size() != 1) {
-        return false;
-    }
-    const auto r = status.drive().stop_reasons(0);
-    return r == proto::STOP_REASON_AWAITING_COMMAND || r == proto::STOP_REASON_C167_WATCHDOG ||
-           r == proto::STOP_REASON_AGENT_STALLED;
-}
-
 void AgentFaultTest::SetUp() { ASSERT_FALSE(testVideo().empty()) << "ffmpeg could not make the test video"; }
 
 void AgentFaultTest::startRig(const std::string& source, const std::string& extraYaml,

@@ -49,9 +49,6 @@ void reportMeasured(const std::string& text);
 std::string ms(std::int64_t us);
 
 bool hasReason(const proto::Status& status, proto::StopReason reason);
-// The only thing between the operator and motion is a fresh command
-// (AWAITING_COMMAND, C167_WATCHDOG or AGENT_STALLED).
-bool onlyAwaitingCommand(const proto::Status& status);
 
 class AgentFaultTest : public ::testing::Test {
 protected:

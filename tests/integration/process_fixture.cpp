@@ -464,4 +464,16 @@ AgentProcess::AgentProcess(const TempDir& dir, const std::string& source, const 
     }, 20s);
 }
 
+bool onlyAwaitingCommand(const proto::Status& status)
+{
+    // Awaiting a fresh command, whatever stopped the rover first (a gap in the
+    // commands, a trip of the C167's watchdog, the agent's own stall).
+    if (status.drive().stop_reasons_size() != 1) {
+        return false;
+    }
+    const auto r = status.drive().stop_reasons(0);
+    return r == proto::STOP_REASON_AWAITING_COMMAND || r == proto::STOP_REASON_C167_WATCHDOG ||
+           r == proto::STOP_REASON_AGENT_STALLED;
+}
+
 }  // namespace activelight::itest

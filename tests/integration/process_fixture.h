@@ -123,6 +123,10 @@ struct SerialEvent {
     std::string type;  // drive, stop, heartbeat, watchdog
     double speed = 0.0;
 };
+// The only thing between the operator and motion is a fresh command
+// (AWAITING_COMMAND, C167_WATCHDOG or AGENT_STALLED).
+bool onlyAwaitingCommand(const proto::Status& status);
+
 std::vector<SerialEvent> readSerialLog(const std::string& path);
 // First event at or after `fromUs` whose commanded speed is zero (stop,
 // heartbeat or zero drive); nullopt when none.
