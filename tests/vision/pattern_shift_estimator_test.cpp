@@ -33,6 +33,16 @@ PatternShiftEstimator estimatorFor(const Scene& s, PatternShiftParams p = {})
     return e;
 }
 
+// The same answer as want, step for step, and within a pixel of the true shift.
+void expectSameEstimateNear(const PatternShift& got, const PatternShift& want, cv::Point2f by)
+{
+    EXPECT_EQ(got.shift, want.shift) << by;
+    EXPECT_EQ(got.votes, want.votes) << by;
+    EXPECT_EQ(got.iterations, want.iterations) << by;
+    EXPECT_NEAR(got.shift.x, by.x, 1.0F) << by;
+    EXPECT_NEAR(got.shift.y, by.y, 1.0F) << by;
+}
+
 TEST(PatternShiftEstimator, RecoversKnownShiftsWithinAPixel)
 {
     auto e = estimatorFor(flat());
@@ -87,11 +97,7 @@ TEST(PatternShiftEstimator, EstimatesDoNotDependOnEarlierFrames)
         PatternShiftEstimator fresh = estimatorFor(flat());
         const PatternShift b = fresh.estimate(mask);
         ASSERT_TRUE(a.valid);
-        EXPECT_EQ(a.shift, b.shift) << by;
-        EXPECT_EQ(a.votes, b.votes) << by;
-        EXPECT_EQ(a.iterations, b.iterations) << by;
-        EXPECT_NEAR(a.shift.x, by.x, 1.0F) << by;
-        EXPECT_NEAR(a.shift.y, by.y, 1.0F) << by;
+        expectSameEstimateNear(a, b, by);
     }
 }
 
@@ -243,11 +249,7 @@ TEST(PatternShiftEstimator, EqualsThePlainReferenceWhenTheSecondRoundRuns)
             const PatternShift got = e.estimate(mask);
             const PatternShift want = referenceEstimate(reference, window, mask, p);
             ASSERT_TRUE(got.valid);
-            EXPECT_EQ(got.shift, want.shift) << by;
-            EXPECT_EQ(got.votes, want.votes) << by;
-            EXPECT_EQ(got.iterations, want.iterations) << by;
-            EXPECT_NEAR(got.shift.x, by.x, 1.0F) << by;
-            EXPECT_NEAR(got.shift.y, by.y, 1.0F) << by;
+            expectSameEstimateNear(got, want, by);
             // The centroid stage alone is off by more than half a pixel.
             PatternShiftParams centroidOnly = p;
             centroidOnly.robust = false;
