@@ -90,32 +90,95 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     where.assign(static_cast<size_t>(n), -1);
     float t = tFirst;
     // Without shear (the default: no deformation) the x term of the inverse
-    // is zero and its path lookup can be skipped.
-    const bool sheared = deform(1, 0) != 0.0F;
+    // is zero and its path lookup can be skipped. The deformation and the
+    // path are read into locals (the stores below could alias them); every
+    // expression is evaluated as written, so the samples are the same bits.
+    const float d00 = deform(0, 0);
+    const float d01 = deform(0, 1);
+    const float d10 = deform(1, 0);
+    const float d11 = deform(1, 1);
+    const bool sheared = d10 != 0.0F;
+    const float* pathX = path.x.data();
+    const size_t pathSize = path.x.size();
+    const float pathLast = static_cast<float>(pathSize - 1);
+    auto xAt = [&](float at) {  // pathXAt
+        const float u = std::clamp(at - tFirst, 0.0F, pathLast);
+        const auto k = static_cast<size_t>(u);
+        if (k + 1 >= pathSize) {
+            return pathX[pathSize - 1];
+        }
+        const float f = u - static_cast<float>(k);
+        return pathX[k] + f * (pathX[k + 1] - pathX[k]);
+    };
+    const float mx = motion.x;
+    const float my = motion.y;
+    const float ox = o.x;
+    const float oy = o.y;
+    const int planeRows = plane.rows();
+    const int planeCols = plane.cols();
+    float* profileOut = profile.data();
+    float* positionOut = position.data();
+    float* floorOut = floor.data();
+    int* whereOut = where.data();
     for (int s = 0; s < n; ++s) {
         const int y = yFirst + s;
         // Inverse of imageY from the previous sample's x (x changes slowly along a path).
-        const float shear = sheared ? deform(1, 0) * (pathXAt(path, t) - o.x) : 0.0F;
-        t = (static_cast<float>(y) - motion.y - shear + deform(1, 1) * o.y) / yScale;
-        position[static_cast<size_t>(s)] = t;
-        const float xr = pathXAt(path, t);
-        const int xc = cvRound(xr + motion.x + deform(0, 0) * (xr - o.x) + deform(0, 1) * (t - o.y));
-        if (y < 0 || y >= plane.rows() || xc - band < 0 || xc + band >= plane.cols()) {
+        const float shear = sheared ? d10 * (xAt(t) - ox) : 0.0F;
+        t = (static_cast<float>(y) - my - shear + d11 * oy) / yScale;
+        positionOut[s] = t;
+        const float xr = xAt(t);
+        const int xc = cvRound(xr + mx + d00 * (xr - ox) + d01 * (t - oy));
+        if (y < 0 || y >= planeRows || xc - band < 0 || xc + band >= planeCols) {
             continue;
         }
         const float* row = plane.row(y, xc - band, xc + band + 1);
+        const int x0 = xc - band;
+        const int x1 = xc + band + 1;
+        // The band's largest score (its first pixel on ties) and its smallest.
+#if CV_SIMD128
+        if (x1 - x0 >= 4) {
+            // Two loads of four cover the band (overlapping when it is shorter than eight).
+            const cv::v_float32x4 a = cv::v_load(row + x0);
+            const cv::v_float32x4 b = cv::v_load(row + x1 - 4);
+            cv::v_float32x4 hi = cv::v_max(a, b);
+            cv::v_float32x4 lo = cv::v_min(a, b);
+            for (int x = x0 + 4; x + 4 < x1; x += 4) {
+                const cv::v_float32x4 c = cv::v_load(row + x);
+                hi = cv::v_max(hi, c);
+                lo = cv::v_min(lo, c);
+            }
+            const float best = cv::v_reduce_max(hi);
+            const cv::v_float32x4 top = cv::v_setall_f32(best);
+            int at = x0;
+            for (;; at += 4) {
+                const int base = std::min(at, x1 - 4);
+                const int lanes = cv::v_signmask(cv::v_load(row + base) == top);
+                if (lanes != 0) {
+                    // The first lane at or after `at` (earlier lanes of an overlapping load were checked).
+                    const int shifted = lanes >> (at - base);
+                    if (shifted != 0) {
+                        whereOut[s] = at + __builtin_ctz(static_cast<unsigned>(shifted));
+                        break;
+                    }
+                }
+            }
+            profileOut[s] = best;
+            floorOut[s] = cv::v_reduce_min(lo);
+            continue;
+        }
+#endif
         float best = -std::numeric_limits<float>::max();
         float worst = std::numeric_limits<float>::max();
-        for (int x = xc - band; x <= xc + band; ++x) {
+        for (int x = x0; x < x1; ++x) {
             const float v = row[x];
             if (v > best) {
                 best = v;
-                where[static_cast<size_t>(s)] = x;
+                whereOut[s] = x;
             }
             worst = std::min(worst, v);
         }
-        profile[static_cast<size_t>(s)] = best;
-        floor[static_cast<size_t>(s)] = worst;
+        profileOut[s] = best;
+        floorOut[s] = worst;
     }
     peaks.clear();
     size_t row = 0;
@@ -242,38 +305,51 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         }
         row[0] = up[0] + skip;
         moveRow[0] = 0;
-        for (size_t j = 1; j <= k; ++j) {
-            float best = std::numeric_limits<float>::max();
-            std::uint8_t how = 0;
+        // Then the cell takes the cheaper of that and leaving peak j-1 over.
+        auto settle = [&](size_t j, float best, std::uint8_t how) {
             const size_t p = j - 1;
-            if (p >= first && p < last) {
-                const float shiftPx = peakT[p] - rowT;
-                const float shift = std::abs(shiftPx) / rowGap;
-                if (shift <= params.maxShiftRows) {
-                    float z = shiftPx / noise3[r];
-                    if (params.followRuns && r > 0 && p > 0 && move[r * w + p] == 2) {
-                        const DotModel& dot = model.dots[static_cast<size_t>(path.rows[r] * model.cols + column)];
-                        const DotModel& prev = model.dots[static_cast<size_t>(path.rows[r - 1] * model.cols + column)];
-                        const float change = shiftPx - (peaks[p - 1].t - path.rowT[r - 1]);
-                        const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
-                        z = std::abs(zChange) < std::abs(z) ? zChange : z;
-                    }
-                    best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
-                    how = 2;
-                }
-            }
-            float c = up[j] + skip;
-            if (c < best) {
-                best = c;
-                how = 0;
-            }
-            c = row[p] + skipPeak[p];
+            const float c = row[p] + skipPeak[p];
             if (c < best) {
                 best = c;
                 how = 1;
             }
             row[j] = best;
             moveRow[j] = how;
+        };
+        // Peaks outside the run cannot match row r: the cell starts from
+        // skipping the row (finite costs, so it beats the unset maximum).
+        const size_t runStart = std::min(first, k);
+        const size_t runEnd = std::max(runStart, std::min(last, k));
+        for (size_t j = 1; j <= runStart; ++j) {
+            settle(j, up[j] + skip, 0);
+        }
+        for (size_t j = runStart + 1; j <= runEnd; ++j) {
+            float best = std::numeric_limits<float>::max();
+            std::uint8_t how = 0;
+            const size_t p = j - 1;
+            const float shiftPx = peakT[p] - rowT;
+            const float shift = std::abs(shiftPx) / rowGap;
+            if (shift <= params.maxShiftRows) {
+                float z = shiftPx / noise3[r];
+                if (params.followRuns && r > 0 && p > 0 && move[r * w + p] == 2) {
+                    const DotModel& dot = model.dots[static_cast<size_t>(path.rows[r] * model.cols + column)];
+                    const DotModel& prev = model.dots[static_cast<size_t>(path.rows[r - 1] * model.cols + column)];
+                    const float change = shiftPx - (peaks[p - 1].t - path.rowT[r - 1]);
+                    const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
+                    z = std::abs(zChange) < std::abs(z) ? zChange : z;
+                }
+                best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
+                how = 2;
+            }
+            const float c = up[j] + skip;
+            if (c < best) {
+                best = c;
+                how = 0;
+            }
+            settle(j, best, how);
+        }
+        for (size_t j = runEnd + 1; j <= k; ++j) {
+            settle(j, up[j] + skip, 0);
         }
     }
     size_t i = m;
