@@ -162,7 +162,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
                     }
                 }
             }
-            profileOut[s] = best;
+            profileOut[s] = row[whereOut[s]];
             floorOut[s] = cv::v_reduce_min(lo);
             continue;
         }
@@ -524,9 +524,15 @@ cv::Point2f meanShiftMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
 cv::Point2f meanShiftMotion(ScorePlane& plane, const LatticeModel& model, cv::Point2f start)
 {
     cv::Point2f motion = start;
+    cv::Rect previous;
     for (int iteration = 0; iteration < 5; ++iteration) {
-        const auto c = scoreCentroid(plane,
-                                     model.nearBox + cv::Point(cvRound(motion.x), cvRound(motion.y)));
+        const cv::Rect box = model.nearBox + cv::Point(cvRound(motion.x), cvRound(motion.y));
+        if (iteration > 0 && box == previous) {
+            // The same window gives the same centroid, i.e. the same motion again: settled.
+            break;
+        }
+        previous = box;
+        const auto c = scoreCentroid(plane, box);
         if (!c) {
             return motion;
         }
@@ -582,6 +588,61 @@ float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::
             v = std::max(v, plane.row(y + 1, x, x + 1)[x]);
             v = std::max(v, plane.row(y - 1, x, x + 1)[x]);
             best = std::clamp(v / dot.peak, -0.5F, 1.0F);
+        }
+        sum += best;
+    }
+    return sum;
+}
+
+// The valid dots of latticeEvidence packed for resolveAlias's nine
+// placements: reference, deformation term and calibration peak, in dot order.
+struct EvidenceDots {
+    std::vector<float> refX;
+    std::vector<float> refY;
+    std::vector<float> defX;
+    std::vector<float> defY;
+    std::vector<float> peak;
+};
+
+// evidenceWithDeformation over the packed dots, the same operations in the
+// same order. Neighbourhoods inside `covered` (a box the plane has scored,
+// within the frame's interior) are read directly, the others through
+// ScorePlane::row.
+float packedEvidence(ScorePlane& plane, const EvidenceDots& dots, cv::Point2f motion, const cv::Rect& covered)
+{
+    float sum = 0.0F;
+    const int cols = plane.cols();
+    const int rows = plane.rows();
+    const int cx0 = covered.x + 1;
+    const int cx1 = covered.x + covered.width - 1;
+    const int cy0 = covered.y + 1;
+    const int cy1 = covered.y + covered.height - 1;
+    const size_t n = dots.peak.size();
+    const float* refX = dots.refX.data();
+    const float* refY = dots.refY.data();
+    const float* defX = dots.defX.data();
+    const float* defY = dots.defY.data();
+    const float* peak = dots.peak.data();
+    for (size_t i = 0; i < n; ++i) {
+        const int x = cvRound(refX[i] + motion.x + defX[i]);
+        const int y = cvRound(refY[i] + motion.y + defY[i]);
+        float best = -0.5F;
+        if (x >= cx0 && x < cx1 && y >= cy0 && y < cy1) {
+            const float* c = plane.scoredRow(y);
+            float v = c[x];
+            v = std::max(v, c[x + 1]);
+            v = std::max(v, c[x - 1]);
+            v = std::max(v, plane.scoredRow(y + 1)[x]);
+            v = std::max(v, plane.scoredRow(y - 1)[x]);
+            best = std::clamp(v / peak[i], -0.5F, 1.0F);
+        } else if (x >= 1 && y >= 1 && x + 1 < cols && y + 1 < rows) {
+            const float* c = plane.row(y, x - 1, x + 2);
+            float v = c[x];
+            v = std::max(v, c[x + 1]);
+            v = std::max(v, c[x - 1]);
+            v = std::max(v, plane.row(y + 1, x, x + 1)[x]);
+            v = std::max(v, plane.row(y - 1, x, x + 1)[x]);
+            best = std::clamp(v / peak[i], -0.5F, 1.0F);
         }
         sum += best;
     }
@@ -690,7 +751,48 @@ cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point
                          const cv::Matx22f& deform)
 {
     const std::vector<cv::Point2f>& deformed = deformationTerms(model, deform);
-    const float here = evidenceWithDeformation(plane, model, motion, deformed);
+    thread_local EvidenceDots dots;
+    dots.refX.clear();
+    dots.refY.clear();
+    dots.defX.clear();
+    dots.defY.clear();
+    dots.peak.clear();
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        if (model.dots[i].valid) {
+            dots.refX.push_back(model.dots[i].ref.x);
+            dots.refY.push_back(model.dots[i].ref.y);
+            dots.defX.push_back(deformed[i].x);
+            dots.defY.push_back(deformed[i].y);
+            dots.peak.push_back(model.dots[i].peak);
+        }
+    }
+    // Every neighbourhood the nine placements read, scored at once (whole
+    // rows, SIMD) and then read directly: the box of the deformed references
+    // moved by the farthest candidates, two pixels more for the rounding,
+    // within the frame's interior (the neighbourhoods at its edge are not read).
+    float minX = std::numeric_limits<float>::max();
+    float minY = minX;
+    float maxX = -minX;
+    float maxY = -minX;
+    for (size_t i = 0; i < dots.peak.size(); ++i) {
+        minX = std::min(minX, dots.refX[i] + dots.defX[i]);
+        maxX = std::max(maxX, dots.refX[i] + dots.defX[i]);
+        minY = std::min(minY, dots.refY[i] + dots.defY[i]);
+        maxY = std::max(maxY, dots.refY[i] + dots.defY[i]);
+    }
+    cv::Rect covered;
+    const float reachX = std::abs(model.colStep.x) + std::abs(model.rowStep.x);
+    const float reachY = std::abs(model.colStep.y) + std::abs(model.rowStep.y);
+    const float x0 = std::max(0.0F, minX + motion.x - reachX - 2.0F);
+    const float y0 = std::max(0.0F, minY + motion.y - reachY - 2.0F);
+    const float x1 = std::min(static_cast<float>(plane.cols()), maxX + motion.x + reachX + 3.0F);
+    const float y1 = std::min(static_cast<float>(plane.rows()), maxY + motion.y + reachY + 3.0F);
+    if (x0 < x1 && y0 < y1) {
+        covered = cv::Rect(cvFloor(x0), cvFloor(y0), cvCeil(x1) - cvFloor(x0), cvCeil(y1) - cvFloor(y0)) &
+                  cv::Rect(0, 0, plane.cols(), plane.rows());
+        plane.cover(covered);
+    }
+    const float here = packedEvidence(plane, dots, motion, covered);
     float best = here + margin;
     cv::Point2f chosen = motion;
     for (int dr = -1; dr <= 1; ++dr) {
@@ -699,7 +801,7 @@ cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point
                 continue;
             }
             const cv::Point2f candidate = motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
-            const float e = evidenceWithDeformation(plane, model, candidate, deformed);
+            const float e = packedEvidence(plane, dots, candidate, covered);
             if (e > best) {
                 best = e;
                 chosen = candidate;

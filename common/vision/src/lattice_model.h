@@ -46,6 +46,10 @@ public:
         return scores_.ptr<float>(y);
     }
 
+    // The scores of image row y without the check: only the pixels of a box
+    // passed to cover() (or returned by row()) are valid.
+    const float* scoredRow(int y) const { return scores_.ptr<float>(y); }
+
     // Pixels scored since reset() (for tests and profiling).
     long scoredPixels() const { return scored_; }
 
