@@ -8,6 +8,7 @@
 
 #include "activelight/net/framing.h"
 
+#include <algorithm>
 #include <atomic>
 #include <fstream>
 #include <mutex>
@@ -169,17 +170,22 @@ TEST_F(AgentFaultNetwork, DrivesStampedWithAnOffClockAreRefused)
     connectOperator(op);
     ASSERT_TRUE(rearmAndDrive(op, 0.5).has_value()) << agentLog();
     // The console's clock offset estimate is a second off.
+    const std::int64_t lastFresh = systemUs();
     op.setDriveTimeShift(-1'000'000);
-    const std::int64_t from = systemUs();
     op.drive(0.0, 0.0);
     drivePeriods(op, 0.5, 10);
-    const auto zero = firstZeroAfter(serial(), from);
+    const auto zero = firstZeroAfter(serial(), lastFresh);
     ASSERT_TRUE(zero.has_value());
-    EXPECT_FALSE(firstMotionAfter(serial(), zero->us).has_value());
+    // The correctly stamped Drives sent before the shift stay valid until they
+    // are server.drive_max_age_ms old; a starved agent (a loaded machine, a
+    // sanitizer build) may still act on one of them after a stall stop. None
+    // may move the rover after that.
+    const std::int64_t freshUntil = std::max(zero->us, lastFresh + kDriveMaxAgeUs + kSlackUs);
+    EXPECT_FALSE(firstMotionAfter(serial(), freshUntil).has_value()) << agentLog();
     op.setDriveTimeShift(1'000'000);
     op.drive(0.0, 0.0);
     drivePeriods(op, 0.5, 5);
-    EXPECT_FALSE(firstMotionAfter(serial(), zero->us).has_value());
+    EXPECT_FALSE(firstMotionAfter(serial(), freshUntil).has_value()) << agentLog();
     op.setDriveTimeShift(0);
     ASSERT_TRUE(rearmAndDrive(op, 0.5).has_value()) << agentLog();
 }

@@ -24,6 +24,8 @@ inline constexpr std::int64_t kSlackUs = 150'000;
 inline constexpr std::int64_t kDeadmanUs = 300'000;
 inline constexpr std::int64_t kCameraTimeoutUs = 500'000;
 inline constexpr std::int64_t kC167WatchdogUs = 250'000;
+// The oldest Drive the agent acts on (server.drive_max_age_ms, default).
+inline constexpr std::int64_t kDriveMaxAgeUs = 200'000;
 
 // Detection is not under test here: forward motion without a calibrated
 // detector, fast camera and serial reconnects.
