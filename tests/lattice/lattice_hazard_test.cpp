@@ -241,6 +241,39 @@ TEST(LatticeHazard, BelowGroundFindingsNeedNeighboursInARow)
     EXPECT_EQ(raised.kind, ObstacleKind::Positive);
 }
 
+TEST(LatticeHazard, NarrowBelowGroundStripeAlongTheColumnsIsNoObstacle)
+{
+    // Two neighbouring column paths matched a row off over five rows (the
+    // far rows of mud_rock at dusk, indoor daylight): their dots read 5-20
+    // cm low together, side by side in pairs only.
+    HazardGrid stripe = flatGrid(0.003F);
+    for (int r = 13; r <= 17; ++r) {
+        stripe.height[at(r, 5)] = -0.15F - 0.01F * static_cast<float>(r - 13);
+        stripe.height[at(r, 6)] = -0.12F;
+    }
+    const auto slid = evaluateHazards(stripe, HazardParams{});
+    EXPECT_FALSE(slid.obstacle) << slid.rule;
+    // A short hole two beams wide (two rows) still counts ...
+    HazardGrid hole = flatGrid(0.003F);
+    for (int r = 13; r <= 14; ++r) {
+        hole.height[at(r, 5)] = -0.15F;
+        hole.height[at(r, 6)] = -0.12F;
+    }
+    const auto dropped = evaluateHazards(hole, HazardParams{});
+    EXPECT_TRUE(dropped.obstacle);
+    EXPECT_EQ(dropped.kind, ObstacleKind::Negative);
+    // ... and so does a long one three beams wide.
+    HazardGrid wide = flatGrid(0.003F);
+    for (int r = 13; r <= 17; ++r) {
+        for (int c = 5; c <= 7; ++c) {
+            wide.height[at(r, c)] = -0.12F;
+        }
+    }
+    const auto long3 = evaluateHazards(wide, HazardParams{});
+    EXPECT_TRUE(long3.obstacle);
+    EXPECT_EQ(long3.kind, ObstacleKind::Negative);
+}
+
 TEST(LatticeHazard, MalformedGridIsQuiet)
 {
     HazardGrid g = flatGrid();

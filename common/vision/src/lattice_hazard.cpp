@@ -171,18 +171,36 @@ bool hasReliableDot(const HazardGrid& g, const std::vector<int>& comp)
 // made only of dots below the plane needs two of them side by side in a
 // row. Dots matched several rows off onto stray light or a JPEG block read
 // low too, but scattered: alone, or diagonal neighbours in consecutive rows.
+// One or two column paths matched a row off over a stretch read low
+// together as well: a groove at most two beams wide running over three or
+// more rows along the columns. Relief that wide and that long is a hole a
+// wheel rolls over, wider relief drops three neighbouring beams of a row,
+// and a narrow hole drops a short run, so such a stripe needs three dots
+// side by side in some row.
 bool belowGroundIsResolved(const HazardGrid& g, const std::vector<float>& residual, const std::vector<int>& comp)
 {
     if (std::any_of(comp.begin(), comp.end(), [&](int i) { return residual[static_cast<size_t>(i)] >= 0.0F; })) {
         return true;
     }
     std::vector<std::uint8_t> member(static_cast<size_t>(g.rows * g.cols), 0);
+    int minRow = g.rows;
+    int maxRow = -1;
     for (int i : comp) {
         member[static_cast<size_t>(i)] = 1;
+        minRow = std::min(minRow, i / g.cols);
+        maxRow = std::max(maxRow, i / g.cols);
     }
-    return std::any_of(comp.begin(), comp.end(), [&](int i) {
-        return i % g.cols + 1 < g.cols && member[static_cast<size_t>(i + 1)] != 0;
-    });
+    // Dots i, i+1, ..., i+length-1 of one row all in the finding.
+    const auto sideBySide = [&](int i, int length) {
+        for (int k = 1; k < length; ++k) {
+            if (i % g.cols + k >= g.cols || member[static_cast<size_t>(i + k)] == 0) {
+                return false;
+            }
+        }
+        return true;
+    };
+    const int needed = maxRow - minRow + 1 >= 3 ? 3 : 2;
+    return std::any_of(comp.begin(), comp.end(), [&](int i) { return sideBySide(i, needed); });
 }
 
 // Connected dots a height, step or max-min finding needs: min_hazard_dots,
