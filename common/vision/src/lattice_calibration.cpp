@@ -3,9 +3,11 @@
 #include "lattice_pipeline.h"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 
@@ -162,6 +164,271 @@ Expected<LatticeModel> initialModel(std::span<const cv::Mat> frames, const Latti
         model.dots[i].detectRate = 1.0F;
     }
     predictMissing(model, index->found);
+    return model;
+}
+
+// Where the rig's flat-ground pattern lies in the calibration frames, and
+// whether its dots are visible there at all. The rig calibration says which
+// beam lands where; what it cannot say is the pose of this mounting on this
+// ground in these frames (vibration, a bracket bent by a few pixels), so the
+// projected pattern is moved to where the frames' spot evidence is strongest.
+// Evidence is relative to the local ground and to the frame's own noise,
+// never a fixed level: a dot's contrast is the score's 3x3 mean minus its
+// mean over about two lattice spacings, and it counts as visible when it
+// stands 3 sigma above the same contrast measured midway between the dots
+// (median and MAD over the pattern's cells, i.e. the ground the dots lie on,
+// with its texture and JPEG blocks).
+struct RigPlacement {
+    size_t frame = 0;
+    cv::Point shift{0, 0};
+    float visible = -1.0F;  // fraction of the in-image dots 3 sigma above the ground between dots
+    std::vector<float> z;   // per beam: contrast in sigma of the ground between dots (NaN outside)
+};
+
+cv::Mat spotContrast(const cv::Mat& frame, const SpotScorer& scorer, int groundSize)
+{
+    const cv::Mat score = scoreImage(frame, scorer);
+    cv::Mat spot;
+    cv::Mat ground;
+    cv::blur(score, spot, cv::Size(3, 3));
+    cv::blur(score, ground, cv::Size(groundSize, groundSize));
+    return spot - ground;
+}
+
+float contrastAt(const cv::Mat& contrast, cv::Point2f p)
+{
+    const int x = cvRound(p.x);
+    const int y = cvRound(p.y);
+    if (x < 1 || y < 1 || x + 1 >= contrast.cols || y + 1 >= contrast.rows) {
+        return std::numeric_limits<float>::quiet_NaN();
+    }
+    return contrast.at<float>(y, x);
+}
+
+float robustSpread(std::vector<float> v, float& median)
+{
+    median = medianOf(v);
+    for (float& x : v) {
+        x = std::abs(x - median);
+    }
+    return 1.4826F * medianOf(std::move(v));
+}
+
+class RigPatternFit {
+public:
+    RigPatternFit(std::vector<cv::Point2f> beams, int rows, int cols) : beams_(std::move(beams)), rows_(rows), cols_(cols)
+    {
+        std::vector<float> across;
+        std::vector<float> along;
+        for (int r = 0; r < rows_; ++r) {
+            for (int c = 0; c < cols_; ++c) {
+                if (c + 1 < cols_) {
+                    across.push_back(distance(at(r, c), at(r, c + 1)));
+                }
+                if (r + 1 < rows_) {
+                    along.push_back(distance(at(r, c), at(r + 1, c)));
+                }
+                if (r + 1 < rows_ && c + 1 < cols_) {
+                    cells_.push_back(0.25F * (at(r, c) + at(r + 1, c) + at(r, c + 1) + at(r + 1, c + 1)));
+                }
+            }
+        }
+        colSpacing_ = std::clamp(medianOf(across), 1.0F, 1e3F);
+        rowSpacing_ = std::clamp(medianOf(along), 1.0F, 1e3F);
+    }
+
+    float spacing() const { return std::min(colSpacing_, rowSpacing_); }
+
+    // The shift (within three lattice steps either way) that puts the most
+    // spot evidence under the dots, and the dots' visibility there.
+    RigPlacement place(const cv::Mat& contrast, size_t frame) const
+    {
+        std::vector<float> sample;
+        for (int y = 0; y < contrast.rows; y += 2) {
+            const float* row = contrast.ptr<float>(y);
+            for (int x = 0; x < contrast.cols; x += 2) {
+                sample.push_back(row[x]);
+            }
+        }
+        float level = 0.0F;
+        const float sigma = std::max(robustSpread(std::move(sample), level), 1e-6F);
+        const int reachX = std::max(6, static_cast<int>(std::ceil(3.0F * colSpacing_)));
+        const int reachY = std::max(6, static_cast<int>(std::ceil(3.0F * rowSpacing_)));
+        RigPlacement best;
+        best.frame = frame;
+        float bestEvidence = -std::numeric_limits<float>::max();
+        for (int dy = -reachY; dy <= reachY; ++dy) {
+            for (int dx = -reachX; dx <= reachX; ++dx) {
+                const cv::Point2f t(static_cast<float>(dx), static_cast<float>(dy));
+                float sum = 0.0F;
+                size_t inside = 0;
+                for (const cv::Point2f& p : beams_) {
+                    const float v = contrastAt(contrast, p + t);
+                    if (!std::isnan(v)) {
+                        // Clipped: a bright stone or tile edge under a few
+                        // dots must not outweigh the pattern.
+                        sum += std::clamp((v - level) / sigma, -2.0F, 4.0F);
+                        ++inside;
+                    }
+                }
+                // Most of the pattern must stay in view (a shift that pushes
+                // it off the image would be judged on a few dots).
+                if (2 * inside < beams_.size()) {
+                    continue;
+                }
+                const float evidence = sum / static_cast<float>(beams_.size());
+                if (evidence > bestEvidence) {
+                    bestEvidence = evidence;
+                    best.shift = cv::Point(dx, dy);
+                }
+            }
+        }
+        measure(contrast, best);
+        return best;
+    }
+
+    // Positions of the placed beams (off-image ones keep theirs).
+    std::vector<cv::Point2f> placed(const RigPlacement& placement) const
+    {
+        std::vector<cv::Point2f> out;
+        for (const cv::Point2f& p : beams_) {
+            out.push_back(p + cv::Point2f(placement.shift));
+        }
+        return out;
+    }
+
+private:
+    void measure(const cv::Mat& contrast, RigPlacement& placement) const
+    {
+        const cv::Point2f t(placement.shift);
+        std::vector<float> between;
+        for (const cv::Point2f& q : cells_) {
+            const float v = contrastAt(contrast, q + t);
+            if (!std::isnan(v)) {
+                between.push_back(v);
+            }
+        }
+        placement.z.assign(beams_.size(), std::numeric_limits<float>::quiet_NaN());
+        if (between.size() < 9) {
+            placement.visible = 0.0F;
+            return;
+        }
+        float level = 0.0F;
+        const float sigma = std::max(robustSpread(std::move(between), level), 1e-6F);
+        size_t inside = 0;
+        size_t visible = 0;
+        for (size_t b = 0; b < beams_.size(); ++b) {
+            const float v = contrastAt(contrast, beams_[b] + t);
+            if (!std::isnan(v)) {
+                placement.z[b] = (v - level) / sigma;
+                ++inside;
+                visible += placement.z[b] > 3.0F ? 1 : 0;
+            }
+        }
+        placement.visible = inside > 0 ? static_cast<float>(visible) / static_cast<float>(inside) : 0.0F;
+    }
+
+    static float distance(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); }
+    cv::Point2f at(int r, int c) const { return beams_[static_cast<size_t>(r * cols_ + c)]; }
+
+    std::vector<cv::Point2f> beams_;
+    std::vector<cv::Point2f> cells_;
+    int rows_;
+    int cols_;
+    float colSpacing_ = 1.0F;
+    float rowSpacing_ = 1.0F;
+};
+
+// Fraction of the dots that must stand out of the ground in the best
+// calibration frame for the rig's pattern to be placed on them. Measured on
+// the seed-1 matrix with the learned score: dark, dusk and neon scenes
+// 0.98-1.0, JPEG quality 1 0.48 (that run indexes from its spots); indoor
+// daylight 0.28-0.36 (those runs index from their spots too, and alarm on
+// 8 % of their clear frames); road daylight 0.26-0.35 (placed at a bar of a
+// quarter, its clear runs alarmed on 8 of 161 frames: a third of the dots is
+// too few to match frame by frame); daylight on grass, sand and mud_rock
+// 0-0.18, the ground's chance peaks.
+constexpr float kMinVisibleDots = 0.5F;
+
+// With a rig calibration: the rig's pattern placed on the calibration frame
+// where its dots stand out most, the spot score learned from the dots that
+// do. Fails with the measured visibility when the dots cannot be told from
+// the ground in any frame.
+Expected<LatticeModel> rigInitialModel(std::span<const cv::Mat> frames, const RigCalibration& rig, size_t& chosen,
+                                       std::vector<float>& visibleRate)
+{
+    auto beams = rigGroundPoints(rig, frames[0].size());
+    if (!beams) {
+        return beams.status();
+    }
+    const cv::Rect image(0, 0, frames[0].cols, frames[0].rows);
+    size_t inImage = 0;
+    for (const cv::Point2f& p : *beams) {
+        inImage += image.contains(cv::Point(cvRound(p.x), cvRound(p.y))) ? 1 : 0;
+    }
+    if (inImage < 9) {
+        return Status::error("lattice: the rig calibration projects only " + std::to_string(inImage) +
+                             " of its laser dots into the image");
+    }
+    const RigPatternFit fit(*beams, rig.rows, rig.cols);
+    const int groundSize = std::max(5, static_cast<int>(std::lround(2.0F * fit.spacing())) | 1);
+    std::vector<RigPlacement> all;
+    auto bestPlacement = [&](const SpotScorer& scorer) {
+        RigPlacement best;
+        all.clear();
+        for (size_t f = 0; f < frames.size(); ++f) {
+            all.push_back(fit.place(spotContrast(frames[f], scorer, groundSize), f));
+            if (all.back().visible > best.visible) {
+                best = all.back();
+            }
+        }
+        return best;
+    };
+    const RigPlacement coarse = bestPlacement(defaultSpotScorer());
+    // The colour score from the quarter of the dots that stood out most
+    // under the default score (the clearest spots, as the spot indexing
+    // learns it from; weak dots on green or grey ground would teach it the
+    // ground's colour), then the placement again with it.
+    const std::vector<cv::Point2f> placed = fit.placed(coarse);
+    std::vector<std::pair<float, size_t>> byContrast;
+    for (size_t b = 0; b < placed.size(); ++b) {
+        if (!std::isnan(coarse.z[b])) {
+            byContrast.emplace_back(coarse.z[b], b);
+        }
+    }
+    std::sort(byContrast.begin(), byContrast.end(), std::greater<>());
+    std::vector<cv::Point2f> clearest;
+    for (size_t k = 0; k < byContrast.size() && (k < 8 || 4 * k < byContrast.size()); ++k) {
+        clearest.push_back(placed[byContrast[k].second]);
+    }
+    const SpotScorer learned = learnSpotScorer(frames[coarse.frame], clearest);
+    const RigPlacement best = bestPlacement(learned);
+    if (best.visible < kMinVisibleDots) {
+        return Status::error("lattice: the laser dots are not visible in the reference frames (at the rig's dot positions " +
+                             std::to_string(static_cast<int>(std::lround(100.0F * best.visible))) +
+                             " % of the dots stand out of the ground between them, at least " +
+                             std::to_string(static_cast<int>(std::lround(100.0F * kMinVisibleDots))) + " % needed)");
+    }
+    chosen = best.frame;
+    LatticeModel model;
+    model.rows = rig.rows;
+    model.cols = rig.cols;
+    model.scorer = learned;
+    model.dots.resize(placed.size());
+    const std::vector<cv::Point2f> refs = fit.placed(best);
+    // Per dot the fraction of the frames it stood out in (at each frame's own placement).
+    visibleRate.assign(placed.size(), 0.0F);
+    for (const RigPlacement& p : all) {
+        for (size_t b = 0; b < p.z.size(); ++b) {
+            visibleRate[b] += p.z[b] > 3.0F ? 1.0F / static_cast<float>(all.size()) : 0.0F;
+        }
+    }
+    const cv::Rect interior(2, 2, image.width - 4, image.height - 4);
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        model.dots[i].ref = refs[i];
+        model.dots[i].valid = interior.contains(cv::Point(cvRound(refs[i].x), cvRound(refs[i].y)));
+        model.dots[i].detectRate = 1.0F;
+    }
     return model;
 }
 
@@ -366,17 +633,15 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
 
 }  // namespace
 
-Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
+namespace {
+
+// The reference passes, the rig's identities and the calibration frames'
+// shifts from an initial model indexed on frame `chosen`. With
+// `visibleRate` (per rig beam), dots that stood out of the ground in fewer
+// than half the frames are no evidence.
+Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, LatticeModel model, size_t chosen,
+                                          const std::vector<float>* visibleRate)
 {
-    if (auto status = checkFrames(input.frames); !status) {
-        return status;
-    }
-    size_t chosen = 0;
-    auto initial = initialModel(input.frames, input.settings, input.rig, chosen);
-    if (!initial) {
-        return initial.status();
-    }
-    LatticeModel model = std::move(*initial);
     const cv::Mat& first = input.frames[chosen];
     prepareSearch(model, input.settings, first, cv::Point2f(0.0F, 0.0F));
     if (input.rig != nullptr && extendToRig(model, *input.rig, first.size())) {
@@ -409,11 +674,19 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     // The passes may have moved the lattice onto other spots than the first
     // frame's indexing (weak spots, stray rows): if the rig now places it
     // elsewhere, it is regrown there and measured again.
+    bool regrown = false;
     if (input.rig != nullptr && extendToRig(model, *input.rig, first.size())) {
+        regrown = true;
         prepareSearch(model, input.settings, first, motions[chosen]);
         if (auto status = measureTwice(); !status) {
             return status;
         }
+    }
+    if (visibleRate != nullptr && !regrown && visibleRate->size() == model.dots.size()) {
+        for (size_t i = 0; i < model.dots.size(); ++i) {
+            model.dots[i].valid = model.dots[i].valid && (*visibleRate)[i] >= 0.5F;
+        }
+        prepareSearch(model, input.settings, first, motions[chosen]);
     }
 
     if (input.rig != nullptr) {
@@ -439,6 +712,37 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     }
     result.model = std::move(model);
     return result;
+}
+
+}  // namespace
+
+Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
+{
+    if (auto status = checkFrames(input.frames); !status) {
+        return status;
+    }
+    size_t chosen = 0;
+    auto indexed = initialModel(input.frames, input.settings, input.rig, chosen);
+    Expected<CalibrationResult> result = indexed ? calibrateFrom(input, std::move(*indexed), chosen, nullptr)
+                                                 : Expected<CalibrationResult>(indexed.status());
+    if (result || input.rig == nullptr) {
+        return result;
+    }
+    // The spots found over the whole frame did not index into the rig's
+    // pattern (too few stood out of textured ground, or stray ones joined
+    // the walk): place the rig's pattern where the frames' spot evidence is
+    // strongest instead, keeping only the dots that stand out.
+    std::vector<float> visibleRate;
+    auto placed = rigInitialModel(input.frames, *input.rig, chosen, visibleRate);
+    if (!placed) {
+        return Status::error(placed.status().message() + "; spot indexing: " + result.status().message());
+    }
+    auto fallback = calibrateFrom(input, std::move(*placed), chosen, &visibleRate);
+    if (!fallback) {
+        return Status::error(fallback.status().message() + " (the rig's pattern placed on the frames); spot indexing: " +
+                             result.status().message());
+    }
+    return fallback;
 }
 
 void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<float>>& shifts,

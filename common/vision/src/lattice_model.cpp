@@ -357,6 +357,15 @@ bool extendToRig(LatticeModel& model, const RigCalibration& original, cv::Size f
     return true;
 }
 
+Expected<std::vector<cv::Point2f>> rigGroundPoints(const RigCalibration& rig, cv::Size frameSize)
+{
+    auto projection = projectRig(rig, frameSize, LatticeModel{});
+    if (!projection) {
+        return projection.status();
+    }
+    return std::move(projection->projected);
+}
+
 Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, cv::Size frameSize)
 {
     auto projection = projectRig(original, frameSize, model);

@@ -173,6 +173,11 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& rig, cv::S
 // False when nothing changed.
 bool extendToRig(LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
 
+// Each beam's flat-ground point projected into frames of `frameSize` (the
+// rig's intrinsics scaled to it), row-major rig.rows x rig.cols; beams
+// without a ground point or behind the camera are far off the image.
+Expected<std::vector<cv::Point2f>> rigGroundPoints(const RigCalibration& rig, cv::Size frameSize);
+
 // Height (metres or row spacings) and forward distance for a shift along `raised`.
 float heightFromShift(const DotModel& dot, float shift, bool metric);
 float rangeFromShift(const DotModel& dot, float shift);

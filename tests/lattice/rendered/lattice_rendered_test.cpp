@@ -107,5 +107,38 @@ TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
     EXPECT_LE(run.earlyAlarms, 1) << "over " << run.clearFrames << " clear frames";
 }
 
+// Grass under neon light at 8 km/h: the spots on the green stand out of the
+// ground around them but a whole-frame threshold set by the grass and the
+// red soil patches keeps about a quarter of them, the indexed lattice is a
+// partial 6x17 one that the reference passes placed 17 px from the rig's
+// pattern, and the calibration failed ("rig calibration does not match").
+// The rig's pattern placed on the frames' spot evidence calibrates it.
+TEST(LatticeRendered, CalibratesOnGrassUnderNeonWhereTheSpotIndexingFails)
+{
+    const Outcome run = runScenario("none_grass_neon_8kmh", 10, 31);
+    ASSERT_TRUE(run.calibrated);
+    EXPECT_EQ(run.clearFrames, 31);
+    EXPECT_LE(run.earlyAlarms, 1) << "over " << run.clearFrames << " clear frames";
+}
+
+// A road in daylight: at the rig's dot positions about a third of the dots
+// stand out of the grey ground between them (on a dark road all of them),
+// too few to match the lattice frame by frame; the calibration fails and
+// says why.
+TEST(LatticeRendered, RoadInDaylightFailsCalibrationWithTheReason)
+{
+    auto sim = sim::LiveSimulation::open(std::string(ACTIVELIGHT_LATTICE_SCENARIOS_DIR) + "/none_road_daylight.yaml");
+    ASSERT_TRUE(sim) << sim.error();
+    auto detector = createDetector("lattice").value();
+    ASSERT_TRUE(detector->setRigCalibration((*sim)->rig()).isOk());
+    std::vector<cv::Mat> calibration;
+    for (int i = 0; i < 10; ++i) {
+        calibration.push_back(decoded((*sim)->step(i == 0 ? 0.0 : 1.0 / (*sim)->fps())));
+    }
+    const Status s = detector->calibrate(calibration);
+    ASSERT_FALSE(s.isOk());
+    EXPECT_NE(s.message().find("not visible"), std::string::npos) << s.message();
+}
+
 }  // namespace
 }  // namespace activelight::vision

@@ -1,0 +1,142 @@
+// Calibration under weak laser light: where the spots barely stand out of a
+// textured, brightly lit ground the whole-frame spot search finds too few of
+// them to index the lattice, and the rig's pattern placed on the frames'
+// spot evidence still calibrates; where they do not stand out at all, the
+// calibration fails and says so; a rig calibration of another pattern is
+// refused rather than fitted.
+#include "activelight/vision/detector.h"
+#include "activelight/vision/lattice.h"
+#include "activelight/vision/rig_calibration.h"
+#include "synthetic_scene.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace activelight::vision {
+namespace {
+
+using test::RenderOptions;
+
+cv::Point2f beamPixel(const RigCalibration& rig, size_t beam)
+{
+    const cv::Vec3d& d = rig.beamDirections[beam];
+    const cv::Vec3d ground = rig.laserOrigin + d * (-rig.laserOrigin[2] / d[2]);
+    cv::Point2d q;
+    EXPECT_TRUE(projectToImage(rig, ground, q));
+    return {static_cast<float>(q.x), static_cast<float>(q.y)};
+}
+
+// Daylight-like frames: faint spots on the textured ground with sensor noise
+// and JPEG, the rig shaking by a pixel or so between frames.
+RenderOptions weakLight(double gain, unsigned seed)
+{
+    RenderOptions o;
+    o.spotGain = gain;
+    o.noiseSigma = 4.0;
+    o.jpegQuality = 70;
+    o.seed = seed;
+    return o;
+}
+
+std::vector<cv::Mat> calibrationFrames(const RigCalibration& rig, double gain)
+{
+    std::vector<cv::Mat> frames;
+    for (int i = 0; i < 10; ++i) {
+        RenderOptions o = weakLight(gain, 300U + static_cast<unsigned>(i));
+        o.shift = cv::Point2f(0.7F * std::sin(1.1F * static_cast<float>(i)), 0.9F * std::cos(0.6F * static_cast<float>(i)));
+        frames.push_back(test::renderScene(rig, test::flatGround(), o));
+    }
+    return frames;
+}
+
+std::unique_ptr<Detector> detectorWithRig(const RigCalibration& rig)
+{
+    auto detector = createDetector("lattice").value();
+    EXPECT_TRUE(detector->setRigCalibration(rig).isOk());
+    return detector;
+}
+
+TEST(LatticeCalibration, FaintSpotsOnTexturedGroundCalibrateFromTheRig)
+{
+    // Spots at a fifth of the normal brightness on the textured ground: the
+    // whole-frame search (threshold from the frame's noise, texture included)
+    // finds a few dozen of the 400, too few to index the lattice, while
+    // nearly every dot stands out of the ground right around it.
+    const RigCalibration rig = test::makeRig(320, 240);
+    const auto frames = calibrationFrames(rig, 0.2);
+    EXPECT_LT(findSpots(frames[0], defaultSpotScorer()).size(), 60U);
+    auto detector = detectorWithRig(rig);
+    const Status status = detector->calibrate(frames);
+    ASSERT_TRUE(status.isOk()) << status.message();
+    // The references lie on the beams' ground points, and flat ground is quiet.
+    int alarms = 0;
+    for (unsigned s = 0; s < 10; ++s) {
+        const Detection d = detector->detect(test::renderScene(rig, test::flatGround(), weakLight(0.2, 50U + s)));
+        alarms += d.obstacle ? 1 : 0;
+        if (s > 0) {
+            continue;
+        }
+        ASSERT_EQ(d.dots.reference.size(), rig.beamDirections.size());
+        int onBeam = 0;
+        int found = 0;
+        for (size_t i = 0; i < d.dots.reference.size(); ++i) {
+            const cv::Point2f b = beamPixel(rig, i);
+            onBeam += std::hypot(b.x - d.dots.reference[i].x, b.y - d.dots.reference[i].y) <= 1.5F ? 1 : 0;
+            found += d.dots.state[i] == DotState::Found ? 1 : 0;
+        }
+        EXPECT_GE(onBeam, 380);
+        EXPECT_GE(found, 340);
+    }
+    EXPECT_LE(alarms, 1);
+    // A 30 cm box filling the middle of the pattern is seen in most frames
+    // (3 of 5; a 15 cm box 0.3 m deep in none: under this light its edge
+    // dots are as noisy as its height, see docs/lattice.md).
+    const auto box = test::withBox(test::flatGround(), 2.4, 2.9, -0.2, 0.2, 0.3);
+    int boxFrames = 0;
+    for (unsigned s = 0; s < 5; ++s) {
+        boxFrames += detector->detect(test::renderScene(rig, box, weakLight(0.2, 70U + s))).obstacle ? 1 : 0;
+    }
+    EXPECT_GE(boxFrames, 2);
+}
+
+TEST(LatticeCalibration, InvisibleSpotsFailWithTheReason)
+{
+    // At a twentieth of the normal brightness the spots are lost in the
+    // ground's texture and noise: no calibration, and the error says why.
+    const RigCalibration rig = test::makeRig(320, 240);
+    auto detector = detectorWithRig(rig);
+    const Status status = detector->calibrate(calibrationFrames(rig, 0.05));
+    ASSERT_FALSE(status.isOk());
+    EXPECT_NE(status.message().find("not visible"), std::string::npos) << status.message();
+    EXPECT_FALSE(detector->detect(calibrationFrames(rig, 0.05)[0]).obstacle);
+}
+
+TEST(LatticeCalibration, RigOfAnotherPatternIsRefused)
+{
+    // Frames of the normal rig, weak enough that the spot indexing fails,
+    // with a rig calibration whose pattern is half as wide and reaches
+    // farther: placing it on the frames' evidence must not pass its dots off
+    // as these.
+    const RigCalibration rig = test::makeRig(320, 240);
+    RigCalibration other = rig;
+    other.beamDirections.clear();
+    for (int r = 0; r < other.rows; ++r) {
+        for (int c = 0; c < other.cols; ++c) {
+            const cv::Vec3d ground(2.2 + 1.5 * r / 19.0, 0.25 - 0.5 * c / 19.0, 0.0);
+            other.beamDirections.push_back(cv::normalize(ground - other.laserOrigin));
+        }
+    }
+    const auto frames = calibrationFrames(rig, 0.2);
+    auto detector = detectorWithRig(other);
+    EXPECT_FALSE(detector->calibrate(frames).isOk());
+    // The right rig calibrates the same frames.
+    EXPECT_TRUE(detectorWithRig(rig)->calibrate(frames).isOk());
+}
+
+}  // namespace
+}  // namespace activelight::vision
