@@ -344,7 +344,7 @@ private:
 // the seed-1 matrix with the learned score: dark, dusk and neon scenes
 // 0.98-1.0, JPEG quality 1 0.48 (that run indexes from its spots); indoor
 // daylight 0.28-0.36 (those runs index from their spots too, and alarm on
-// 8 % of their clear frames); road daylight 0.26-0.35 (placed at a bar of a
+// 6.5-10 % of their clear frames); road daylight 0.26-0.35 (placed at a bar of a
 // quarter, its clear runs alarmed on 8 of 161 frames: a third of the dots is
 // too few to match frame by frame); daylight on grass, sand and mud_rock
 // 0-0.18, the ground's chance peaks.
