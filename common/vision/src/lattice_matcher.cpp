@@ -306,15 +306,17 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         row[0] = up[0] + skip;
         moveRow[0] = 0;
         // Then the cell takes the cheaper of that and leaving peak j-1 over.
+        // (`left` carries row[j - 1] from cell to cell.)
+        float left = row[0];
         auto settle = [&](size_t j, float best, std::uint8_t how) {
-            const size_t p = j - 1;
-            const float c = row[p] + skipPeak[p];
+            const float c = left + skipPeak[j - 1];
             if (c < best) {
                 best = c;
                 how = 1;
             }
             row[j] = best;
             moveRow[j] = how;
+            left = best;
         };
         // Peaks outside the run cannot match row r: the cell starts from
         // skipping the row (finite costs, so it beats the unset maximum).
@@ -443,12 +445,47 @@ std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeM
     return scoreCentroid(plane, box);
 }
 
-std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box)
+namespace {
+
+// Only clearly laser pixels pull the MeanShift window: a third of a mean spot's score.
+constexpr float kCentroidFloor = 0.35F;
+
+// Sums of v = score - kCentroidFloor (where positive), v * x and v * y over a
+// window's sampling grid (every `step`-th pixel from its origin).
+struct WindowMoments {
+    double sw = 0.0;
+    double sx = 0.0;
+    double sy = 0.0;
+    // Every sum is exact (see windowMoments), so sums of parts give the same bits.
+    bool exact = false;
+};
+
+int centroidStep(const ScorePlane& plane)
 {
-    // Only clearly laser pixels pull the window: a third of a mean spot's score.
-    constexpr float kFloor = 0.35F;
-    const int step = std::max(1, plane.cols() / 320);
-    box &= cv::Rect(0, 0, plane.cols(), plane.rows());
+    return std::max(1, plane.cols() / 320);
+}
+
+// Whether every sum over `box` is exact: below 2^27 even if every sample
+// had the scorer's largest possible score.
+bool exactSums(const ScorePlane& plane, cv::Rect box)
+{
+    const int step = centroidStep(plane);
+    const SpotScorer& scorer = plane.scorer();
+    const double maxScore = 255.0 * (std::max(scorer.weights[0], 0.0F) + std::max(scorer.weights[1], 0.0F) +
+                                     std::max(scorer.weights[2], 0.0F)) +
+                            scorer.offset;
+    const double samples = static_cast<double>(box.width) * box.height / (static_cast<double>(step) * step) + 1.0;
+    const double maxTotal =
+        samples * std::max(0.0, maxScore - kCentroidFloor) * std::max(1, std::max(box.x + box.width, box.y + box.height));
+    return maxTotal < 134217728.0;  // 2^27
+}
+
+// `box` is clipped to the frame.
+WindowMoments windowMoments(ScorePlane& plane, cv::Rect box)
+{
+    constexpr float kFloor = kCentroidFloor;
+    const int step = centroidStep(plane);
+    WindowMoments out;
     double sw = 0.0;
     double sx = 0.0;
     double sy = 0.0;
@@ -459,17 +496,12 @@ std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box)
     // the pixel-by-pixel loop; the SIMD sums are used when the largest
     // possible total stays below that.
     const int x1 = box.x + box.width;
-    const SpotScorer& scorer = plane.scorer();
-    const double maxScore = 255.0 * (std::max(scorer.weights[0], 0.0F) + std::max(scorer.weights[1], 0.0F) +
-                                     std::max(scorer.weights[2], 0.0F)) +
-                            scorer.offset;
-    const double samples = static_cast<double>(box.width) * box.height / (static_cast<double>(step) * step) + 1.0;
-    const double maxTotal = samples * std::max(0.0, maxScore - kFloor) * std::max(1, std::max(x1, box.y + box.height));
+    out.exact = exactSums(plane, box);
     for (int y = box.y; y < box.y + box.height; y += step) {
         const float* scores = plane.row(y, box.x, x1);
         int x = box.x;
 #if CV_SIMD128 && CV_SIMD128_64F
-        if (4 % step == 0 && maxTotal < 134217728.0) {  // 2^27
+        if (4 % step == 0 && out.exact) {
             const cv::v_float32x4 floor = cv::v_setall_f32(kFloor);
             const cv::v_float32x4 zero = cv::v_setzero_f32();
             const cv::v_float32x4 four = cv::v_setall_f32(4.0F);
@@ -509,10 +541,81 @@ std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box)
             }
         }
     }
-    if (sw <= 0.0) {
+    out.sw = sw;
+    out.sx = sx;
+    out.sy = sy;
+    return out;
+}
+
+// Adds (sign +1) or takes away (-1) the sums over `part` of the window
+// sampling grid anchored at `anchor`; every term as in windowMoments.
+void addPart(ScorePlane& plane, cv::Rect part, cv::Point anchor, int step, double sign, WindowMoments& m)
+{
+    if (part.width <= 0 || part.height <= 0) {
+        return;
+    }
+    auto firstOnGrid = [step](int from, int origin) { return from + ((origin - from) % step + step) % step; };
+    const int x0 = firstOnGrid(part.x, anchor.x);
+    const int x1 = part.x + part.width;
+    for (int y = firstOnGrid(part.y, anchor.y); y < part.y + part.height; y += step) {
+        const float* scores = plane.row(y, part.x, x1);
+        for (int x = x0; x < x1; x += step) {
+            const float v = scores[x] - kCentroidFloor;
+            if (v > 0.0F) {
+                m.sw += sign * v;
+                m.sx += sign * (v * x);
+                m.sy += sign * (v * y);
+            }
+        }
+    }
+}
+
+// The moments of window `next` from those of `previous` (both clipped to
+// the frame): the strips `previous` covers and `next` does not taken away,
+// those `next` covers and `previous` does not added. Exact sums only, on
+// the same sampling grid, and only while most of the window stays; else the
+// whole window again.
+WindowMoments movedWindowMoments(ScorePlane& plane, const WindowMoments& before, cv::Rect previous, cv::Rect next)
+{
+    const int step = centroidStep(plane);
+    const cv::Rect common = previous & next;
+    if (!before.exact || (previous.x - next.x) % step != 0 || (previous.y - next.y) % step != 0 ||
+        2 * static_cast<long>(common.area()) <= static_cast<long>(next.area())) {
+        return windowMoments(plane, next);
+    }
+    if (!exactSums(plane, next)) {
+        return windowMoments(plane, next);
+    }
+    WindowMoments out;
+    out.sw = before.sw;
+    out.sx = before.sx;
+    out.sy = before.sy;
+    out.exact = true;
+    const cv::Point anchor = next.tl();
+    // Rows of `from` above and below `common`, then the parts of its middle rows left and right of it.
+    auto outside = [&](cv::Rect from, double sign) {
+        addPart(plane, cv::Rect(from.x, from.y, from.width, common.y - from.y), anchor, step, sign, out);
+        addPart(plane, cv::Rect(from.x, common.br().y, from.width, from.br().y - common.br().y), anchor, step, sign,
+                out);
+        addPart(plane, cv::Rect(from.x, common.y, common.x - from.x, common.height), anchor, step, sign, out);
+        addPart(plane, cv::Rect(common.br().x, common.y, from.br().x - common.br().x, common.height), anchor, step,
+                sign, out);
+    };
+    outside(previous, -1.0);
+    outside(next, 1.0);
+    return out;
+}
+
+}  // namespace
+
+std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box)
+{
+    box &= cv::Rect(0, 0, plane.cols(), plane.rows());
+    const WindowMoments m = windowMoments(plane, box);
+    if (m.sw <= 0.0) {
         return std::nullopt;
     }
-    return cv::Point2f(static_cast<float>(sx / sw), static_cast<float>(sy / sw));
+    return cv::Point2f(static_cast<float>(m.sx / m.sw), static_cast<float>(m.sy / m.sw));
 }
 
 cv::Point2f meanShiftMotion(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f start)
@@ -524,19 +627,23 @@ cv::Point2f meanShiftMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
 cv::Point2f meanShiftMotion(ScorePlane& plane, const LatticeModel& model, cv::Point2f start)
 {
     cv::Point2f motion = start;
+    const cv::Rect frame(0, 0, plane.cols(), plane.rows());
     cv::Rect previous;
+    WindowMoments sums;
     for (int iteration = 0; iteration < 5; ++iteration) {
-        const cv::Rect box = model.nearBox + cv::Point(cvRound(motion.x), cvRound(motion.y));
+        const cv::Rect box = (model.nearBox + cv::Point(cvRound(motion.x), cvRound(motion.y))) & frame;
         if (iteration > 0 && box == previous) {
             // The same window gives the same centroid, i.e. the same motion again: settled.
             break;
         }
+        // scoreCentroid(plane, box), from the last window's sums where they are exact.
+        sums = iteration == 0 ? windowMoments(plane, box) : movedWindowMoments(plane, sums, previous, box);
         previous = box;
-        const auto c = scoreCentroid(plane, box);
-        if (!c) {
+        if (sums.sw <= 0.0) {
             return motion;
         }
-        cv::Point2f next = *c - model.meanShiftRef;
+        cv::Point2f next = cv::Point2f(static_cast<float>(sums.sx / sums.sw), static_cast<float>(sums.sy / sums.sw)) -
+                           model.meanShiftRef;
         // A window that loses dots (a precipice) runs away: bound the step.
         const cv::Point2f step = next - start;
         const float length = std::hypot(step.x, step.y);
