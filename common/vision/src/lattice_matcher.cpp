@@ -452,24 +452,24 @@ constexpr float kCentroidFloor = 0.35F;
 
 // Sums of v = score - kCentroidFloor (where positive), v * x and v * y over a
 // window's sampling grid (every `step`-th pixel from its origin).
-struct WindowMoments {
+struct CentroidSums {
     double sw = 0.0;
     double sx = 0.0;
     double sy = 0.0;
-    // Every sum is exact (see windowMoments), so sums of parts give the same bits.
+    // Every sum is exact (see centroidSums), so sums of parts give the same bits.
     bool exact = false;
 };
 
-int centroidStep(const ScorePlane& plane)
+int centroidSampleStep(const ScorePlane& plane)
 {
     return std::max(1, plane.cols() / 320);
 }
 
 // Whether every sum over `box` is exact: below 2^27 even if every sample
 // had the scorer's largest possible score.
-bool exactSums(const ScorePlane& plane, cv::Rect box)
+bool exactCentroidSums(const ScorePlane& plane, cv::Rect box)
 {
-    const int step = centroidStep(plane);
+    const int step = centroidSampleStep(plane);
     const SpotScorer& scorer = plane.scorer();
     const double maxScore = 255.0 * (std::max(scorer.weights[0], 0.0F) + std::max(scorer.weights[1], 0.0F) +
                                      std::max(scorer.weights[2], 0.0F)) +
@@ -481,11 +481,11 @@ bool exactSums(const ScorePlane& plane, cv::Rect box)
 }
 
 // `box` is clipped to the frame.
-WindowMoments windowMoments(ScorePlane& plane, cv::Rect box)
+CentroidSums centroidSums(ScorePlane& plane, cv::Rect box)
 {
     constexpr float kFloor = kCentroidFloor;
-    const int step = centroidStep(plane);
-    WindowMoments out;
+    const int step = centroidSampleStep(plane);
+    CentroidSums out;
     double sw = 0.0;
     double sx = 0.0;
     double sy = 0.0;
@@ -496,7 +496,7 @@ WindowMoments windowMoments(ScorePlane& plane, cv::Rect box)
     // the pixel-by-pixel loop; the SIMD sums are used when the largest
     // possible total stays below that.
     const int x1 = box.x + box.width;
-    out.exact = exactSums(plane, box);
+    out.exact = exactCentroidSums(plane, box);
     for (int y = box.y; y < box.y + box.height; y += step) {
         const float* scores = plane.row(y, box.x, x1);
         int x = box.x;
@@ -548,8 +548,8 @@ WindowMoments windowMoments(ScorePlane& plane, cv::Rect box)
 }
 
 // Adds (sign +1) or takes away (-1) the sums over `part` of the window
-// sampling grid anchored at `anchor`; every term as in windowMoments.
-void addPart(ScorePlane& plane, cv::Rect part, cv::Point anchor, int step, double sign, WindowMoments& m)
+// sampling grid anchored at `anchor`; every term as in centroidSums.
+void addCentroidPart(ScorePlane& plane, cv::Rect part, cv::Point anchor, int step, double sign, CentroidSums& m)
 {
     if (part.width <= 0 || part.height <= 0) {
         return;
@@ -575,18 +575,18 @@ void addPart(ScorePlane& plane, cv::Rect part, cv::Point anchor, int step, doubl
 // those `next` covers and `previous` does not added. Exact sums only, on
 // the same sampling grid, and only while most of the window stays; else the
 // whole window again.
-WindowMoments movedWindowMoments(ScorePlane& plane, const WindowMoments& before, cv::Rect previous, cv::Rect next)
+CentroidSums movedCentroidSums(ScorePlane& plane, const CentroidSums& before, cv::Rect previous, cv::Rect next)
 {
-    const int step = centroidStep(plane);
+    const int step = centroidSampleStep(plane);
     const cv::Rect common = previous & next;
     if (!before.exact || (previous.x - next.x) % step != 0 || (previous.y - next.y) % step != 0 ||
         2 * static_cast<long>(common.area()) <= static_cast<long>(next.area())) {
-        return windowMoments(plane, next);
+        return centroidSums(plane, next);
     }
-    if (!exactSums(plane, next)) {
-        return windowMoments(plane, next);
+    if (!exactCentroidSums(plane, next)) {
+        return centroidSums(plane, next);
     }
-    WindowMoments out;
+    CentroidSums out;
     out.sw = before.sw;
     out.sx = before.sx;
     out.sy = before.sy;
@@ -594,11 +594,11 @@ WindowMoments movedWindowMoments(ScorePlane& plane, const WindowMoments& before,
     const cv::Point anchor = next.tl();
     // Rows of `from` above and below `common`, then the parts of its middle rows left and right of it.
     auto outside = [&](cv::Rect from, double sign) {
-        addPart(plane, cv::Rect(from.x, from.y, from.width, common.y - from.y), anchor, step, sign, out);
-        addPart(plane, cv::Rect(from.x, common.br().y, from.width, from.br().y - common.br().y), anchor, step, sign,
+        addCentroidPart(plane, cv::Rect(from.x, from.y, from.width, common.y - from.y), anchor, step, sign, out);
+        addCentroidPart(plane, cv::Rect(from.x, common.br().y, from.width, from.br().y - common.br().y), anchor, step, sign,
                 out);
-        addPart(plane, cv::Rect(from.x, common.y, common.x - from.x, common.height), anchor, step, sign, out);
-        addPart(plane, cv::Rect(common.br().x, common.y, from.br().x - common.br().x, common.height), anchor, step,
+        addCentroidPart(plane, cv::Rect(from.x, common.y, common.x - from.x, common.height), anchor, step, sign, out);
+        addCentroidPart(plane, cv::Rect(common.br().x, common.y, from.br().x - common.br().x, common.height), anchor, step,
                 sign, out);
     };
     outside(previous, -1.0);
@@ -611,7 +611,7 @@ WindowMoments movedWindowMoments(ScorePlane& plane, const WindowMoments& before,
 std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box)
 {
     box &= cv::Rect(0, 0, plane.cols(), plane.rows());
-    const WindowMoments m = windowMoments(plane, box);
+    const CentroidSums m = centroidSums(plane, box);
     if (m.sw <= 0.0) {
         return std::nullopt;
     }
@@ -629,7 +629,7 @@ cv::Point2f meanShiftMotion(ScorePlane& plane, const LatticeModel& model, cv::Po
     cv::Point2f motion = start;
     const cv::Rect frame(0, 0, plane.cols(), plane.rows());
     cv::Rect previous;
-    WindowMoments sums;
+    CentroidSums sums;
     for (int iteration = 0; iteration < 5; ++iteration) {
         const cv::Rect box = (model.nearBox + cv::Point(cvRound(motion.x), cvRound(motion.y))) & frame;
         if (iteration > 0 && box == previous) {
@@ -637,7 +637,7 @@ cv::Point2f meanShiftMotion(ScorePlane& plane, const LatticeModel& model, cv::Po
             break;
         }
         // scoreCentroid(plane, box), from the last window's sums where they are exact.
-        sums = iteration == 0 ? windowMoments(plane, box) : movedWindowMoments(plane, sums, previous, box);
+        sums = iteration == 0 ? centroidSums(plane, box) : movedCentroidSums(plane, sums, previous, box);
         previous = box;
         if (sums.sw <= 0.0) {
             return motion;
@@ -703,7 +703,7 @@ float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::
 
 // The valid dots of latticeEvidence packed for resolveAlias's nine
 // placements: reference, deformation term and calibration peak, in dot order.
-struct EvidenceDots {
+struct PackedEvidenceDots {
     std::vector<float> refX;
     std::vector<float> refY;
     std::vector<float> defX;
@@ -715,7 +715,7 @@ struct EvidenceDots {
 // same order. Neighbourhoods inside `covered` (a box the plane has scored,
 // within the frame's interior) are read directly, the others through
 // ScorePlane::row.
-float packedEvidence(ScorePlane& plane, const EvidenceDots& dots, cv::Point2f motion, const cv::Rect& covered)
+float packedEvidence(ScorePlane& plane, const PackedEvidenceDots& dots, cv::Point2f motion, const cv::Rect& covered)
 {
     float sum = 0.0F;
     const int cols = plane.cols();
@@ -858,7 +858,7 @@ cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point
                          const cv::Matx22f& deform)
 {
     const std::vector<cv::Point2f>& deformed = deformationTerms(model, deform);
-    thread_local EvidenceDots dots;
+    thread_local PackedEvidenceDots dots;
     dots.refX.clear();
     dots.refY.clear();
     dots.defX.clear();
