@@ -61,13 +61,20 @@ Outcome runScenario(const std::string& name, int calibrationFrames, int frames)
     return run;
 }
 
+// A clear run: calibrated on its first ten frames, each of the next `frames`
+// scored clear, at most `maxAlarms` of them flagged.
+void expectQuietRun(const std::string& name, int frames, int maxAlarms)
+{
+    const Outcome run = runScenario(name, 10, frames);
+    ASSERT_TRUE(run.calibrated) << name;
+    EXPECT_EQ(run.clearFrames, frames) << name;
+    EXPECT_LE(run.earlyAlarms, maxAlarms) << name << " over " << run.clearFrames << " clear frames";
+}
+
 TEST(LatticeRendered, QuietOnGrassAtDuskAndUnderNeon)
 {
     for (const char* name : {"none_grass_dusk", "none_grass_neon"}) {
-        const Outcome run = runScenario(name, 10, 30);
-        ASSERT_TRUE(run.calibrated) << name;
-        EXPECT_EQ(run.clearFrames, 30) << name;
-        EXPECT_LE(run.earlyAlarms, 1) << name << " over " << run.clearFrames << " clear frames";
+        expectQuietRun(name, 30, 1);
     }
 }
 
@@ -80,10 +87,7 @@ TEST(LatticeRendered, QuietOnGrassAtDuskAndUnderNeon)
 // after a pitch jump before it required laser one row beyond the other end.)
 TEST(LatticeRendered, QuietOnSandAtDuskWhenTheCoarseMotionSlipsSideways)
 {
-    const Outcome run = runScenario("none_sand_dusk", 10, 31);
-    ASSERT_TRUE(run.calibrated);
-    EXPECT_EQ(run.clearFrames, 31);
-    EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";
+    expectQuietRun("none_sand_dusk", 31, 0);
 }
 
 // Rough ground at 10 km/h: in frame 29 of the seed-1 run the rig pitches by
@@ -93,10 +97,7 @@ TEST(LatticeRendered, QuietOnSandAtDuskWhenTheCoarseMotionSlipsSideways)
 // 20 missing dots alarmed. The frame is matched again one row over.
 TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpOfTwoRows)
 {
-    const Outcome run = runScenario("none_mud_rock_dark_10kmh", 10, 31);
-    ASSERT_TRUE(run.calibrated);
-    EXPECT_EQ(run.clearFrames, 31);
-    EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";
+    expectQuietRun("none_mud_rock_dark_10kmh", 31, 0);
 }
 
 TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
@@ -115,10 +116,7 @@ TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
 // The rig's pattern placed on the frames' spot evidence calibrates it.
 TEST(LatticeRendered, CalibratesOnGrassUnderNeonWhereTheSpotIndexingFails)
 {
-    const Outcome run = runScenario("none_grass_neon_8kmh", 10, 31);
-    ASSERT_TRUE(run.calibrated);
-    EXPECT_EQ(run.clearFrames, 31);
-    EXPECT_LE(run.earlyAlarms, 1) << "over " << run.clearFrames << " clear frames";
+    expectQuietRun("none_grass_neon_8kmh", 31, 1);
 }
 
 // A road in daylight: at the rig's dot positions about a third of the dots
