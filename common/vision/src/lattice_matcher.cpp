@@ -671,6 +671,34 @@ cv::Point2f phaseMotion(const cv::Mat& frameBgr, const LatticeModel& model)
 
 namespace {
 
+// The largest score of pixel (x, y) and its four neighbours, which cover a
+// sub-pixel position rounded to (x, y); (x, y) is at least one pixel inside
+// the plane. rowAt(y, x0, x1) gives row y scored at least over [x0, x1); the
+// row is read first, then the one below and the one above.
+template <typename RowAt>
+float crossMaxOf(RowAt&& rowAt, int x, int y)
+{
+    const float* c = rowAt(y, x - 1, x + 2);
+    float v = c[x];
+    v = std::max(v, c[x + 1]);
+    v = std::max(v, c[x - 1]);
+    v = std::max(v, rowAt(y + 1, x, x + 1)[x]);
+    v = std::max(v, rowAt(y - 1, x, x + 1)[x]);
+    return v;
+}
+
+// Scoring the rows on demand.
+float crossMax(ScorePlane& plane, int x, int y)
+{
+    return crossMaxOf([&](int r, int x0, int x1) { return plane.row(r, x0, x1); }, x, y);
+}
+
+// For a neighbourhood the plane has already scored, read directly.
+float scoredCrossMax(const ScorePlane& plane, int x, int y)
+{
+    return crossMaxOf([&](int r, int /*x0*/, int /*x1*/) { return plane.scoredRow(r); }, x, y);
+}
+
 // latticeEvidence with each valid dot's deformation term deform * (ref -
 // origin) given (the same for every candidate motion of resolveAlias).
 float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
@@ -687,14 +715,7 @@ float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::
         const int y = cvRound(p.y);
         float best = -0.5F;
         if (x >= 1 && y >= 1 && x + 1 < plane.cols() && y + 1 < plane.rows()) {
-            // The pixel and its four neighbours cover the sub-pixel position.
-            const float* c = plane.row(y, x - 1, x + 2);
-            float v = c[x];
-            v = std::max(v, c[x + 1]);
-            v = std::max(v, c[x - 1]);
-            v = std::max(v, plane.row(y + 1, x, x + 1)[x]);
-            v = std::max(v, plane.row(y - 1, x, x + 1)[x]);
-            best = std::clamp(v / dot.peak, -0.5F, 1.0F);
+            best = std::clamp(crossMax(plane, x, y) / dot.peak, -0.5F, 1.0F);
         }
         sum += best;
     }
@@ -735,21 +756,9 @@ float packedEvidence(ScorePlane& plane, const PackedEvidenceDots& dots, cv::Poin
         const int y = cvRound(refY[i] + motion.y + defY[i]);
         float best = -0.5F;
         if (x >= cx0 && x < cx1 && y >= cy0 && y < cy1) {
-            const float* c = plane.scoredRow(y);
-            float v = c[x];
-            v = std::max(v, c[x + 1]);
-            v = std::max(v, c[x - 1]);
-            v = std::max(v, plane.scoredRow(y + 1)[x]);
-            v = std::max(v, plane.scoredRow(y - 1)[x]);
-            best = std::clamp(v / peak[i], -0.5F, 1.0F);
+            best = std::clamp(scoredCrossMax(plane, x, y) / peak[i], -0.5F, 1.0F);
         } else if (x >= 1 && y >= 1 && x + 1 < cols && y + 1 < rows) {
-            const float* c = plane.row(y, x - 1, x + 2);
-            float v = c[x];
-            v = std::max(v, c[x + 1]);
-            v = std::max(v, c[x - 1]);
-            v = std::max(v, plane.row(y + 1, x, x + 1)[x]);
-            v = std::max(v, plane.row(y - 1, x, x + 1)[x]);
-            best = std::clamp(v / peak[i], -0.5F, 1.0F);
+            best = std::clamp(crossMax(plane, x, y) / peak[i], -0.5F, 1.0F);
         }
         sum += best;
     }
