@@ -24,6 +24,8 @@ if(TARGET activelight_sim)
   activelight_target_defaults(lattice_rendered_tests)
   target_compile_definitions(lattice_rendered_tests PRIVATE
     ACTIVELIGHT_LATTICE_SCENARIOS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/rendered")
+  # The rendered-scene run is the one the thesis detectors' rendered tests use.
+  target_include_directories(lattice_rendered_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/vision)
   target_link_libraries(lattice_rendered_tests PRIVATE activelight_sim activelight_vision opencv_imgcodecs
     GTest::gtest_main)
   gtest_discover_tests(lattice_rendered_tests DISCOVERY_TIMEOUT 60)

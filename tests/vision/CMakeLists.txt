@@ -23,8 +23,8 @@ if(TARGET activelight_sim)
   # template_match_rendered_test checks the template detector's internal
   # correlation against OpenCV's.
   target_include_directories(activelight_vision_rendered_tests PRIVATE
-    ${PROJECT_SOURCE_DIR}/common/vision/src)
+    ${PROJECT_SOURCE_DIR}/common/vision/src ${PROJECT_SOURCE_DIR}/tests/vision)
   target_link_libraries(activelight_vision_rendered_tests PRIVATE activelight_sim
-    activelight_vision GTest::gtest_main)
+    activelight_vision opencv_imgcodecs GTest::gtest_main)
   gtest_discover_tests(activelight_vision_rendered_tests DISCOVERY_TIMEOUT 60)
 endif()

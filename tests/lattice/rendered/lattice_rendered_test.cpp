@@ -3,11 +3,9 @@
 // version alarmed on most clear frames (docs/lattice.md). Frames go through
 // the camera's JPEG encoding, as in recorded clips; the rig calibration is
 // the simulator's.
-#include "activelight/sim/live_simulation.h"
-#include "activelight/vision/detector.h"
+#include "rendered/rendered_run.h"
 
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 
 #include <string>
 #include <vector>
@@ -15,50 +13,17 @@
 namespace activelight::vision {
 namespace {
 
-struct Outcome {
-    bool calibrated = false;
-    bool hit = false;
-    int earlyAlarms = 0;
-    int clearFrames = 0;
-};
-
-cv::Mat decoded(const sim::LiveSimulation::Frame& frame)
-{
-    const std::vector<uchar> bytes(frame.jpeg.begin(), frame.jpeg.end());
-    return cv::imdecode(bytes, cv::IMREAD_COLOR);
-}
+using rendered::decoded;
+using rendered::Outcome;
 
 Outcome runScenario(const std::string& name, int calibrationFrames, int frames)
 {
-    Outcome run;
-    auto sim = sim::LiveSimulation::open(std::string(ACTIVELIGHT_LATTICE_SCENARIOS_DIR) + "/" + name + ".yaml");
-    EXPECT_TRUE(sim) << sim.error();
-    if (!sim) {
-        return run;
-    }
-    auto detector = createDetector("lattice").value();
-    EXPECT_TRUE(detector->setRigCalibration((*sim)->rig()).isOk());
-    const double dt = 1.0 / (*sim)->fps();
-    std::vector<cv::Mat> calibration;
-    for (int i = 0; i < calibrationFrames; ++i) {
-        calibration.push_back(decoded((*sim)->step(i == 0 ? 0.0 : dt)));
-    }
-    const Status s = detector->calibrate(calibration);
-    EXPECT_TRUE(s.isOk()) << name << ": " << s.message();
-    run.calibrated = s.isOk();
-    bool seenObstacle = false;
-    for (int i = 0; i < frames && run.calibrated && !run.hit; ++i) {
-        const auto frame = (*sim)->step(dt);
-        const bool flagged = detector->detect(decoded(frame)).obstacle;
-        if (frame.truth.obstacle) {
-            seenObstacle = true;
-            run.hit = run.hit || flagged;
-        } else if (!seenObstacle) {
-            ++run.clearFrames;
-            run.earlyAlarms += flagged ? 1 : 0;
-        }
-    }
-    return run;
+    rendered::RunOptions options;
+    options.calibrationFrames = calibrationFrames;
+    options.frames = frames;
+    options.throughJpeg = true;
+    options.rigCalibration = true;
+    return rendered::run("lattice", std::string(ACTIVELIGHT_LATTICE_SCENARIOS_DIR) + "/" + name + ".yaml", options);
 }
 
 // A clear run: calibrated on its first ten frames, each of the next `frames`
