@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <functional>
 
 namespace activelight::vision {
 
@@ -42,31 +41,37 @@ float median(std::vector<float> values)
 void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
 {
     const size_t n = g.height.size();
+    // The found valid dots, in dot order: every pass below reads only them.
+    thread_local std::vector<size_t> fitted;
+    fitted.clear();
     std::vector<float> near;
     for (size_t i = 0; i < n; ++i) {
-        if (g.valid[i] && g.state[i] == DotState::Found && static_cast<int>(i) / g.cols < (g.rows + 1) / 2) {
-            near.push_back(g.height[i]);
+        if (g.valid[i] && g.state[i] == DotState::Found) {
+            fitted.push_back(i);
+            if (static_cast<int>(i) / g.cols < (g.rows + 1) / 2) {
+                near.push_back(g.height[i]);
+            }
         }
     }
     if (near.size() < 3) {
-        for (size_t i = 0; i < n; ++i) {
-            if (g.valid[i] && g.state[i] == DotState::Found) {
-                near.push_back(g.height[i]);
-            }
+        for (const size_t i : fitted) {
+            near.push_back(g.height[i]);
         }
     }
     double a = median(near);
     double b = 0.0;
     double c = 0.0;
     if (p.fitPlane) {
-        std::vector<float> absRes;
-        absRes.reserve(n);
+        thread_local std::vector<float> absRes;
+        thread_local std::vector<double> res;
+        absRes.resize(fitted.size());
+        res.resize(fitted.size());
         for (int iteration = 0; iteration < 4; ++iteration) {
-            absRes.clear();
-            for (size_t i = 0; i < n; ++i) {
-                if (g.valid[i] && g.state[i] == DotState::Found) {
-                    absRes.push_back(static_cast<float>(std::abs(g.height[i] - (a + b * g.u[i] + c * g.v[i]))));
-                }
+            // One residual per dot and pass, for both the scale and the gate.
+            for (size_t k = 0; k < fitted.size(); ++k) {
+                const size_t i = fitted[k];
+                res[k] = g.height[i] - (a + b * g.u[i] + c * g.v[i]);
+                absRes[k] = static_cast<float>(std::abs(res[k]));
             }
             const float scale = 1.4826F * medianInPlace(absRes);
             const float gate = std::max(3.0F * scale, 0.5F * p.heightThreshold);
@@ -80,14 +85,11 @@ void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
             double s1 = 0.0;
             cv::Vec3d atb(0, 0, 0);
             int used = 0;
-            for (size_t i = 0; i < n; ++i) {
-                if (!g.valid[i] || g.state[i] != DotState::Found) {
+            for (size_t k = 0; k < fitted.size(); ++k) {
+                if (std::abs(res[k]) > gate) {
                     continue;
                 }
-                const double r = g.height[i] - (a + b * g.u[i] + c * g.v[i]);
-                if (std::abs(r) > gate) {
-                    continue;
-                }
+                const size_t i = fitted[k];
                 const double u = g.u[i];
                 const double v = g.v[i];
                 const auto h = static_cast<double>(g.height[i]);
@@ -130,7 +132,8 @@ float dotThreshold(const HazardGrid& g, const HazardParams& p, float base, size_
 }
 
 // Connected components (8-connected) of cells where `member` holds.
-std::vector<std::vector<int>> components(int rows, int cols, const std::function<bool(int)>& member)
+template <typename Member>
+std::vector<std::vector<int>> components(int rows, int cols, const Member& member)
 {
     std::vector<int> label(static_cast<size_t>(rows * cols), -1);
     std::vector<std::vector<int>> out;
@@ -277,13 +280,19 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
 {
     const size_t n = g.height.size();
     std::vector<float> ratio(n, 0.0F);
+    // Each dot's step threshold, once.
+    thread_local std::vector<float> stepThreshold;
+    stepThreshold.resize(n);
     for (size_t i = 0; i < n; ++i) {
         if (g.valid[i] && hasHeight(g.state[i])) {
             ratio[i] = std::abs(out.residual[i]) / dotThreshold(g, p, p.heightThreshold, i);
         }
+        stepThreshold[i] = dotThreshold(g, p, p.stepThreshold, i);
     }
     // Step: a neighbour pair differing by more than the step threshold marks
-    // the dot farther from the plane.
+    // the dot farther from the plane (both where they are equally far).
+    // Each pair once: the neighbour to the right and the three in the next row.
+    constexpr std::array<std::pair<int, int>, 4> kForward{{{0, 1}, {1, -1}, {1, 0}, {1, 1}}};
     std::vector<float> stepRatio(n, 0.0F);
     for (int r = 0; r < g.rows; ++r) {
         for (int c = 0; c < g.cols; ++c) {
@@ -291,7 +300,7 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
             if (!g.valid[i] || g.state[i] != DotState::Found) {
                 continue;
             }
-            for (const auto& [dr, dc] : kNeighbours) {
+            for (const auto& [dr, dc] : kForward) {
                 const int rr = r + dr;
                 const int cc = c + dc;
                 if (rr < 0 || rr >= g.rows || cc < 0 || cc >= g.cols) {
@@ -301,10 +310,16 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
                 if (!g.valid[j] || g.state[j] != DotState::Found) {
                     continue;
                 }
-                const float thr = std::max(dotThreshold(g, p, p.stepThreshold, i), dotThreshold(g, p, p.stepThreshold, j));
+                const float thr = std::max(stepThreshold[i], stepThreshold[j]);
                 const float s = std::abs(out.residual[i] - out.residual[j]) / thr;
-                const size_t k = std::abs(out.residual[i]) >= std::abs(out.residual[j]) ? i : j;
-                stepRatio[k] = std::max(stepRatio[k], s);
+                const float ai = std::abs(out.residual[i]);
+                const float aj = std::abs(out.residual[j]);
+                if (ai >= aj) {
+                    stepRatio[i] = std::max(stepRatio[i], s);
+                }
+                if (aj >= ai) {
+                    stepRatio[j] = std::max(stepRatio[j], s);
+                }
             }
         }
     }
@@ -353,9 +368,13 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
     if (res.size() < 2 * trim + 2) {
         return;
     }
-    std::sort(res.begin(), res.end());
-    const float hi = res[res.size() - 1 - trim];
-    const float lo = res[trim];
+    // The trim-th smallest and largest residual (the values a full sort puts there).
+    const auto loAt = res.begin() + static_cast<long>(trim);
+    const auto hiAt = res.end() - 1 - static_cast<long>(trim);
+    std::nth_element(res.begin(), loAt, res.end());
+    const float lo = *loAt;
+    std::nth_element(loAt + 1, hiAt, res.end());
+    const float hi = *hiAt;
     const float spread = hi - lo;
     // Pure measurement noise spreads the trimmed heights of a few hundred dots
     // over about six sigma; the rule is only meaningful beyond that, so its

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace activelight::vision {
 
@@ -120,65 +121,83 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     float* positionOut = position.data();
     float* floorOut = floor.data();
     int* whereOut = where.data();
-    for (int s = 0; s < n; ++s) {
-        const int y = yFirst + s;
-        // Inverse of imageY from the previous sample's x (x changes slowly along a path).
-        const float shear = sheared ? d10 * (xAt(t) - ox) : 0.0F;
-        t = (static_cast<float>(y) - my - shear + d11 * oy) / yScale;
-        positionOut[s] = t;
-        const float xr = xAt(t);
-        const int xc = cvRound(xr + mx + d00 * (xr - ox) + d01 * (t - oy));
-        if (y < 0 || y >= planeRows || xc - band < 0 || xc + band >= planeCols) {
-            continue;
-        }
-        const float* row = plane.row(y, xc - band, xc + band + 1);
-        const int x0 = xc - band;
-        const int x1 = xc + band + 1;
-        // The band's largest score (its first pixel on ties) and its smallest.
-#if CV_SIMD128
-        if (x1 - x0 >= 4) {
-            // Two loads of four cover the band (overlapping when it is shorter than eight).
-            const cv::v_float32x4 a = cv::v_load(row + x0);
-            const cv::v_float32x4 b = cv::v_load(row + x1 - 4);
-            cv::v_float32x4 hi = cv::v_max(a, b);
-            cv::v_float32x4 lo = cv::v_min(a, b);
-            for (int x = x0 + 4; x + 4 < x1; x += 4) {
-                const cv::v_float32x4 c = cv::v_load(row + x);
-                hi = cv::v_max(hi, c);
-                lo = cv::v_min(lo, c);
+    // Without any deformation (the default) the terms below are zeros and a
+    // division by one: t = y - my and xc = round(xr + mx), the same bits.
+    const bool plain = !sheared && d00 == 0.0F && d01 == 0.0F && d11 == 0.0F;
+    auto sampleAll = [&](auto plainTag) {
+        constexpr bool kPlain = decltype(plainTag)::value;
+        for (int s = 0; s < n; ++s) {
+            const int y = yFirst + s;
+            int xc = 0;
+            if constexpr (kPlain) {
+                t = static_cast<float>(y) - my;
+                positionOut[s] = t;
+                xc = cvRound(xAt(t) + mx);
+            } else {
+                // Inverse of imageY from the previous sample's x (x changes slowly along a path).
+                const float shear = sheared ? d10 * (xAt(t) - ox) : 0.0F;
+                t = (static_cast<float>(y) - my - shear + d11 * oy) / yScale;
+                positionOut[s] = t;
+                const float xr = xAt(t);
+                xc = cvRound(xr + mx + d00 * (xr - ox) + d01 * (t - oy));
             }
-            const float best = cv::v_reduce_max(hi);
-            const cv::v_float32x4 top = cv::v_setall_f32(best);
-            int at = x0;
-            for (;; at += 4) {
-                const int base = std::min(at, x1 - 4);
-                const int lanes = cv::v_signmask(cv::v_load(row + base) == top);
-                if (lanes != 0) {
-                    // The first lane at or after `at` (earlier lanes of an overlapping load were checked).
-                    const int shifted = lanes >> (at - base);
-                    if (shifted != 0) {
-                        whereOut[s] = at + __builtin_ctz(static_cast<unsigned>(shifted));
-                        break;
+            if (y < 0 || y >= planeRows || xc - band < 0 || xc + band >= planeCols) {
+                continue;
+            }
+            const float* row = plane.row(y, xc - band, xc + band + 1);
+            const int x0 = xc - band;
+            const int x1 = xc + band + 1;
+            // The band's largest score (its first pixel on ties) and its smallest.
+    #if CV_SIMD128
+            if (x1 - x0 >= 4) {
+                // Two loads of four cover the band (overlapping when it is shorter than eight).
+                const cv::v_float32x4 a = cv::v_load(row + x0);
+                const cv::v_float32x4 b = cv::v_load(row + x1 - 4);
+                cv::v_float32x4 hi = cv::v_max(a, b);
+                cv::v_float32x4 lo = cv::v_min(a, b);
+                for (int x = x0 + 4; x + 4 < x1; x += 4) {
+                    const cv::v_float32x4 c = cv::v_load(row + x);
+                    hi = cv::v_max(hi, c);
+                    lo = cv::v_min(lo, c);
+                }
+                const float best = cv::v_reduce_max(hi);
+                const cv::v_float32x4 top = cv::v_setall_f32(best);
+                int at = x0;
+                for (;; at += 4) {
+                    const int base = std::min(at, x1 - 4);
+                    const int lanes = cv::v_signmask(cv::v_load(row + base) == top);
+                    if (lanes != 0) {
+                        // The first lane at or after `at` (earlier lanes of an overlapping load were checked).
+                        const int shifted = lanes >> (at - base);
+                        if (shifted != 0) {
+                            whereOut[s] = at + __builtin_ctz(static_cast<unsigned>(shifted));
+                            break;
+                        }
                     }
                 }
+                profileOut[s] = row[whereOut[s]];
+                floorOut[s] = cv::v_reduce_min(lo);
+                continue;
             }
-            profileOut[s] = row[whereOut[s]];
-            floorOut[s] = cv::v_reduce_min(lo);
-            continue;
-        }
-#endif
-        float best = -std::numeric_limits<float>::max();
-        float worst = std::numeric_limits<float>::max();
-        for (int x = x0; x < x1; ++x) {
-            const float v = row[x];
-            if (v > best) {
-                best = v;
-                whereOut[s] = x;
+    #endif
+            float best = -std::numeric_limits<float>::max();
+            float worst = std::numeric_limits<float>::max();
+            for (int x = x0; x < x1; ++x) {
+                const float v = row[x];
+                if (v > best) {
+                    best = v;
+                    whereOut[s] = x;
+                }
+                worst = std::min(worst, v);
             }
-            worst = std::min(worst, v);
+            profileOut[s] = best;
+            floorOut[s] = worst;
         }
-        profileOut[s] = best;
-        floorOut[s] = worst;
+    };
+    if (plain) {
+        sampleAll(std::true_type{});
+    } else {
+        sampleAll(std::false_type{});
     }
     peaks.clear();
     size_t row = 0;
@@ -267,10 +286,6 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         skipPeak[j] = params.skipCost * std::min(1.0F, peaks[j].strength / refPeak);
         peakT[j] = peaks[j].t;
     }
-    // A match of row i to peak j is allowed within maxShiftRows.
-    auto allowed = [&](size_t i, size_t j) {
-        return std::abs(peakT[j] - path.rowT[i]) / path.rowGap[i] <= params.maxShiftRows;
-    };
     // Each cell takes the cheapest of: row i-1 matched to peak j-1, row i-1
     // skipped, peak j-1 left over; on a tie the first in that order. Peaks
     // come in path order, so the peaks a row may match are one run of them,
@@ -292,16 +307,19 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         size_t first = 0;
         size_t last = k;
         if (sortedPeaks) {
-            // From below the run by a margin, step to its first and last peak.
+            // From below the run by a margin: its first peak is the first
+            // allowed one before the row's position (or the first at or after
+            // it), its end the first one after that not allowed. Sorted
+            // positions make that rise then fall (rounding is monotone),
+            // so both are binary searches on either side of the row.
             const float reach = 2.0F * params.maxShiftRows * rowGap + 1.0F;
-            first = static_cast<size_t>(std::lower_bound(peakT.begin(), peakT.end(), rowT - reach) - peakT.begin());
-            while (first < k && peakT[first] < rowT && !allowed(r, first)) {
-                ++first;
-            }
-            last = first;
-            while (last < k && allowed(r, last)) {
-                ++last;
-            }
+            const auto begin = std::lower_bound(peakT.begin(), peakT.end(), rowT - reach);
+            const auto middle = std::lower_bound(begin, peakT.end(), rowT);
+            // A match of the row to a peak at t is allowed within maxShiftRows.
+            const auto reachable = [&](float t) { return std::abs(t - rowT) / rowGap <= params.maxShiftRows; };
+            first = static_cast<size_t>(
+                std::partition_point(begin, middle, [&](float t) { return !reachable(t); }) - peakT.begin());
+            last = static_cast<size_t>(std::partition_point(middle, peakT.end(), reachable) - peakT.begin());
         }
         row[0] = up[0] + skip;
         moveRow[0] = 0;
