@@ -59,10 +59,14 @@ int main(int argc, char** argv)
         const auto eq = kv.find('=');
         const std::string value = kv.substr(eq + 1);
         vision::ParamValue v;
-        try {
-            v = std::stod(value);
-        } catch (...) {
-            v = value;
+        if (value == "true" || value == "false") {
+            v = value == "true";
+        } else {
+            try {
+                v = std::stod(value);
+            } catch (...) {
+                v = value;
+            }
         }
         for (const auto& e : detector->setParams({{kv.substr(0, eq), v}})) {
             std::fprintf(stderr, "param %s: %s\n", e.name.c_str(), e.message.c_str());

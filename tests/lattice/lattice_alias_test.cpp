@@ -177,5 +177,35 @@ TEST(LatticeAlias, ManyFlatGroundOutliersNeedLargerFindings)
     EXPECT_TRUE(evaluateHazards(g, p).obstacle);
 }
 
+TEST(LatticeAlias, ManyOutliersInTheFrameItselfNeedLargerFindings)
+{
+    HazardParams p;
+    p.heightThreshold = 0.065F;
+    p.stepThreshold = 0.065F;
+    // The calibration frames were clean (outlier rate 0), but this frame
+    // has twelve scattered dots mismatched by more than the threshold (3 %
+    // of its dots): three of them side by side are then no longer unlikely.
+    HazardGrid g = gridWithSmallCluster();
+    for (const int r : {2, 5, 16, 18}) {
+        for (const int c : {1, 10, 15}) {
+            g.height[static_cast<size_t>(r * 20 + c)] = (r + c) % 2 == 0 ? 0.08F : -0.08F;
+        }
+    }
+    p.frameOutlierRate = false;
+    EXPECT_TRUE(evaluateHazards(g, p).obstacle);
+    p.frameOutlierRate = true;
+    EXPECT_FALSE(evaluateHazards(g, p).obstacle);
+    // The same cluster in a frame without the scattered outliers alarms:
+    // a finding's own dots do not raise its bar.
+    EXPECT_TRUE(evaluateHazards(gridWithSmallCluster(), p).obstacle);
+    // A real obstacle of a dozen dots alarms among the scattered outliers.
+    for (int r = 12; r < 15; ++r) {
+        for (int c = 4; c < 8; ++c) {
+            g.height[static_cast<size_t>(r * 20 + c)] = 0.12F;
+        }
+    }
+    EXPECT_TRUE(evaluateHazards(g, p).obstacle);
+}
+
 }  // namespace
 }  // namespace activelight::vision

@@ -206,18 +206,51 @@ bool belowGroundIsResolved(const HazardGrid& g, const std::vector<float>& residu
     return std::any_of(comp.begin(), comp.end(), [&](int i) { return sideBySide(i, needed); });
 }
 
-// Connected dots a height, step or max-min finding needs: min_hazard_dots,
-// more where flat ground showed many outliers (chanceClusterSize).
-int supportNeeded(const HazardGrid& g, const HazardParams& p)
+// Found valid dots of the frame and which of them lie beyond their height
+// threshold: the frame's own outliers.
+struct FrameOutliers {
+    int found = 0;
+    int outliers = 0;
+    std::vector<std::uint8_t> outlier;
+};
+
+FrameOutliers frameOutliers(const HazardGrid& g, const HazardParams& p, const std::vector<float>& residual)
 {
-    if (g.outlierRate <= 0.0F) {
+    FrameOutliers f;
+    f.outlier.assign(g.state.size(), 0);
+    for (size_t i = 0; i < g.state.size(); ++i) {
+        if (!g.valid[i] || g.state[i] != DotState::Found) {
+            continue;
+        }
+        ++f.found;
+        if (std::abs(residual[i]) > dotThreshold(g, p, p.heightThreshold, i)) {
+            f.outlier[i] = 1;
+            ++f.outliers;
+        }
+    }
+    return f;
+}
+
+// Connected dots finding `comp` needs: min_hazard_dots, more where flat
+// ground shows many outliers (chanceClusterSize). The outlier rate is the
+// larger of the calibration frames' and this frame's own outside the
+// finding: a live frame can be noisier than the ten calibration frames
+// (weaker contrast, more stray light), and its other dots tell by how much.
+// The finding's own dots are left out, so relief does not raise its own bar.
+int supportNeeded(const HazardGrid& g, const HazardParams& p, const FrameOutliers& frame, const std::vector<int>& comp)
+{
+    float rate = g.outlierRate;
+    if (p.frameOutlierRate && frame.found > 0) {
+        int own = 0;
+        for (int i : comp) {
+            own += frame.outlier[static_cast<size_t>(i)];
+        }
+        rate = std::max(rate, static_cast<float>(frame.outliers - own) / static_cast<float>(frame.found));
+    }
+    if (rate <= 0.0F) {
         return p.minHazardDots;
     }
-    int found = 0;
-    for (size_t i = 0; i < g.state.size(); ++i) {
-        found += g.valid[i] && g.state[i] == DotState::Found ? 1 : 0;
-    }
-    return chanceClusterSize(g.outlierRate, found, p.minHazardDots);
+    return chanceClusterSize(rate, frame.found, p.minHazardDots);
 }
 
 struct Evidence {
@@ -323,9 +356,10 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
             }
         }
     }
-    const int needed = supportNeeded(g, p);
+    const FrameOutliers frame = frameOutliers(g, p, out.residual);
     auto apply = [&](const std::vector<float>& rs, const char* rule) {
         for (const auto& comp : components(g.rows, g.cols, [&](int i) { return rs[static_cast<size_t>(i)] > 1.0F; })) {
+            const int needed = supportNeeded(g, p, frame, comp);
             // A run confined to one column is the signature of a column matched
             // one row off (stray light, JPEG blocks), not of an obstacle, which
             // spans neighbouring beams.
@@ -399,6 +433,7 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
         return g.valid[k] && g.state[k] == DotState::Found &&
                std::abs(out.residual[k]) >= dotThreshold(g, p, 0.5F * threshold, k);
     };
+    const FrameOutliers frame = frameOutliers(g, p, out.residual);
     std::vector<int> marked;
     for (const auto& comp : components(g.rows, g.cols, outlier)) {
         int minCol = g.cols;
@@ -407,7 +442,7 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
             minCol = std::min(minCol, i % g.cols);
             maxCol = std::max(maxCol, i % g.cols);
         }
-        if (static_cast<int>(comp.size()) >= supportNeeded(g, p) && (p.minHazardDots <= 1 || maxCol > minCol) &&
+        if (static_cast<int>(comp.size()) >= supportNeeded(g, p, frame, comp) && (p.minHazardDots <= 1 || maxCol > minCol) &&
             hasReliableDot(g, comp) && (p.minHazardDots <= 1 || belowGroundIsResolved(g, out.residual, comp))) {
             marked.insert(marked.end(), comp.begin(), comp.end());
         }

@@ -23,6 +23,10 @@ struct HazardParams {
     int minMissingCluster = 3;       // 8-connected missing dots anywhere that alarm
     int minHazardDots = 2;           // support a height/step/range finding needs
     bool fitPlane = true;            // false: compare against the median height only
+    // The chance-cluster support also from the frame's own outlier rate
+    // (its found dots beyond their height threshold outside the finding),
+    // when that exceeds the calibration frames' (HazardGrid::outlierRate).
+    bool frameOutlierRate = true;
 };
 
 // One frame's grid. `valid` marks dots that were reliably seen during
