@@ -274,6 +274,41 @@ TEST(LatticeHazard, NarrowBelowGroundStripeAlongTheColumnsIsNoObstacle)
     EXPECT_EQ(long3.kind, ObstacleKind::Negative);
 }
 
+TEST(LatticeHazard, ColumnsDisplacedOppositeWaysAreNoObstacle)
+{
+    // A column path slid a row onto stray peaks over four rows (12-21 cm
+    // low), with the neighbouring column's dot beside it slid the other
+    // way (+10 cm): indoor daylight, tile edges and faint dots.
+    HazardGrid slid = flatGrid(0.003F);
+    for (int r = 13; r <= 16; ++r) {
+        slid.height[at(r, 5)] = -0.12F - 0.03F * static_cast<float>(r - 13);
+    }
+    slid.height[at(15, 6)] = 0.10F;
+    HazardParams p;
+    p.reliefAcrossColumns = false;
+    EXPECT_TRUE(evaluateHazards(slid, p).obstacle);
+    p.reliefAcrossColumns = true;
+    const auto columns = evaluateHazards(slid, p);
+    EXPECT_FALSE(columns.obstacle) << columns.rule;
+    // Two columns raised together are relief, also as a pair side by side ...
+    HazardGrid raised = flatGrid(0.003F);
+    for (int r = 13; r <= 16; ++r) {
+        raised.height[at(r, 5)] = 0.12F;
+        raised.height[at(r, 6)] = 0.10F;
+    }
+    const auto box = evaluateHazards(raised, p);
+    EXPECT_TRUE(box.obstacle);
+    EXPECT_EQ(box.kind, ObstacleKind::Positive);
+    HazardGrid pair = flatGrid(0.003F);
+    pair.height[at(14, 8)] = 0.12F;
+    pair.height[at(14, 9)] = 0.11F;
+    EXPECT_TRUE(evaluateHazards(pair, p).obstacle);
+    // ... and the slid column counts once a dot of its neighbour lies as
+    // low beside it (two beams of a row dropped together: a hole's edge).
+    slid.height[at(16, 6)] = -0.12F;
+    EXPECT_TRUE(evaluateHazards(slid, p).obstacle);
+}
+
 TEST(LatticeHazard, MalformedGridIsQuiet)
 {
     HazardGrid g = flatGrid();

@@ -206,6 +206,41 @@ bool belowGroundIsResolved(const HazardGrid& g, const std::vector<float>& residu
     return std::any_of(comp.begin(), comp.end(), [&](int i) { return sideBySide(i, needed); });
 }
 
+// Relief displaces neighbouring beams together: an obstacle raises the dots
+// of neighbouring columns, a hole or drop-off lowers them. A column path
+// slid a row or two onto stray peaks (ground texture, tile edges, JPEG
+// blocks) reads high or low along that column alone, and a neighbouring
+// column that slid beside it slid on its own, as likely the other way. A
+// finding is relief only if two of its dots in neighbouring columns (8-
+// connected) lie on the same side of the plane; one confined to one column,
+// or whose columns disagree, is columns matched off.
+bool spansColumnsTogether(const HazardGrid& g, const std::vector<float>& residual, const std::vector<int>& comp,
+                          bool sameSide)
+{
+    std::vector<std::int8_t> side(static_cast<size_t>(g.rows * g.cols), 0);
+    for (int i : comp) {
+        side[static_cast<size_t>(i)] = residual[static_cast<size_t>(i)] >= 0.0F ? 1 : -1;
+    }
+    for (int i : comp) {
+        const int r = i / g.cols;
+        const int c = i % g.cols;
+        if (c + 1 >= g.cols) {
+            continue;
+        }
+        for (int dr = -1; dr <= 1; ++dr) {
+            const int rr = r + dr;
+            if (rr < 0 || rr >= g.rows) {
+                continue;
+            }
+            const std::int8_t other = side[static_cast<size_t>(rr * g.cols + c + 1)];
+            if (other != 0 && (!sameSide || other == side[static_cast<size_t>(i)])) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
 // Found valid dots of the frame and which of them lie beyond their height
 // threshold: the frame's own outliers.
 struct FrameOutliers {
@@ -360,16 +395,12 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
     auto apply = [&](const std::vector<float>& rs, const char* rule) {
         for (const auto& comp : components(g.rows, g.cols, [&](int i) { return rs[static_cast<size_t>(i)] > 1.0F; })) {
             const int needed = supportNeeded(g, p, frame, comp);
-            // A run confined to one column is the signature of a column matched
-            // one row off (stray light, JPEG blocks), not of an obstacle, which
-            // spans neighbouring beams.
-            int minCol = g.cols;
-            int maxCol = -1;
-            for (int i : comp) {
-                minCol = std::min(minCol, i % g.cols);
-                maxCol = std::max(maxCol, i % g.cols);
-            }
-            if (static_cast<int>(comp.size()) < needed || (p.minHazardDots > 1 && maxCol == minCol) ||
+            // A run confined to one column (or columns displaced opposite
+            // ways) is the signature of columns matched a row off (stray
+            // light, JPEG blocks), not of an obstacle, which displaces
+            // neighbouring beams together.
+            if (static_cast<int>(comp.size()) < needed ||
+                (p.minHazardDots > 1 && !spansColumnsTogether(g, out.residual, comp, p.reliefAcrossColumns)) ||
                 !hasReliableDot(g, comp) || (p.minHazardDots > 1 && !belowGroundIsResolved(g, out.residual, comp))) {
                 continue;
             }
@@ -436,13 +467,8 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
     const FrameOutliers frame = frameOutliers(g, p, out.residual);
     std::vector<int> marked;
     for (const auto& comp : components(g.rows, g.cols, outlier)) {
-        int minCol = g.cols;
-        int maxCol = -1;
-        for (int i : comp) {
-            minCol = std::min(minCol, i % g.cols);
-            maxCol = std::max(maxCol, i % g.cols);
-        }
-        if (static_cast<int>(comp.size()) >= supportNeeded(g, p, frame, comp) && (p.minHazardDots <= 1 || maxCol > minCol) &&
+        if (static_cast<int>(comp.size()) >= supportNeeded(g, p, frame, comp) &&
+            (p.minHazardDots <= 1 || spansColumnsTogether(g, out.residual, comp, p.reliefAcrossColumns)) &&
             hasReliableDot(g, comp) && (p.minHazardDots <= 1 || belowGroundIsResolved(g, out.residual, comp))) {
             marked.insert(marked.end(), comp.begin(), comp.end());
         }

@@ -57,6 +57,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         integer("lattice.min_hazard_dots", L, "Hazard support", 1, 20, 2, "Connected dots a height or step finding needs"),
         flag("lattice.follow_runs", L, "Follow displaced runs", false, "Matching: a dot displaced like its neighbour on the column is cheap (right heights on extended relief, more false alarms on textured ground)"),
         flag("lattice.frame_outlier_rate", L, "Frame's own outlier rate", true, "Height, step and max-min findings need as many connected dots as chance clusters of the frame's own outliers (outside the finding) make unlikely, when those are more than the calibration frames showed"),
+        flag("lattice.relief_across_columns", L, "Relief across columns", true, "Height, step and max-min findings need two dots in neighbouring columns displaced the same way (relief displaces neighbouring beams together; a column slid onto stray light does not)"),
         flag("lattice.fit_plane", L, "Fit ground plane", true, "Judge heights against a robust ground plane (slopes and rig pitch do not alarm)"),
         flag("lattice.confirm_weak", L, "Confirm weak evidence", true, "Evidence just above threshold must persist for two frames; strong evidence alarms at once"),
         choice("lattice.height_sign", L, "Raised dots move", {"toward_near", "toward_far"}, "toward_near", "Without a rig calibration: image direction of a rising surface (laser below camera: toward_near)"),
@@ -93,6 +94,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     common.minHazardDots = i("lattice.min_hazard_dots");
     common.fitPlane = asBool(v.at("lattice.fit_plane"));
     common.frameOutlierRate = asBool(v.at("lattice.frame_outlier_rate"));
+    common.reliefAcrossColumns = asBool(v.at("lattice.relief_across_columns"));
     s.metric = common;
     s.metric.heightThreshold = d("lattice.height_threshold");
     s.metric.stepThreshold = d("lattice.step_threshold");

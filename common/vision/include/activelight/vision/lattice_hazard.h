@@ -27,6 +27,10 @@ struct HazardParams {
     // (its found dots beyond their height threshold outside the finding),
     // when that exceeds the calibration frames' (HazardGrid::outlierRate).
     bool frameOutlierRate = true;
+    // Height, step and max-min findings need two dots in neighbouring
+    // columns on the same side of the plane (relief displaces neighbouring
+    // beams together); false: any two neighbouring columns.
+    bool reliefAcrossColumns = true;
 };
 
 // One frame's grid. `valid` marks dots that were reliably seen during
