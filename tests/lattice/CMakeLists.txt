@@ -10,7 +10,8 @@ add_executable(lattice_tests
   lattice_motion_test.cpp
   lattice_score_plane_test.cpp
   lattice_alias_test.cpp
-  lattice_calibration_test.cpp)
+  lattice_calibration_test.cpp
+  lattice_block_test.cpp)
 activelight_target_defaults(lattice_tests)
 # The score plane test reads the detector's internal header.
 target_include_directories(lattice_tests PRIVATE ${PROJECT_SOURCE_DIR}/common/vision/src)

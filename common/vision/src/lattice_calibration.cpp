@@ -698,18 +698,42 @@ Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, Lattice
     CalibrationResult result;
     const size_t n = model.dots.size();
     FrameMatch match;
+    ScorePlane plane;
+    std::vector<double> cellSum(n, 0.0);
+    std::vector<double> cellSq(n, 0.0);
+    std::vector<int> cellCount(n, 0);
     for (const cv::Mat& frame : input.frames) {
-        motion = meanShiftMotion(frame, model, motion);
-        motion = matchWithMotion(frame, model, input.settings, motion, match);
+        plane.reset(frame, model.scorer);
+        motion = meanShiftMotion(plane, model, motion);
+        motion = matchWithMotion(plane, model, input.settings, motion, match);
         std::vector<float> shifts(n, std::numeric_limits<float>::quiet_NaN());
         const HazardGrid grid = heightGrid(model, match, motion);
         for (size_t i = 0; i < n; ++i) {
             if (grid.state[i] == DotState::Found) {
                 shifts[i] = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(model.dots[i].raised);
             }
+            const float light = cellLight(plane, model, i, expectedPosition(model, i, motion, match.deform));
+            if (std::isfinite(light)) {
+                cellSum[i] += light;
+                cellSq[i] += static_cast<double>(light) * light;
+                ++cellCount[i];
+            }
         }
         result.shifts.push_back(std::move(shifts));
     }
+    for (size_t i = 0; i < n; ++i) {
+        DotModel& dot = model.dots[i];
+        if (cellCount[i] < 2) {
+            dot.cellMean = 0.0F;
+            dot.cellSpread = std::numeric_limits<float>::infinity();
+            continue;
+        }
+        const double k = cellCount[i];
+        const double mean = cellSum[i] / k;
+        dot.cellMean = static_cast<float>(mean);
+        dot.cellSpread = static_cast<float>(std::sqrt(std::max(0.0, (cellSq[i] - k * mean * mean) / (k - 1.0))));
+    }
+    model.blockStep = blockCodedStep(input.frames, model.patternBox);
     result.model = std::move(model);
     return result;
 }

@@ -190,11 +190,23 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
 
     stageStart = Clock::now();
     HazardGrid grid = heightGrid(model_, match_, motion);
+    // A heavily block-coded frame (the calibration frames' block-mean
+    // quantiser, checked on this frame) is judged by its cells' light.
+    const bool blockCoded = model_.blockStep > 0.0F &&
+                            blockMeanCoherence(std::span<const cv::Mat>(&frameBgr, 1), model_.patternBox,
+                                               model_.blockStep) >= kBlockCoded;
+    std::vector<std::uint8_t> changed;
+    if (blockCoded) {
+        changed = applyCellEvidence(plane_, model_, match_, motion, grid);
+    }
     interpolateMissing(grid, hazardParams().stepThreshold);
     out.stages.push_back({"heights", msSince(stageStart)});
 
     stageStart = Clock::now();
     HazardResult result = evaluateHazards(grid, hazardParams());
+    if (blockCoded && result.obstacle && groundUnchangedCells(changed, result, grid)) {
+        result = evaluateHazards(grid, hazardParams());
+    }
     // Weak evidence must persist one frame; strong evidence alarms at once, so
     // reaction time is only spent where the evidence is doubtful.
     const bool evidence = result.obstacle;

@@ -302,6 +302,20 @@ void fire(HazardResult& out, const char* rule, float score)
     out.score = std::max(out.score, score);
 }
 
+// At least two of the component's rows hold two or more of its dots. On a
+// heavily block-coded frame a column of blocks losing its coefficients
+// darkens a stripe of cells along one beam column, now and then with a cell
+// of the next column beside it; the shadow of relief, a trench or a
+// drop-off darkens neighbouring beams over more than one row.
+bool twoBeamsWideInTwoRows(const HazardGrid& g, const std::vector<int>& comp)
+{
+    std::vector<int> perRow(static_cast<size_t>(g.rows), 0);
+    for (int i : comp) {
+        ++perRow[static_cast<size_t>(i / g.cols)];
+    }
+    return std::count_if(perRow.begin(), perRow.end(), [](int k) { return k >= 2; }) >= 2;
+}
+
 void missingRules(const HazardGrid& g, const HazardParams& p, HazardResult& out, Evidence& ev)
 {
     auto missing = [&](int i) {
@@ -329,6 +343,9 @@ void missingRules(const HazardGrid& g, const HazardParams& p, HazardResult& out,
             litCount += lit(i) ? 1 : 0;
             minRow = std::min(minRow, i / g.cols);
             maxRow = std::max(maxRow, i / g.cols);
+        }
+        if (g.blockCoded && !twoBeamsWideInTwoRows(g, comp)) {
+            continue;
         }
         const int size = static_cast<int>(comp.size());
         const bool piledUp = 2 * litCount >= size;

@@ -73,6 +73,10 @@ struct DotModel {
     float detectRate = 0.0F;          // fraction of calibration frames the dot was found in
     float noise = 0.0F;               // height noise during calibration (height units)
     float positionNoise = 0.5F;       // RMS scatter of its calibration positions, pixels
+    // Laser light of the dot's cell (cellLight at its flat-ground position)
+    // over the calibration frames: mean and standard deviation.
+    float cellMean = 0.0F;
+    float cellSpread = 0.0F;
     // Metric mode: shift along `raised` (pixels, ascending) -> height (m) and
     // rover-frame forward distance (m) of the beam point.
     std::vector<float> shiftTable;
@@ -124,6 +128,9 @@ struct LatticeModel {
     // Fraction of the calibration frames' found dots beyond their height
     // threshold (HazardGrid::outlierRate).
     float outlierRate = 0.0F;
+    // Quantisation step (grey levels) of the calibration frames' 8x8 block
+    // means when they are heavily block-coded (blockCodedStep), else 0.
+    float blockStep = 0.0F;
 };
 
 struct MatchParams {

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <vector>
 
 namespace activelight::vision {
 
@@ -215,6 +217,195 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
         grid.height[i] = heightFromShift(dot, along, model.metric);
     }
     return grid;
+}
+
+float cellLight(ScorePlane& plane, const LatticeModel& model, size_t dot, cv::Point2f p)
+{
+    const float hx = std::max(1.0F, 0.25F * model.colSpacing);
+    const float hy = std::max(1.0F, 0.25F * model.dots[dot].rowSpacing);
+    const int x0 = cvFloor(p.x - hx);
+    const int x1 = cvCeil(p.x + hx) + 1;
+    const int y0 = cvFloor(p.y - hy);
+    const int y1 = cvCeil(p.y + hy) + 1;
+    if (x0 < 0 || y0 < 0 || x1 > plane.cols() || y1 > plane.rows()) {
+        return std::numeric_limits<float>::quiet_NaN();
+    }
+    double sum = 0.0;
+    for (int y = y0; y < y1; ++y) {
+        const float* s = plane.row(y, x0, x1);
+        for (int x = x0; x < x1; ++x) {
+            sum += s[x];
+        }
+    }
+    return static_cast<float>(sum / static_cast<double>((x1 - x0) * (y1 - y0)));
+}
+
+namespace {
+
+// Luma means of the 8x8 blocks inside `box`, in sixteenths of a grey level.
+void blockMeans(const cv::Mat& frameBgr, cv::Rect box, std::vector<int>& out)
+{
+    box &= cv::Rect(0, 0, frameBgr.cols, frameBgr.rows);
+    const int bx0 = (box.x + 7) / 8;
+    const int by0 = (box.y + 7) / 8;
+    const int bx1 = (box.x + box.width) / 8;
+    const int by1 = (box.y + box.height) / 8;
+    for (int by = by0; by < by1; ++by) {
+        for (int bx = bx0; bx < bx1; ++bx) {
+            long sum = 0;  // JFIF luma x 1000
+            for (int y = 8 * by; y < 8 * by + 8; ++y) {
+                const std::uint8_t* p = frameBgr.ptr<std::uint8_t>(y) + 3 * 8 * bx;
+                for (int k = 0; k < 8; ++k) {
+                    sum += 114 * p[3 * k] + 587 * p[3 * k + 1] + 299 * p[3 * k + 2];
+                }
+            }
+            out.push_back(static_cast<int>((sum * 16 + 32000) / 64000));
+        }
+    }
+}
+
+// Fraction of the blocks whose mean lies within one grey level of 128 plus
+// a multiple of `step` (by chance about 2 / step); 0 unless `minLevels` such
+// levels hold at least 5 % of the blocks each (when the step is searched:
+// the means of a uniform surface sit on some lattice through their one
+// value by chance).
+float coherenceOf(std::span<const std::pair<int, int>> distinct, double total, float step, int minLevels)
+{
+    std::vector<std::pair<int, int>> levels;  // level index, blocks on it
+    double on = 0.0;
+    for (const auto& [m, count] : distinct) {
+        const double offset = static_cast<double>(m - 128 * 16) / 16.0;
+        const double k = std::round(offset / static_cast<double>(step));
+        if (std::abs(offset - k * static_cast<double>(step)) > 1.0) {
+            continue;
+        }
+        on += count;
+        const int level = static_cast<int>(k);
+        const auto it = std::find_if(levels.begin(), levels.end(), [&](const auto& l) { return l.first == level; });
+        if (it == levels.end()) {
+            levels.emplace_back(level, count);
+        } else {
+            it->second += count;
+        }
+    }
+    const auto populated = std::count_if(levels.begin(), levels.end(),
+                                         [&](const auto& l) { return static_cast<double>(l.second) >= 0.05 * total; });
+    return populated >= minLevels ? static_cast<float>(on / total) : 0.0F;
+}
+
+// Distinct block means with their counts: heavily quantised frames have few.
+std::vector<std::pair<int, int>> distinctMeans(std::vector<int>& means)
+{
+    std::sort(means.begin(), means.end());
+    std::vector<std::pair<int, int>> distinct;
+    for (const int m : means) {
+        if (distinct.empty() || distinct.back().first != m) {
+            distinct.emplace_back(m, 0);
+        }
+        ++distinct.back().second;
+    }
+    return distinct;
+}
+
+}  // namespace
+
+float blockMeanCoherence(std::span<const cv::Mat> framesBgr, cv::Rect box, float step)
+{
+    thread_local std::vector<int> means;
+    means.clear();
+    for (const cv::Mat& frame : framesBgr) {
+        blockMeans(frame, box, means);
+    }
+    if (means.empty()) {
+        return 0.0F;
+    }
+    const auto distinct = distinctMeans(means);
+    return coherenceOf(distinct, static_cast<double>(means.size()), step, 1);
+}
+
+float blockCodedStep(std::span<const cv::Mat> framesBgr, cv::Rect box)
+{
+    std::vector<int> means;
+    for (const cv::Mat& frame : framesBgr) {
+        blockMeans(frame, box, means);
+    }
+    // Fewer than about 30 blocks cannot tell a quantiser from chance.
+    if (means.size() < 32) {
+        return 0.0F;
+    }
+    const auto distinct = distinctMeans(means);
+    const auto total = static_cast<double>(means.size());
+    for (int q = 256; q >= static_cast<int>(8.0F * kHeavyBlockStep); --q) {
+        const float step = static_cast<float>(q) / 8.0F;
+        if (coherenceOf(distinct, total, step, 2) >= kBlockCoded) {
+            return step;
+        }
+    }
+    return 0.0F;
+}
+
+std::vector<std::uint8_t> applyCellEvidence(ScorePlane& plane, const LatticeModel& model, const FrameMatch& match,
+                                            cv::Point2f motion, HazardGrid& grid)
+{
+    constexpr float kCellSpreads = 4.0F;
+    const size_t n = model.dots.size();
+    std::vector<std::uint8_t> changed(n, 0);
+    grid.blockCoded = true;
+    if (grid.lit.size() != n) {
+        grid.lit.assign(n, 0);
+    }
+    for (size_t i = 0; i < n; ++i) {
+        const DotModel& dot = model.dots[i];
+        const bool shown = std::isfinite(dot.cellSpread) && dot.cellMean > kCellSpreads * dot.cellSpread;
+        if (!shown) {
+            if (grid.state[i] == DotState::Missing) {
+                grid.valid[i] = 0;
+            }
+            continue;
+        }
+        const float light = cellLight(plane, model, i, expectedPosition(model, i, motion, match.deform));
+        if (!std::isfinite(light)) {
+            continue;
+        }
+        const float margin = kCellSpreads * dot.cellSpread;
+        changed[i] = std::abs(light - dot.cellMean) > margin ? 1 : 0;
+        if (light < dot.cellMean - margin && light < 0.5F * dot.cellMean) {
+            grid.state[i] = DotState::Missing;
+            grid.height[i] = 0.0F;
+            grid.valid[i] = 1;
+            grid.lit[i] = 0;
+        } else if (grid.state[i] == DotState::Missing) {
+            grid.valid[i] = 0;
+        }
+    }
+    return changed;
+}
+
+bool groundUnchangedCells(const std::vector<std::uint8_t>& changed, const HazardResult& result, HazardGrid& grid)
+{
+    bool moved = false;
+    for (int r = 0; r < grid.rows; ++r) {
+        for (int c = 0; c < grid.cols; ++c) {
+            const auto i = static_cast<size_t>(r * grid.cols + c);
+            if (grid.state[i] != DotState::Found || result.residual[i] == 0.0F) {
+                continue;
+            }
+            bool near = false;
+            for (int dr = -1; dr <= 1 && !near; ++dr) {
+                for (int dc = -1; dc <= 1 && !near; ++dc) {
+                    const int rr = r + dr;
+                    const int cc = c + dc;
+                    near = rr >= 0 && rr < grid.rows && cc >= 0 && cc < grid.cols &&
+                           changed[static_cast<size_t>(rr * grid.cols + cc)] != 0;
+                }
+            }
+            if (!near) {
+                grid.height[i] -= result.residual[i];
+                moved = true;
+            }
+        }
+    }
+    return moved;
 }
 
 void summarisePose(const FrameMatch& match, PatternPose& pose)

@@ -55,6 +55,54 @@ void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const Lattice
 // Heights of the matched dots; dots off their epipolar line count as missing.
 HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion);
 
+// Mean score over the dot's cell centred on `p`: a quarter of the column
+// spacing to either side, a quarter of the dot's row spacing above and
+// below. NaN where the cell leaves the frame.
+float cellLight(ScorePlane& plane, const LatticeModel& model, size_t dot, cv::Point2f p);
+
+// Smallest block-mean quantisation step (grey levels) taken as heavy block coding.
+inline constexpr float kHeavyBlockStep = 16.0F;
+
+// How well the luma means of the frames' 8x8 blocks (aligned to the image
+// origin, inside `box`) sit on the levels 128 + k x `step` grey levels, as
+// the means of JPEG blocks whose DC coefficient is quantised with step
+// 8 x `step` do: the fraction of the blocks within one grey level of such
+// a level (colour blocks whose RGB was clipped drift off it), about
+// 2 / step for unquantised means (the step is known: one frame's check).
+float blockMeanCoherence(std::span<const cv::Mat> framesBgr, cv::Rect box, float step);
+
+// Coherence from which the block means count as quantised.
+inline constexpr float kBlockCoded = 0.4F;
+
+// The largest DC quantisation step (block-mean grey levels, 32 down to
+// kHeavyBlockStep) the frames' block means sit on (coherence >=
+// kBlockCoded, with two levels holding 5 % of the blocks each: the means
+// of a uniform surface sit on some lattice through their one value by
+// chance), else 0: a heavily block-coded stream (JPEG quality of about
+// 6 or less with the standard tables), where the AC coefficients are
+// quantised as coarsely and a dot's position inside its block is no longer
+// coded.
+float blockCodedStep(std::span<const cv::Mat> framesBgr, cv::Rect box);
+
+// A heavily block-coded frame (see blockCodedStep) codes the light of a
+// dot's 8x8 block, not where in the block the dot lies: the match may take
+// a column's blocks for spots a row or two off. The coarser evidence that
+// survives is the light of each dot's cell against the calibration frames'
+// (DotModel::cellMean, cellSpread), where the calibration frames showed the
+// cell lit (mean beyond 4 spreads): a cell gone dark (below its mean by 4
+// spreads and by half) is a dark missing dot, whatever the match found; a
+// missing dot whose cell is not dark is no evidence (its light is there).
+// Returns per dot whether its cell's light changed by more than 4 spreads
+// either way (relief moves light between cells; a match a row off does not).
+std::vector<std::uint8_t> applyCellEvidence(ScorePlane& plane, const LatticeModel& model, const FrameMatch& match,
+                                            cv::Point2f motion, HazardGrid& grid);
+
+// On a heavily block-coded frame, found dots whose own cell and the cells
+// around them kept their calibration light are taken on the ground (their
+// plane residual removed from their height): a displacement the image's
+// light does not show is a match a row off. False when nothing changed.
+bool groundUnchangedCells(const std::vector<std::uint8_t>& changed, const HazardResult& result, HazardGrid& grid);
+
 void summarisePose(const FrameMatch& match, PatternPose& pose);
 
 // Regions, side and distance of the hazard dots. The distance comes from

@@ -73,6 +73,30 @@ TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
     EXPECT_LE(run.earlyAlarms, 1) << "over " << run.clearFrames << " clear frames";
 }
 
+// A box indoors in the dark at JPEG quality 1 (the matrix's compression
+// 100, seeds 1-3): the dots dissolve into 8x8 blocks, the match finds about
+// half of them and takes a column's blocks for spots one to three rows off.
+// The frames are recognised as heavily block-coded and judged by the light
+// of the dots' cells: quiet until the box, and flagged by the cells its
+// shadow darkens within its first two frames on seeds 1 and 2 (without the
+// cell evidence: its fourth frame on both), on seed 3 in its third.
+TEST(LatticeRendered, FlagsTheBoxAtJpegQualityOneByTheCellsItDarkens)
+{
+    struct Case {
+        const char* name;
+        int clearFrames;     // after the ten calibration frames, before the box
+        int obstacleFrames;  // frames of the box the run may take
+    };
+    for (const Case c : {Case{"box_indoor_dark_c100_s1", 7, 2}, Case{"box_indoor_dark_c100_s2", 8, 2},
+                         Case{"box_indoor_dark_c100_s3", 8, 3}}) {
+        const Outcome run = runScenario(c.name, 10, c.clearFrames + c.obstacleFrames);
+        ASSERT_TRUE(run.calibrated) << c.name;
+        EXPECT_EQ(run.clearFrames, c.clearFrames) << c.name;
+        EXPECT_EQ(run.earlyAlarms, 0) << c.name;
+        EXPECT_TRUE(run.hit) << c.name << " within " << c.obstacleFrames << " box frames";
+    }
+}
+
 // Grass under neon light at 8 km/h: the spots on the green stand out of the
 // ground around them but a whole-frame threshold set by the grass and the
 // red soil patches keeps about a quarter of them, the indexed lattice is a

@@ -58,6 +58,11 @@ struct HazardGrid {
     // clusters of such dots arise by chance, so height, step and max-min
     // findings need more connected dots (chanceClusterSize); 0 = none.
     float outlierRate = 0.0F;
+    // The frame is heavily block-coded: a column of 8-pixel blocks losing
+    // its coefficients darkens a stripe of cells along one beam column, so
+    // a cluster of missing dots alarms only where two of its rows hold two
+    // or more of them (the shadow of relief spans neighbouring beams).
+    bool blockCoded = false;
 };
 
 // Smallest cluster size (at least `minDots`) whose expected number of
