@@ -114,6 +114,24 @@ TEST(LatticeCalibration, InvisibleSpotsFailWithTheReason)
     ASSERT_FALSE(status.isOk());
     EXPECT_NE(status.message().find("not visible"), std::string::npos) << status.message();
     EXPECT_FALSE(detector->detect(calibrationFrames(rig, 0.05)[0]).obstacle);
+    // Nor in the mean of the ten frames (the texture changes between them,
+    // the spots do not): 29 % there.
+    EXPECT_NE(status.message().find("in the mean of the 10 frames"), std::string::npos) << status.message();
+    EXPECT_EQ(status.message().find("too faint"), std::string::npos) << status.message();
+}
+
+TEST(LatticeCalibration, SpotsOnlyTheMeanOfTheFramesShowsFailSayingSo)
+{
+    // At a tenth of the normal brightness 12-19 % of the spots stand out in
+    // a single frame, 82-93 % in the mean of the ten: the spots are there,
+    // but live frames are matched one at a time, so the calibration still
+    // fails, and says that the dots are there but too faint.
+    const RigCalibration rig = test::makeRig(320, 240);
+    auto detector = detectorWithRig(rig);
+    const Status status = detector->calibrate(calibrationFrames(rig, 0.1));
+    ASSERT_FALSE(status.isOk());
+    EXPECT_NE(status.message().find("not visible"), std::string::npos) << status.message();
+    EXPECT_NE(status.message().find("too faint to match one frame at a time"), std::string::npos) << status.message();
 }
 
 TEST(LatticeCalibration, RigOfAnotherPatternIsRefused)

@@ -10,6 +10,7 @@
 #include <functional>
 #include <limits>
 #include <optional>
+#include <string>
 
 namespace activelight::vision {
 
@@ -350,6 +351,34 @@ private:
 // 0-0.18, the ground's chance peaks.
 constexpr float kMinVisibleDots = 0.5F;
 
+std::string percent(float fraction)
+{
+    return std::to_string(static_cast<int>(std::lround(100.0F * fraction)));
+}
+
+// Visibility of the dots in the mean of the frames, each moved by its own
+// placement onto the best frame's: the ground moves between frames (the
+// rover drives) while the pattern does not, so the mean shows dots too
+// faint for any single frame, measured against the mean's own ground
+// between the dots. Only for the reason of a failed calibration: live
+// frames are matched one at a time.
+float meanFrameVisibility(std::span<const cv::Mat> frames, const RigPatternFit& fit,
+                          const std::vector<RigPlacement>& placements, const RigPlacement& best, const SpotScorer& scorer,
+                          int groundSize)
+{
+    cv::Mat sum(frames[0].size(), CV_32FC3, cv::Scalar::all(0));
+    cv::Mat moved;
+    for (size_t f = 0; f < frames.size() && f < placements.size(); ++f) {
+        const cv::Point d = placements[f].shift - best.shift;
+        const cv::Matx23f m(1.0F, 0.0F, static_cast<float>(-d.x), 0.0F, 1.0F, static_cast<float>(-d.y));
+        cv::warpAffine(frames[f], moved, m, frames[f].size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+        cv::accumulate(moved, sum);
+    }
+    cv::Mat mean;
+    sum.convertTo(mean, CV_8UC3, 1.0 / static_cast<double>(std::min(frames.size(), placements.size())));
+    return fit.place(spotContrast(mean, scorer, groundSize), best.frame).visible;
+}
+
 // With a rig calibration: the rig's pattern placed on the calibration frame
 // where its dots stand out most, the spot score learned from the dots that
 // do. Fails with the measured visibility when the dots cannot be told from
@@ -404,10 +433,15 @@ Expected<LatticeModel> rigInitialModel(std::span<const cv::Mat> frames, const Ri
     const SpotScorer learned = learnSpotScorer(frames[coarse.frame], clearest);
     const RigPlacement best = bestPlacement(learned);
     if (best.visible < kMinVisibleDots) {
-        return Status::error("lattice: the laser dots are not visible in the reference frames (at the rig's dot positions " +
-                             std::to_string(static_cast<int>(std::lround(100.0F * best.visible))) +
-                             " % of the dots stand out of the ground between them, at least " +
-                             std::to_string(static_cast<int>(std::lround(100.0F * kMinVisibleDots))) + " % needed)");
+        const float averaged = meanFrameVisibility(frames, fit, all, best, learned, groundSize);
+        std::string reason = "lattice: the laser dots are not visible in the reference frames (at the rig's dot positions " +
+                             percent(best.visible) + " % of the dots stand out of the ground between them, at least " +
+                             percent(kMinVisibleDots) + " % needed; in the mean of the " + std::to_string(frames.size()) +
+                             " frames " + percent(averaged) + " %";
+        if (averaged >= kMinVisibleDots) {
+            reason += ": the dots are there but too faint to match one frame at a time";
+        }
+        return Status::error(reason + ")");
     }
     chosen = best.frame;
     LatticeModel model;

@@ -111,7 +111,8 @@ TEST(LatticeRendered, CalibratesOnGrassUnderNeonWhereTheSpotIndexingFails)
 // A road in daylight: at the rig's dot positions about a third of the dots
 // stand out of the grey ground between them (on a dark road all of them),
 // too few to match the lattice frame by frame; the calibration fails and
-// says why.
+// says why, with the visibility in the mean of the frames (54-65 % on the
+// matrix runs).
 TEST(LatticeRendered, RoadInDaylightFailsCalibrationWithTheReason)
 {
     auto sim = sim::LiveSimulation::open(std::string(ACTIVELIGHT_LATTICE_SCENARIOS_DIR) + "/none_road_daylight.yaml");
@@ -125,6 +126,9 @@ TEST(LatticeRendered, RoadInDaylightFailsCalibrationWithTheReason)
     const Status s = detector->calibrate(calibration);
     ASSERT_FALSE(s.isOk());
     EXPECT_NE(s.message().find("not visible"), std::string::npos) << s.message();
+    // In the mean of the ten frames more than half stand out (the ground
+    // moves between frames, the dots do not): there, but too faint.
+    EXPECT_NE(s.message().find("too faint to match one frame at a time"), std::string::npos) << s.message();
 }
 
 }  // namespace
