@@ -62,6 +62,38 @@ float pathXAt(const ColumnPath& path, float t)
     return path.x[k] + f * (path.x[k + 1] - path.x[k]);
 }
 
+// Profile samples without a band (beyond the frame), and those whose
+// band maximum has not been located yet.
+constexpr int kOutside = -1;
+constexpr int kUnsearched = -2;
+
+// The first pixel of row[x0, x1) (x1 - x0 >= 4) whose score equals `best`,
+// the band's largest.
+int firstMaxAt(const float* row, int x0, int x1, float best)
+{
+#if CV_SIMD128
+    const cv::v_float32x4 top = cv::v_setall_f32(best);
+    for (int at = x0;; at += 4) {
+        const int base = std::min(at, x1 - 4);
+        const int lanes = cv::v_signmask(cv::v_load(row + base) == top);
+        if (lanes != 0) {
+            // The first lane at or after `at` (earlier lanes of an overlapping load were checked).
+            const int shifted = lanes >> (at - base);
+            if (shifted != 0) {
+                return at + __builtin_ctz(static_cast<unsigned>(shifted));
+            }
+        }
+    }
+#else
+    for (int x = x0; x < x1; ++x) {
+        if (row[x] == best) {
+            return x;
+        }
+    }
+    return x0;
+#endif
+}
+
 // Local maxima along the path of the brightest score across the band (one
 // sample per image row): sub-pixel y from a three-point Gaussian fit, which
 // neighbouring dots of a packed column do not pull, sub-pixel x from the
@@ -85,10 +117,12 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     std::vector<float>& position = pathPositions();
     thread_local std::vector<float> floor;
     thread_local std::vector<int> where;
+    thread_local std::vector<int> bandStart;
     profile.assign(static_cast<size_t>(n), 0.0F);
     position.assign(static_cast<size_t>(n), 0.0F);
     floor.assign(static_cast<size_t>(n), 0.0F);
-    where.assign(static_cast<size_t>(n), -1);
+    where.assign(static_cast<size_t>(n), kOutside);
+    bandStart.resize(static_cast<size_t>(n));
     float t = tFirst;
     // Without shear (the default: no deformation) the x term of the inverse
     // is zero and its path lookup can be skipped. The deformation and the
@@ -121,6 +155,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     float* positionOut = position.data();
     float* floorOut = floor.data();
     int* whereOut = where.data();
+    int* bandOut = bandStart.data();
     // Without any deformation (the default) the terms below are zeros and a
     // division by one: t = y - my and xc = round(xr + mx), the same bits.
     const bool plain = !sheared && d00 == 0.0F && d01 == 0.0F && d11 == 0.0F;
@@ -148,7 +183,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
             const int x0 = xc - band;
             const int x1 = xc + band + 1;
             // The band's largest score (its first pixel on ties) and its smallest.
-    #if CV_SIMD128
+#if CV_SIMD128
             if (x1 - x0 >= 4) {
                 // Two loads of four cover the band (overlapping when it is shorter than eight).
                 const cv::v_float32x4 a = cv::v_load(row + x0);
@@ -161,25 +196,20 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
                     lo = cv::v_min(lo, c);
                 }
                 const float best = cv::v_reduce_max(hi);
-                const cv::v_float32x4 top = cv::v_setall_f32(best);
-                int at = x0;
-                for (;; at += 4) {
-                    const int base = std::min(at, x1 - 4);
-                    const int lanes = cv::v_signmask(cv::v_load(row + base) == top);
-                    if (lanes != 0) {
-                        // The first lane at or after `at` (earlier lanes of an overlapping load were checked).
-                        const int shifted = lanes >> (at - base);
-                        if (shifted != 0) {
-                            whereOut[s] = at + __builtin_ctz(static_cast<unsigned>(shifted));
-                            break;
-                        }
-                    }
-                }
-                profileOut[s] = row[whereOut[s]];
                 floorOut[s] = cv::v_reduce_min(lo);
+                bandOut[s] = x0;
+                if (best != 0.0F) {
+                    // A nonzero maximum has the bits of its pixel; where it
+                    // lies is looked up for the peaks alone.
+                    profileOut[s] = best;
+                    whereOut[s] = kUnsearched;
+                    continue;
+                }
+                whereOut[s] = firstMaxAt(row, x0, x1, best);
+                profileOut[s] = row[whereOut[s]];
                 continue;
             }
-    #endif
+#endif
             float best = -std::numeric_limits<float>::max();
             float worst = std::numeric_limits<float>::max();
             for (int x = x0; x < x1; ++x) {
@@ -203,7 +233,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     size_t row = 0;
     for (int s = 1; s + 1 < n; ++s) {
         const auto us = static_cast<size_t>(s);
-        if (where[us] < 0 || profile[us] < profile[us - 1] || profile[us] <= profile[us + 1]) {
+        if (where[us] == kOutside || profile[us] < profile[us - 1] || profile[us] <= profile[us + 1]) {
             continue;
         }
         const float yRef = position[us];
@@ -218,6 +248,10 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
         }
         const float offset = peakOffset(profile[us - 1] - level, strength, profile[us + 1] - level);
         const int y = yFirst + s;
+        if (where[us] == kUnsearched) {
+            const int x0 = bandStart[us];
+            where[us] = firstMaxAt(plane.scoredRow(y), x0, x0 + 2 * band + 1, profile[us]);
+        }
         const int xPeak = where[us];
         const int xLo = std::max(0, xPeak - 2);
         const int xHi = std::min(plane.cols() - 1, xPeak + 2);
