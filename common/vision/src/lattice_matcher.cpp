@@ -101,7 +101,7 @@ int firstMaxAt(const float* row, int x0, int x1, float best)
 // reference point p lies at p + motion + deform * (p - origin) in the image.
 void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPath& path,
                    int column, cv::Point2f motion, const cv::Matx22f& deform, const MatchParams& params,
-                   std::vector<Peak>& peaks)
+                   const cv::Rect& covered, std::vector<Peak>& peaks)
 {
     const int band = static_cast<int>(std::ceil(model.bandHalf));
     const cv::Point2f o = model.deformOrigin;
@@ -158,16 +158,25 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     int* bandOut = bandStart.data();
     // Without any deformation (the default) the terms below are zeros and a
     // division by one: t = y - my and xc = round(xr + mx), the same bits.
+    // Then every band and centroid the column reads lies within
+    // round(path x + mx) +- (band + 2); where that and the samples' rows lie
+    // inside the box the plane has scored (`covered`, within the frame), the
+    // rows are read directly and no sample is beyond the frame.
     const bool plain = !sheared && d00 == 0.0F && d01 == 0.0F && d11 == 0.0F;
-    auto sampleAll = [&](auto plainTag) {
-        constexpr bool kPlain = decltype(plainTag)::value;
+    const bool direct = plain && cvFloor(path.xMin + mx) - band - 3 >= covered.x &&
+                        cvCeil(path.xMax + mx) + band + 3 < covered.x + covered.width && yFirst >= covered.y &&
+                        yFirst + n <= covered.y + covered.height;
+    auto sampleAll = [&](auto directTag) {
+        constexpr bool kDirect = decltype(directTag)::value;
         for (int s = 0; s < n; ++s) {
             const int y = yFirst + s;
             int xc = 0;
-            if constexpr (kPlain) {
+            const float* row = nullptr;
+            if constexpr (kDirect) {
                 t = static_cast<float>(y) - my;
                 positionOut[s] = t;
                 xc = cvRound(xAt(t) + mx);
+                row = plane.scoredRow(y);
             } else {
                 // Inverse of imageY from the previous sample's x (x changes slowly along a path).
                 const float shear = sheared ? d10 * (xAt(t) - ox) : 0.0F;
@@ -175,11 +184,11 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
                 positionOut[s] = t;
                 const float xr = xAt(t);
                 xc = cvRound(xr + mx + d00 * (xr - ox) + d01 * (t - oy));
+                if (y < 0 || y >= planeRows || xc - band < 0 || xc + band >= planeCols) {
+                    continue;
+                }
+                row = plane.row(y, xc - band, xc + band + 1);
             }
-            if (y < 0 || y >= planeRows || xc - band < 0 || xc + band >= planeCols) {
-                continue;
-            }
-            const float* row = plane.row(y, xc - band, xc + band + 1);
             const int x0 = xc - band;
             const int x1 = xc + band + 1;
             // The band's largest score (its first pixel on ties) and its smallest.
@@ -224,7 +233,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
             floorOut[s] = worst;
         }
     };
-    if (plain) {
+    if (direct) {
         sampleAll(std::true_type{});
     } else {
         sampleAll(std::false_type{});
@@ -255,7 +264,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
         const int xPeak = where[us];
         const int xLo = std::max(0, xPeak - 2);
         const int xHi = std::min(plane.cols() - 1, xPeak + 2);
-        const float* scores = plane.row(y, xLo, xHi + 1);
+        const float* scores = direct ? plane.scoredRow(y) : plane.row(y, xLo, xHi + 1);
         double sw = 0.0;
         double sx = 0.0;
         for (int x = xLo; x <= xHi; ++x) {
@@ -478,14 +487,16 @@ void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion
     // Whole rows at once (SIMD) rather than band by band; one pixel more on
     // every side for the rounding of the motion.
     const cv::Rect box = model.pathBox + cv::Point(cvRound(motion.x), cvRound(motion.y));
-    plane.cover(cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2));
+    const cv::Rect covered =
+        cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2) & cv::Rect(0, 0, plane.cols(), plane.rows());
+    plane.cover(covered);
     thread_local std::vector<Peak> peaks;
     for (int c = 0; c < model.cols; ++c) {
         const ColumnPath& path = model.columns[static_cast<size_t>(c)];
         if (path.rows.empty()) {
             continue;
         }
-        findPathPeaks(plane, model, path, c, motion, deform, params, peaks);
+        findPathPeaks(plane, model, path, c, motion, deform, params, covered, peaks);
         assignPeaks(model, path, c, peaks, params, out);
         markLit(model, path, c, params, out);
     }

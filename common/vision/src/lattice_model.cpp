@@ -464,11 +464,13 @@ void buildColumnPaths(LatticeModel& model, float marginPx)
     int maxX = std::numeric_limits<int>::min();
     int minY = minX;
     int maxY = maxX;
-    for (const ColumnPath& path : model.columns) {
+    for (ColumnPath& path : model.columns) {
         if (path.x.empty()) {
             continue;
         }
         const auto [lo, hi] = std::minmax_element(path.x.begin(), path.x.end());
+        path.xMin = *lo;
+        path.xMax = *hi;
         minX = std::min(minX, cvFloor(*lo) - reach);
         maxX = std::max(maxX, cvCeil(*hi) + reach);
         minY = std::min(minY, path.yStart);

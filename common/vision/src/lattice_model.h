@@ -96,6 +96,8 @@ struct ColumnPath {
     std::vector<float> rowGap;        // y distance to the neighbouring rows (mean)
     int yStart = 0;                   // image row of x[0]
     std::vector<float> x;             // path x for image rows yStart, yStart+1, ...
+    float xMin = 0.0F;                // smallest and largest of x
+    float xMax = 0.0F;
 };
 
 struct LatticeModel {
