@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <type_traits>
 
@@ -793,37 +794,94 @@ struct PackedEvidenceDots {
     std::vector<float> defX;
     std::vector<float> defY;
     std::vector<float> peak;
+    // Packed indices, the pattern's outer rows and columns first (where a
+    // whole-step alias loses laser), and each dot's term of one placement.
+    std::vector<std::uint32_t> order;
+    std::vector<float> term;
 };
 
-// evidenceWithDeformation over the packed dots, the same operations in the
-// same order. Neighbourhoods inside `covered` (a box the plane has scored,
-// within the frame's interior) are read directly, the others through
-// ScorePlane::row.
+// Reads the packed dots' terms of latticeEvidence, the same operations as
+// evidenceWithDeformation. Neighbourhoods inside `covered` (a box the plane
+// has scored, within the frame's interior) are read directly, the others
+// through ScorePlane::row.
+class PackedEvidenceTerms {
+public:
+    PackedEvidenceTerms(ScorePlane& plane, const PackedEvidenceDots& dots, const cv::Rect& covered)
+        : plane_(plane),
+          dots_(dots),
+          cols_(plane.cols()),
+          rows_(plane.rows()),
+          cx0_(covered.x + 1),
+          cx1_(covered.x + covered.width - 1),
+          cy0_(covered.y + 1),
+          cy1_(covered.y + covered.height - 1)
+    {
+    }
+
+    float operator()(size_t i, cv::Point2f motion) const
+    {
+        const int x = cvRound(dots_.refX[i] + motion.x + dots_.defX[i]);
+        const int y = cvRound(dots_.refY[i] + motion.y + dots_.defY[i]);
+        if (x >= cx0_ && x < cx1_ && y >= cy0_ && y < cy1_) {
+            return std::clamp(scoredCrossMax(plane_, x, y) / dots_.peak[i], -0.5F, 1.0F);
+        }
+        if (x >= 1 && y >= 1 && x + 1 < cols_ && y + 1 < rows_) {
+            return std::clamp(crossMax(plane_, x, y) / dots_.peak[i], -0.5F, 1.0F);
+        }
+        return -0.5F;
+    }
+
+private:
+    ScorePlane& plane_;
+    const PackedEvidenceDots& dots_;
+    int cols_;
+    int rows_;
+    int cx0_;
+    int cx1_;
+    int cy0_;
+    int cy1_;
+};
+
+// evidenceWithDeformation over the packed dots: the terms summed in dot order.
 float packedEvidence(ScorePlane& plane, const PackedEvidenceDots& dots, cv::Point2f motion, const cv::Rect& covered)
 {
+    const PackedEvidenceTerms terms(plane, dots, covered);
     float sum = 0.0F;
-    const int cols = plane.cols();
-    const int rows = plane.rows();
-    const int cx0 = covered.x + 1;
-    const int cx1 = covered.x + covered.width - 1;
-    const int cy0 = covered.y + 1;
-    const int cy1 = covered.y + covered.height - 1;
+    for (size_t i = 0; i < dots.peak.size(); ++i) {
+        sum += terms(i, motion);
+    }
+    return sum;
+}
+
+// packedEvidence at `motion` where it can exceed `bar`, else minus infinity.
+// The terms are read in dots.order, and the placement is given up once the
+// terms read plus the largest possible term (1) for every dot not read yet
+// cannot pass `bar`, with room for the rounding of the float sum (within
+// n^2 * 2^-24 of the exact sum for n terms of magnitude at most 1). A
+// placement read to the end is summed in dot order, as packedEvidence does:
+// the same value.
+float packedEvidenceAbove(ScorePlane& plane, PackedEvidenceDots& dots, cv::Point2f motion, const cv::Rect& covered,
+                          float bar)
+{
+    const PackedEvidenceTerms terms(plane, dots, covered);
     const size_t n = dots.peak.size();
-    const float* refX = dots.refX.data();
-    const float* refY = dots.refY.data();
-    const float* defX = dots.defX.data();
-    const float* defY = dots.defY.data();
-    const float* peak = dots.peak.data();
-    for (size_t i = 0; i < n; ++i) {
-        const int x = cvRound(refX[i] + motion.x + defX[i]);
-        const int y = cvRound(refY[i] + motion.y + defY[i]);
-        float best = -0.5F;
-        if (x >= cx0 && x < cx1 && y >= cy0 && y < cy1) {
-            best = std::clamp(scoredCrossMax(plane, x, y) / peak[i], -0.5F, 1.0F);
-        } else if (x >= 1 && y >= 1 && x + 1 < cols && y + 1 < rows) {
-            best = std::clamp(crossMax(plane, x, y) / peak[i], -0.5F, 1.0F);
+    dots.term.resize(n);
+    const double count = static_cast<double>(n);
+    const double slack = count * count * 0x1p-23 + 1e-3;
+    // (terms read) + (dots not read) - n, against bar - slack - n.
+    const double limit = static_cast<double>(bar) - slack - count;
+    double reach = 0.0;
+    for (const std::uint32_t i : dots.order) {
+        const float t = terms(i, motion);
+        dots.term[i] = t;
+        reach += static_cast<double>(t) - 1.0;
+        if (reach <= limit) {
+            return -std::numeric_limits<float>::infinity();
         }
-        sum += best;
+    }
+    float sum = 0.0F;
+    for (size_t i = 0; i < n; ++i) {
+        sum += dots.term[i];
     }
     return sum;
 }
@@ -936,6 +994,10 @@ cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point
     dots.defX.clear();
     dots.defY.clear();
     dots.peak.clear();
+    // Rings of the grid from its border inwards, for the order of the terms.
+    thread_local std::vector<int> ring;
+    ring.clear();
+    int rings = 0;
     for (size_t i = 0; i < model.dots.size(); ++i) {
         if (model.dots[i].valid) {
             dots.refX.push_back(model.dots[i].ref.x);
@@ -943,7 +1005,23 @@ cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point
             dots.defX.push_back(deformed[i].x);
             dots.defY.push_back(deformed[i].y);
             dots.peak.push_back(model.dots[i].peak);
+            const int r = static_cast<int>(i) / model.cols;
+            const int c = static_cast<int>(i) % model.cols;
+            ring.push_back(std::min({r, model.rows - 1 - r, c, model.cols - 1 - c}));
+            rings = std::max(rings, ring.back() + 1);
         }
+    }
+    thread_local std::vector<std::uint32_t> ringStart;
+    ringStart.assign(static_cast<size_t>(rings) + 1, 0);
+    for (const int k : ring) {
+        ++ringStart[static_cast<size_t>(k) + 1];
+    }
+    for (size_t k = 1; k < ringStart.size(); ++k) {
+        ringStart[k] += ringStart[k - 1];
+    }
+    dots.order.resize(ring.size());
+    for (size_t i = 0; i < ring.size(); ++i) {
+        dots.order[ringStart[static_cast<size_t>(ring[i])]++] = static_cast<std::uint32_t>(i);
     }
     // Every neighbourhood the nine placements read, scored at once (whole
     // rows, SIMD) and then read directly: the box of the deformed references
@@ -980,7 +1058,7 @@ cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point
                 continue;
             }
             const cv::Point2f candidate = motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
-            const float e = packedEvidence(plane, dots, candidate, covered);
+            const float e = packedEvidenceAbove(plane, dots, candidate, covered, best);
             if (e > best) {
                 best = e;
                 chosen = candidate;
