@@ -310,16 +310,17 @@ TEST(LatticeDetector, ReferenceLatticeIsSmoothUnderWeakJpegSpots)
 // (docs/lattice.md, known problems): a 15 cm box 0.3 m deep at 2.2, 2.4 and
 // 2.6 m in five frames each, and 20 clear frames of the same scenes. The
 // flickering far dots have a high calibration noise, so the far box is not
-// found in every frame. Measured: 4+3 of 10 frames at 2.2 m, 2+1 at 2.4 m,
-// 1+0 at 2.6 m (11 of 30), one alarm in the 20 clear frames; the floors sit
-// just below, so a change that trades sensitivity for quietness fails here
-// instead of passing silently. Traded so far (docs/lattice.md, "False
+// found in every frame. Measured: 3+3 of 10 frames at 2.2 m, 2+1 at 2.4 m,
+// 1+0 at 2.6 m (10 of 30), one alarm in the 20 clear frames; the floors sit
+// at or just below, so a change that trades sensitivity for quietness fails
+// here instead of passing silently. Traded so far (docs/lattice.md, "False
 // alarms: the frame's own noise, columns displaced together"): 18 -> 15 of
 // 30 when findings were weighed against the frame's own outlier rate (the
 // box frames show 4-9 dots beyond their threshold scattered over the weak
 // far rows, so two-dot findings there are what chance gives), 15 -> 11
 // when a finding needed two neighbouring columns displaced the same way
-// (the box's weak edges were partly columns displaced opposite ways).
+// (the box's weak edges were partly columns displaced opposite ways),
+// 11 -> 10 when the two sides of the plane of a finding were judged apart.
 TEST(LatticeDetector, WeakSpotSensitivityAndQuietness)
 {
     struct Floor {

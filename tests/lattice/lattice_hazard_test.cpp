@@ -303,9 +303,15 @@ TEST(LatticeHazard, ColumnsDisplacedOppositeWaysAreNoObstacle)
     pair.height[at(14, 8)] = 0.12F;
     pair.height[at(14, 9)] = 0.11F;
     EXPECT_TRUE(evaluateHazards(pair, p).obstacle);
-    // ... and the slid column counts once a dot of its neighbour lies as
-    // low beside it (two beams of a row dropped together: a hole's edge).
+    // A raised dot beside the slid column does not make the lowered dots
+    // relief: each side of the plane is judged on its own, and below the
+    // plane two neighbouring columns over four rows are the stripe of two
+    // column paths slid together (NarrowBelowGroundStripe...) ...
     slid.height[at(16, 6)] = -0.12F;
+    const auto mixed = evaluateHazards(slid, p);
+    EXPECT_FALSE(mixed.obstacle) << mixed.rule;
+    // ... but three neighbouring beams of a row as low are a hole's edge.
+    slid.height[at(16, 7)] = -0.12F;
     EXPECT_TRUE(evaluateHazards(slid, p).obstacle);
 }
 

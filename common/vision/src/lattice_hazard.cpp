@@ -241,6 +241,27 @@ bool spansColumnsTogether(const HazardGrid& g, const std::vector<float>& residua
     return false;
 }
 
+// A finding is relief when its dots above the plane are (two of them in
+// neighbouring columns), or when its dots below the plane are, resolved as
+// below-ground relief (belowGroundIsResolved) on their own. A raised dot
+// beside a stripe of lowered ones does not make the stripe relief: column
+// paths slid a row or two over a stretch leave dots of both signs (indoor
+// daylight: two columns 20 cm low over four rows, two dots of one of them
+// 13 cm high just nearer).
+bool isRelief(const HazardGrid& g, const std::vector<float>& residual, const std::vector<int>& comp, bool acrossColumns)
+{
+    if (!acrossColumns) {
+        return spansColumnsTogether(g, residual, comp, false) && belowGroundIsResolved(g, residual, comp);
+    }
+    std::vector<int> above;
+    std::vector<int> below;
+    for (int i : comp) {
+        (residual[static_cast<size_t>(i)] >= 0.0F ? above : below).push_back(i);
+    }
+    return (above.size() >= 2 && spansColumnsTogether(g, residual, above, true)) ||
+           (below.size() >= 2 && spansColumnsTogether(g, residual, below, true) && belowGroundIsResolved(g, residual, below));
+}
+
 // Found valid dots of the frame and which of them lie beyond their height
 // threshold: the frame's own outliers.
 struct FrameOutliers {
@@ -417,8 +438,8 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
             // light, JPEG blocks), not of an obstacle, which displaces
             // neighbouring beams together.
             if (static_cast<int>(comp.size()) < needed ||
-                (p.minHazardDots > 1 && !spansColumnsTogether(g, out.residual, comp, p.reliefAcrossColumns)) ||
-                !hasReliableDot(g, comp) || (p.minHazardDots > 1 && !belowGroundIsResolved(g, out.residual, comp))) {
+                (p.minHazardDots > 1 && !isRelief(g, out.residual, comp, p.reliefAcrossColumns)) ||
+                !hasReliableDot(g, comp)) {
                 continue;
             }
             float best = 0.0F;
@@ -485,8 +506,8 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
     std::vector<int> marked;
     for (const auto& comp : components(g.rows, g.cols, outlier)) {
         if (static_cast<int>(comp.size()) >= supportNeeded(g, p, frame, comp) &&
-            (p.minHazardDots <= 1 || spansColumnsTogether(g, out.residual, comp, p.reliefAcrossColumns)) &&
-            hasReliableDot(g, comp) && (p.minHazardDots <= 1 || belowGroundIsResolved(g, out.residual, comp))) {
+            (p.minHazardDots <= 1 || isRelief(g, out.residual, comp, p.reliefAcrossColumns)) &&
+            hasReliableDot(g, comp)) {
             marked.insert(marked.end(), comp.begin(), comp.end());
         }
     }
