@@ -109,9 +109,15 @@ void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
                 break;
             }
             const cv::Vec3d x = ata.inv() * atb;
+            // The same plane again gives the same residuals, gate and
+            // inliers, i.e. the same plane in every later iteration.
+            const bool settled = x[0] == a && x[1] == b && x[2] == c;
             a = x[0];
             b = x[1];
             c = x[2];
+            if (settled) {
+                break;
+            }
         }
     }
     out.planeA = static_cast<float>(a);

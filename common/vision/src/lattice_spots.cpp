@@ -415,7 +415,14 @@ std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> refere
         if (sw <= 0.0) {
             break;
         }
-        t = cv::Point2f(static_cast<float>(sx / sw), static_cast<float>(sy / sw));
+        const cv::Point2f next(static_cast<float>(sx / sw), static_cast<float>(sy / sw));
+        // The same translation again gives the same weights and sums, i.e.
+        // itself in every later iteration.
+        const bool settled = next == t;
+        t = next;
+        if (settled) {
+            break;
+        }
     }
     return t;
 }
