@@ -5,6 +5,7 @@
 #include "lattice_model.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <random>
@@ -106,6 +107,82 @@ TEST(LatticeScorePlane, CentroidEqualsPixelByPixelSum)
             }
         }
     }
+}
+
+// resolveAlias gives up alias placements that cannot win before reading all
+// their dots; its choice must be the one the full evidence of every
+// placement gives (latticeEvidence, the first of the nine in its order that
+// beats the current motion by the margin, or a later one beating that).
+TEST(LatticeScorePlane, AliasChoiceEqualsFullEvidenceOfEveryPlacement)
+{
+    LatticeModel model;
+    model.rows = 12;
+    model.cols = 14;
+    // Normalised as a learned score: about 1 at a spot, at most 0.25 between spots.
+    model.scorer = SpotScorer{cv::Vec3f(-0.00125F, -0.00125F, 0.005F), -0.05F};
+    model.colStep = cv::Point2f(13.0F, 0.4F);
+    model.rowStep = cv::Point2f(-0.3F, -9.0F);
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> jitter(-0.4F, 0.4F);
+    std::uniform_real_distribution<float> peak(0.6F, 1.4F);
+    for (int r = 0; r < model.rows; ++r) {
+        for (int c = 0; c < model.cols; ++c) {
+            DotModel dot;
+            dot.ref = cv::Point2f(40.0F + 13.0F * static_cast<float>(c) + jitter(rng),
+                                  150.0F - 9.0F * static_cast<float>(r) + jitter(rng));
+            dot.valid = (r * 7 + c * 3) % 11 != 0;  // some dots never seen
+            dot.peak = peak(rng);
+            model.dots.push_back(dot);
+        }
+    }
+    // Spots of the lattice moved by `truth`, some of them dark, over noise.
+    const auto render = [&](cv::Point2f truth, unsigned seed) {
+        cv::Mat frame = randomPlaneFrame(320, 240, seed);
+        frame.convertTo(frame, CV_8UC3, 0.2);
+        std::mt19937 drop(seed);
+        for (const DotModel& dot : model.dots) {
+            if (drop() % 6 != 0) {
+                const cv::Point p(cvRound(dot.ref.x + truth.x), cvRound(dot.ref.y + truth.y));
+                cv::circle(frame, p, 1, cv::Scalar(20, 30, 230), cv::FILLED);
+            }
+        }
+        return frame;
+    };
+    int aliasesChosen = 0;
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+        const cv::Point2f truth(static_cast<float>(seed) - 3.0F, 2.0F - 0.7F * static_cast<float>(seed));
+        const cv::Mat frame = render(truth, seed);
+        for (const cv::Point2f off : {cv::Point2f(0.0F, 0.0F), model.colStep, -model.rowStep, model.colStep + model.rowStep,
+                                      cv::Point2f(0.6F, -0.4F)}) {
+            for (const float margin : {0.0F, 1.0F, 3.0F, 40.0F}) {
+                const cv::Point2f motion = truth + off;
+                ScorePlane plane(frame, model.scorer);
+                const cv::Point2f chosen = resolveAlias(plane, model, motion, margin);
+                float best = latticeEvidence(frame, model, motion) + margin;
+                cv::Point2f expected = motion;
+                for (int dr = -1; dr <= 1; ++dr) {
+                    for (int dc = -1; dc <= 1; ++dc) {
+                        if (dr == 0 && dc == 0) {
+                            continue;
+                        }
+                        const cv::Point2f candidate =
+                            motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
+                        const float e = latticeEvidence(frame, model, candidate);
+                        if (e > best) {
+                            best = e;
+                            expected = candidate;
+                        }
+                    }
+                }
+                EXPECT_EQ(chosen.x, expected.x) << "seed " << seed << " margin " << margin;
+                EXPECT_EQ(chosen.y, expected.y) << "seed " << seed << " margin " << margin;
+                aliasesChosen += chosen != motion ? 1 : 0;
+            }
+        }
+    }
+    // The frames exercise both answers: aliases that win and that lose.
+    EXPECT_GT(aliasesChosen, 10);
+    EXPECT_LT(aliasesChosen, 6 * 5 * 4 - 10);
 }
 
 }  // namespace
