@@ -120,18 +120,35 @@ TEST(LatticeCalibration, InvisibleSpotsFailWithTheReason)
     EXPECT_EQ(status.message().find("too faint"), std::string::npos) << status.message();
 }
 
-TEST(LatticeCalibration, SpotsOnlyTheMeanOfTheFramesShowsFailSayingSo)
+TEST(LatticeCalibration, SpotsOnlyTheMeanOfTheFramesShowAreJudgedInGroups)
 {
     // At a tenth of the normal brightness 12-19 % of the spots stand out in
-    // a single frame, 82-93 % in the mean of the ten: the spots are there,
-    // but live frames are matched one at a time, so the calibration still
-    // fails, and says that the dots are there but too faint.
+    // a single frame, 82-93 % in the mean of the ten: the spots are there
+    // but too faint to match one at a time (this failed calibration
+    // before). The detector calibrates on the mean and judges groups of
+    // 3x3 dots against it: quiet on flat frames, a 30 cm box filling the
+    // middle of the pattern (its dots' light gone from their places) seen.
     const RigCalibration rig = test::makeRig(320, 240);
     auto detector = detectorWithRig(rig);
     const Status status = detector->calibrate(calibrationFrames(rig, 0.1));
-    ASSERT_FALSE(status.isOk());
-    EXPECT_NE(status.message().find("not visible"), std::string::npos) << status.message();
-    EXPECT_NE(status.message().find("too faint to match one frame at a time"), std::string::npos) << status.message();
+    ASSERT_TRUE(status.isOk()) << status.message();
+    int alarms = 0;
+    for (unsigned s = 0; s < 10; ++s) {
+        RenderOptions o = weakLight(0.1, 500U + s);
+        o.shift = cv::Point2f(0.8F * std::cos(0.9F * static_cast<float>(s)), 0.8F * std::sin(1.3F * static_cast<float>(s)));
+        alarms += detector->detect(test::renderScene(rig, test::flatGround(), o)).obstacle ? 1 : 0;
+    }
+    EXPECT_EQ(alarms, 0);
+    const auto box = test::withBox(test::flatGround(), 2.4, 2.9, -0.2, 0.2, 0.3);
+    int boxFrames = 0;
+    for (unsigned s = 0; s < 5; ++s) {
+        const Detection d = detector->detect(test::renderScene(rig, box, weakLight(0.1, 70U + s)));
+        boxFrames += d.obstacle ? 1 : 0;
+        if (d.obstacle) {
+            EXPECT_FALSE(d.regions.empty());
+        }
+    }
+    EXPECT_GE(boxFrames, 3);
 }
 
 TEST(LatticeCalibration, RigOfAnotherPatternIsRefused)

@@ -239,6 +239,7 @@ public:
     }
 
     float spacing() const { return std::min(colSpacing_, rowSpacing_); }
+    float rowSpacing() const { return rowSpacing_; }
 
     // The shift (within three lattice steps either way) that puts the most
     // spot evidence under the dots, and the dots' visibility there.
@@ -379,6 +380,148 @@ float meanFrameVisibility(std::span<const cv::Mat> frames, const RigPatternFit& 
     return fit.place(spotContrast(mean, scorer, groundSize), best.frame).visible;
 }
 
+// Spot contrast in robust sigma of the whole frame (median and MAD of every
+// second pixel), as the placement weighs it.
+cv::Mat sigmaContrast(const cv::Mat& frame, const SpotScorer& scorer, int groundSize)
+{
+    const cv::Mat contrast = spotContrast(frame, scorer, groundSize);
+    std::vector<float> sample;
+    for (int y = 0; y < contrast.rows; y += 2) {
+        const float* row = contrast.ptr<float>(y);
+        for (int x = 0; x < contrast.cols; x += 2) {
+            sample.push_back(row[x]);
+        }
+    }
+    float level = 0.0F;
+    const float sigma = std::max(robustSpread(std::move(sample), level), 1e-6F);
+    return (contrast - level) / sigma;
+}
+
+// A dot's contrast, clipped so a bright stone or tile edge counts as a
+// bright dot at most (NaN out of view).
+float weakContrastAt(const cv::Mat& z, cv::Point2f p)
+{
+    const float v = contrastAt(z, p);
+    return std::isnan(v) ? v : std::clamp(v, -4.0F, 8.0F);
+}
+
+// The group of weak.group x weak.group dots whose deviations `d` (one per
+// dot, NaN = out of view; a group needs all of its dots) sum lowest, in
+// units of the sum's spread.
+float worstWeakGroup(const std::vector<float>& d, int rows, int cols, int group, int& atRow, int& atCol)
+{
+    float worst = std::numeric_limits<float>::max();
+    atRow = -1;
+    atCol = -1;
+    for (int r = 0; r + group <= rows; ++r) {
+        for (int c = 0; c + group <= cols; ++c) {
+            float sum = 0.0F;
+            bool complete = true;
+            for (int i = 0; i < group && complete; ++i) {
+                for (int j = 0; j < group; ++j) {
+                    const float v = d[static_cast<size_t>((r + i) * cols + c + j)];
+                    if (std::isnan(v)) {
+                        complete = false;
+                        break;
+                    }
+                    sum += v;
+                }
+            }
+            const float z = sum / static_cast<float>(group);
+            if (complete && z < worst) {
+                worst = z;
+                atRow = r;
+                atCol = c;
+            }
+        }
+    }
+    return atRow < 0 ? 0.0F : worst;
+}
+
+// The pattern of dots visible only in the mean of the calibration frames:
+// per dot the mean and spread of its contrast over the frames (each at its
+// own placement), and the group deficit that is evidence: twice the median,
+// over the frames, of the worst group deficit of a frame against the mean of
+// the other frames (what chance gives on flat ground, measured on the
+// rig's own frames).
+WeakPattern weakPattern(std::span<const cv::Mat> frames, const RigPatternFit& fit, const std::vector<RigPlacement>& placements,
+                        const RigPlacement& best, const SpotScorer& scorer, int groundSize, int rows, int cols)
+{
+    WeakPattern weak;
+    const size_t nf = std::min(frames.size(), placements.size());
+    // The calibration pose: the median placement (one frame's placement may
+    // sit a few pixels off, and live motion is searched around this pose).
+    std::vector<float> xs;
+    std::vector<float> ys;
+    for (size_t f = 0; f < nf; ++f) {
+        xs.push_back(static_cast<float>(placements[f].shift.x));
+        ys.push_back(static_cast<float>(placements[f].shift.y));
+    }
+    RigPlacement pose = best;
+    pose.shift = cv::Point(cvRound(medianOf(xs)), cvRound(medianOf(ys)));
+    weak.refs = fit.placed(pose);
+    weak.groundSize = groundSize;
+    const size_t n = weak.refs.size();
+    std::vector<std::vector<float>> z(nf, std::vector<float>(n, std::numeric_limits<float>::quiet_NaN()));
+    for (size_t f = 0; f < nf; ++f) {
+        const cv::Mat contrast = sigmaContrast(frames[f], scorer, groundSize);
+        const cv::Point2f d(placements[f].shift - pose.shift);
+        for (size_t b = 0; b < n; ++b) {
+            z[f][b] = weakContrastAt(contrast, weak.refs[b] + d);
+        }
+    }
+    weak.meanZ.assign(n, std::numeric_limits<float>::quiet_NaN());
+    weak.weight.assign(n, 0.0F);
+    std::vector<float> variances;
+    for (size_t b = 0; b < n; ++b) {
+        double sum = 0.0;
+        double sq = 0.0;
+        size_t seen = 0;
+        for (size_t f = 0; f < nf; ++f) {
+            if (!std::isnan(z[f][b])) {
+                sum += z[f][b];
+                sq += static_cast<double>(z[f][b]) * z[f][b];
+                ++seen;
+            }
+        }
+        if (2 * seen < nf || seen == 0) {
+            continue;
+        }
+        const double mean = sum / static_cast<double>(seen);
+        weak.meanZ[b] = static_cast<float>(mean);
+        weak.weight[b] = std::max(weak.meanZ[b], 0.0F);
+        variances.push_back(static_cast<float>(std::max(0.0, sq / static_cast<double>(seen) - mean * mean)));
+    }
+    weak.spread = std::max(std::sqrt(medianOf(variances)), 1e-3F);
+    std::vector<float> worst;
+    for (size_t f = 0; f < nf; ++f) {
+        std::vector<float> d(n, std::numeric_limits<float>::quiet_NaN());
+        for (size_t b = 0; b < n; ++b) {
+            if (std::isnan(weak.meanZ[b]) || std::isnan(z[f][b])) {
+                continue;
+            }
+            double others = 0.0;
+            int m = 0;
+            for (size_t g = 0; g < nf; ++g) {
+                if (g != f && !std::isnan(z[g][b])) {
+                    others += z[g][b];
+                    ++m;
+                }
+            }
+            if (m > 0) {
+                // The held-out frame against the mean of m others: spread sqrt(1 + 1/m).
+                d[b] = static_cast<float>((z[f][b] - others / m) / (weak.spread * std::sqrt(1.0 + 1.0 / m)));
+            }
+        }
+        int r = 0;
+        int c = 0;
+        worst.push_back(worstWeakGroup(d, rows, cols, weak.group, r, c));
+    }
+    weak.threshold = std::min(2.0F * medianOf(worst), -1.0F);
+    weak.reach = std::max(1, static_cast<int>(0.5F * fit.rowSpacing()));
+    return weak;
+}
+
 // With a rig calibration: the rig's pattern placed on the calibration frame
 // where its dots stand out most, the spot score learned from the dots that
 // do. Fails with the measured visibility when the dots cannot be told from
@@ -438,10 +581,31 @@ Expected<LatticeModel> rigInitialModel(std::span<const cv::Mat> frames, const Ri
                              percent(best.visible) + " % of the dots stand out of the ground between them, at least " +
                              percent(kMinVisibleDots) + " % needed; in the mean of the " + std::to_string(frames.size()) +
                              " frames " + percent(averaged) + " %";
-        if (averaged >= kMinVisibleDots) {
-            reason += ": the dots are there but too faint to match one frame at a time";
+        if (averaged < kMinVisibleDots) {
+            return Status::error(reason + ")");
         }
-        return Status::error(reason + ")");
+        // The dots are there but too faint to match one frame at a time:
+        // judged by groups of dots against the calibration mean.
+        LatticeModel model;
+        model.rows = rig.rows;
+        model.cols = rig.cols;
+        model.scorer = learned;
+        model.weak = weakPattern(frames, fit, all, best, learned, groundSize, rig.rows, rig.cols);
+        model.dots.resize(placed.size());
+        cv::Rect box;
+        for (size_t i = 0; i < model.dots.size(); ++i) {
+            model.dots[i].ref = model.weak->refs[i];
+            model.dots[i].valid = !std::isnan(model.weak->meanZ[i]);
+            model.dots[i].detectRate = 1.0F;
+            if (model.dots[i].valid) {
+                const cv::Rect at(cvRound(model.dots[i].ref.x), cvRound(model.dots[i].ref.y), 1, 1);
+                box = box.area() > 0 ? (box | at) : at;
+            }
+        }
+        const int margin = model.weak->reach + model.weak->groundSize;
+        model.patternBox = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) & image;
+        chosen = best.frame;
+        return model;
     }
     chosen = best.frame;
     LatticeModel model;
@@ -795,12 +959,60 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     if (!placed) {
         return Status::error(placed.status().message() + "; spot indexing: " + result.status().message());
     }
+    if (placed->weak) {
+        CalibrationResult weak;
+        weak.model = std::move(*placed);
+        return weak;
+    }
     auto fallback = calibrateFrom(input, std::move(*placed), chosen, &visibleRate);
     if (!fallback) {
         return Status::error(fallback.status().message() + " (the rig's pattern placed on the frames); spot indexing: " +
                              result.status().message());
     }
     return fallback;
+}
+
+WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model)
+{
+    WeakFrame out;
+    if (!model.weak) {
+        return out;
+    }
+    const WeakPattern& weak = *model.weak;
+    const cv::Mat z = sigmaContrast(frameBgr, model.scorer, weak.groundSize);
+    const size_t n = weak.refs.size();
+    // The common motion: the shift near the calibration pose that puts the
+    // most contrast under the dots, each weighted by its calibration mean
+    // (the bright near rows and the pattern's edges decide; with 400 dots of
+    // about one sigma the sum is strong where no dot is).
+    float bestEvidence = -std::numeric_limits<float>::max();
+    for (int dy = -weak.reach; dy <= weak.reach; ++dy) {
+        for (int dx = -weak.reach; dx <= weak.reach; ++dx) {
+            const cv::Point2f t(static_cast<float>(dx), static_cast<float>(dy));
+            float sum = 0.0F;
+            size_t inside = 0;
+            for (size_t b = 0; b < n; ++b) {
+                const float v = contrastAt(z, weak.refs[b] + t);
+                if (!std::isnan(v)) {
+                    sum += weak.weight[b] * std::clamp(v, -2.0F, 4.0F);
+                    ++inside;
+                }
+            }
+            if (2 * inside >= n && sum > bestEvidence) {
+                bestEvidence = sum;
+                out.motion = t;
+            }
+        }
+    }
+    std::vector<float> d(n, std::numeric_limits<float>::quiet_NaN());
+    for (size_t b = 0; b < n; ++b) {
+        const float v = weakContrastAt(z, weak.refs[b] + out.motion);
+        if (!std::isnan(v) && !std::isnan(weak.meanZ[b])) {
+            d[b] = (v - weak.meanZ[b]) / weak.spread;
+        }
+    }
+    out.deficit = worstWeakGroup(d, model.rows, model.cols, weak.group, out.row, out.col);
+    return out;
 }
 
 void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<float>>& shifts,

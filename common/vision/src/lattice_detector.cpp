@@ -129,6 +129,10 @@ private:
 
     void fillDetection(const HazardGrid& grid, const HazardResult& result, Detection& out) const;
 
+    // A frame of a weak pattern (dots visible only in the mean of the
+    // calibration frames): a group of dots whose light has gone is evidence.
+    Detection detectWeak(const cv::Mat& frameBgr, Clock::time_point start);
+
     // Valid dots the match found.
     float foundValid(const FrameMatch& match) const
     {
@@ -165,6 +169,9 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     if (!calibrated_ || frameBgr.type() != CV_8UC3 || frameBgr.size() != frameSize_) {
         out.ready = false;
         return out;
+    }
+    if (model_.weak) {
+        return detectWeak(frameBgr, start);
     }
     auto stageStart = Clock::now();
     plane_.reset(frameBgr, model_.scorer);
@@ -219,6 +226,51 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     out.stages.push_back({"rules", msSince(stageStart)});
 
     lastPatchRect_ = (model_.patternBox + cv::Point(cvRound(motion.x), cvRound(motion.y))) &
+                     cv::Rect(0, 0, frameBgr.cols, frameBgr.rows);
+    frameBgr(lastPatchRect_).copyTo(lastPatch_);
+    out.detectMs = msSince(start);
+    return out;
+}
+
+Detection LatticeDetector::detectWeak(const cv::Mat& frameBgr, Clock::time_point start)
+{
+    Detection out;
+    const auto stageStart = Clock::now();
+    const WeakFrame frame = judgeWeakFrame(frameBgr, model_);
+    out.stages.push_back({"weak", msSince(stageStart)});
+    const WeakPattern& weak = *model_.weak;
+    const size_t n = model_.dots.size();
+    DotGrid& dots = out.dots;
+    dots.rows = model_.rows;
+    dots.cols = model_.cols;
+    dots.metric = model_.metric;
+    dots.height.assign(n, 0.0F);
+    dots.state.assign(n, DotState::Missing);
+    dots.hazard.assign(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+        dots.reference.push_back(model_.dots[i].ref);
+        dots.measured.push_back(model_.dots[i].ref + frame.motion);
+    }
+    out.pose.shift = frame.motion;
+    out.obstacle = frame.row >= 0 && frame.deficit < weak.threshold;
+    if (out.obstacle) {
+        // Light gone from the dots' places: hidden by a raised face or
+        // lost in a hole; not told apart at this resolution.
+        out.kind = ObstacleKind::Negative;
+        out.confidence = std::clamp(0.4F + 0.3F * (frame.deficit / weak.threshold - 1.0F), 0.0F, 1.0F);
+        cv::Rect region;
+        for (int r = frame.row; r < frame.row + weak.group; ++r) {
+            for (int c = frame.col; c < frame.col + weak.group; ++c) {
+                const auto i = static_cast<size_t>(r * model_.cols + c);
+                dots.hazard[i] = 1;
+                const cv::Point2f p = dots.measured[i];
+                const cv::Rect at(cvRound(p.x), cvRound(p.y), 1, 1);
+                region = region.area() > 0 ? (region | at) : at;
+            }
+        }
+        out.regions.push_back(cv::Rect2f(region));
+    }
+    lastPatchRect_ = (model_.patternBox + cv::Point(cvRound(frame.motion.x), cvRound(frame.motion.y))) &
                      cv::Rect(0, 0, frameBgr.cols, frameBgr.rows);
     frameBgr(lastPatchRect_).copyTo(lastPatch_);
     out.detectMs = msSince(start);

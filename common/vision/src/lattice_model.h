@@ -100,6 +100,22 @@ struct ColumnPath {
     float xMax = 0.0F;
 };
 
+// Dots that stand out only in the mean of the calibration frames (each moved
+// by its own placement), not in any one frame (road in daylight): no single
+// spot can be matched, so the pattern is judged by groups of neighbouring
+// dots, their summed contrast against the calibration mean's (section "Road
+// daylight" of docs/lattice.md).
+struct WeakPattern {
+    std::vector<cv::Point2f> refs;  // the rig's beams at the reference frame's placement
+    std::vector<float> meanZ;       // per dot: mean contrast over the calibration frames (robust sigma), NaN = out of view
+    std::vector<float> weight;      // per dot: weight of its contrast in the motion search (meanZ, at least 0)
+    float spread = 1.0F;            // per-dot spread of that contrast over the frames (median of the dots)
+    float threshold = -1.0F;        // group deficit (in spreads) that is evidence
+    int groundSize = 5;             // spot contrast ground window, pixels
+    int reach = 3;                  // motion search, pixels either way of the calibration pose
+    int group = 3;                  // dots per side of a group
+};
+
 struct LatticeModel {
     int rows = 0;
     int cols = 0;
@@ -133,6 +149,8 @@ struct LatticeModel {
     // Quantisation step (grey levels) of the calibration frames' 8x8 block
     // means when they are heavily block-coded (blockCodedStep), else 0.
     float blockStep = 0.0F;
+    // Set when the dots stand out only in the mean of the calibration frames.
+    std::optional<WeakPattern> weak;
 };
 
 struct MatchParams {

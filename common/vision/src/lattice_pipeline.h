@@ -34,6 +34,18 @@ struct CalibrationResult {
 // dot was seen.
 Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input);
 
+// A frame judged on a weak pattern (LatticeModel::weak): the common motion
+// that puts the most calibration-weighted contrast under the dots, and the
+// group of dots whose summed contrast fell furthest below the calibration
+// mean's (in spreads; row/col of its first dot, -1 when no group is in view).
+struct WeakFrame {
+    cv::Point2f motion{0.0F, 0.0F};
+    float deficit = 0.0F;
+    int row = -1;
+    int col = -1;
+};
+WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model);
+
 // Per-dot height noise (plane residuals of the calibration frames, in the
 // model's height unit) written into model.dots[].noise.
 void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<float>>& shifts,

@@ -110,25 +110,23 @@ TEST(LatticeRendered, CalibratesOnGrassUnderNeonWhereTheSpotIndexingFails)
 
 // A road in daylight: at the rig's dot positions about a third of the dots
 // stand out of the grey ground between them (on a dark road all of them),
-// too few to match the lattice frame by frame; the calibration fails and
-// says why, with the visibility in the mean of the frames (54-65 % on the
-// matrix runs).
-TEST(LatticeRendered, RoadInDaylightFailsCalibrationWithTheReason)
+// too few to match the lattice frame by frame, while in the mean of the ten
+// calibration frames more than half do (the ground moves between frames,
+// the dots do not). The calibration failed ("too faint to match one frame
+// at a time"); now the pattern is judged by groups of 3x3 dots against the
+// calibration mean: quiet on the clear run, the box flagged (the seed-1
+// matrix run in its fifth frame, 21; missed before).
+TEST(LatticeRendered, QuietOnARoadInDaylightJudgedByGroupsOfDots)
 {
-    auto sim = sim::LiveSimulation::open(std::string(ACTIVELIGHT_LATTICE_SCENARIOS_DIR) + "/none_road_daylight.yaml");
-    ASSERT_TRUE(sim) << sim.error();
-    auto detector = createDetector("lattice").value();
-    ASSERT_TRUE(detector->setRigCalibration((*sim)->rig()).isOk());
-    std::vector<cv::Mat> calibration;
-    for (int i = 0; i < 10; ++i) {
-        calibration.push_back(decoded((*sim)->step(i == 0 ? 0.0 : 1.0 / (*sim)->fps())));
-    }
-    const Status s = detector->calibrate(calibration);
-    ASSERT_FALSE(s.isOk());
-    EXPECT_NE(s.message().find("not visible"), std::string::npos) << s.message();
-    // In the mean of the ten frames more than half stand out (the ground
-    // moves between frames, the dots do not): there, but too faint.
-    EXPECT_NE(s.message().find("too faint to match one frame at a time"), std::string::npos) << s.message();
+    expectQuietRun("none_road_daylight", 31, 0);
+}
+
+TEST(LatticeRendered, FlagsTheBoxOnARoadInDaylightByTheLightItsDotsLose)
+{
+    const Outcome run = runScenario("box_road_daylight", 10, 14);
+    ASSERT_TRUE(run.calibrated);
+    EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";
+    EXPECT_TRUE(run.hit);
 }
 
 }  // namespace
