@@ -215,6 +215,20 @@ float robustSpread(std::vector<float> v, float& median)
     return 1.4826F * medianOf(std::move(v));
 }
 
+// The robust level (median) and spread (sigma from the MAD, at least 1e-6) of
+// a contrast image, from every second pixel of every second row.
+float sampledSpread(const cv::Mat& contrast, float& level)
+{
+    std::vector<float> sample;
+    for (int y = 0; y < contrast.rows; y += 2) {
+        const float* row = contrast.ptr<float>(y);
+        for (int x = 0; x < contrast.cols; x += 2) {
+            sample.push_back(row[x]);
+        }
+    }
+    return std::max(robustSpread(std::move(sample), level), 1e-6F);
+}
+
 class RigPatternFit {
 public:
     RigPatternFit(std::vector<cv::Point2f> beams, int rows, int cols) : beams_(std::move(beams)), rows_(rows), cols_(cols)
@@ -245,15 +259,8 @@ public:
     // spot evidence under the dots, and the dots' visibility there.
     RigPlacement place(const cv::Mat& contrast, size_t frame) const
     {
-        std::vector<float> sample;
-        for (int y = 0; y < contrast.rows; y += 2) {
-            const float* row = contrast.ptr<float>(y);
-            for (int x = 0; x < contrast.cols; x += 2) {
-                sample.push_back(row[x]);
-            }
-        }
         float level = 0.0F;
-        const float sigma = std::max(robustSpread(std::move(sample), level), 1e-6F);
+        const float sigma = sampledSpread(contrast, level);
         const int reachX = std::max(6, static_cast<int>(std::ceil(3.0F * colSpacing_)));
         const int reachY = std::max(6, static_cast<int>(std::ceil(3.0F * rowSpacing_)));
         RigPlacement best;
@@ -385,15 +392,8 @@ float meanFrameVisibility(std::span<const cv::Mat> frames, const RigPatternFit& 
 cv::Mat sigmaContrast(const cv::Mat& frame, const SpotScorer& scorer, int groundSize)
 {
     const cv::Mat contrast = spotContrast(frame, scorer, groundSize);
-    std::vector<float> sample;
-    for (int y = 0; y < contrast.rows; y += 2) {
-        const float* row = contrast.ptr<float>(y);
-        for (int x = 0; x < contrast.cols; x += 2) {
-            sample.push_back(row[x]);
-        }
-    }
     float level = 0.0F;
-    const float sigma = std::max(robustSpread(std::move(sample), level), 1e-6F);
+    const float sigma = sampledSpread(contrast, level);
     return (contrast - level) / sigma;
 }
 

@@ -8,12 +8,10 @@
 #include <gtest/gtest.h>
 
 #include <string>
-#include <vector>
 
 namespace activelight::vision {
 namespace {
 
-using rendered::decoded;
 using rendered::Outcome;
 
 Outcome runScenario(const std::string& name, int calibrationFrames, int frames)
