@@ -151,6 +151,29 @@ TEST(LatticeCalibration, SpotsOnlyTheMeanOfTheFramesShowAreJudgedInGroups)
     EXPECT_GE(boxFrames, 3);
 }
 
+TEST(LatticeCalibration, ANewRigAfterAWeakPatternCalibrationNeedsANewCalibration)
+{
+    // The weak pattern's references are the rig's dots placed on the mean of
+    // the calibration frames; another rig's tables cannot be applied to them.
+    const RigCalibration rig = test::makeRig(320, 240);
+    auto detector = detectorWithRig(rig);
+    const auto frames = calibrationFrames(rig, 0.1);
+    ASSERT_TRUE(detector->calibrate(frames).isOk());
+    const cv::Mat flat = test::renderScene(rig, test::flatGround(), weakLight(0.1, 900U));
+    ASSERT_TRUE(detector->detect(flat).ready);
+    ASSERT_TRUE(detector->setRigCalibration(rig).isOk());
+    EXPECT_FALSE(detector->calibrated());
+    EXPECT_FALSE(detector->detect(flat).ready);
+    ASSERT_TRUE(detector->calibrate(frames).isOk());
+    EXPECT_TRUE(detector->detect(flat).ready);
+    // A normal calibration keeps working under a new rig (its tables are
+    // applied to the references).
+    auto strong = detectorWithRig(rig);
+    ASSERT_TRUE(strong->calibrate(calibrationFrames(rig, 1.0)).isOk());
+    ASSERT_TRUE(strong->setRigCalibration(rig).isOk());
+    EXPECT_TRUE(strong->calibrated());
+}
+
 TEST(LatticeCalibration, RigOfAnotherPatternIsRefused)
 {
     // Frames of the normal rig, weak enough that the spot indexing fails,

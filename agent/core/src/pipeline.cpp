@@ -259,7 +259,14 @@ void Pipeline::process(CapturedFrame& frame)
     }
     if (detector_ && frame.rig && frame.rig != rigApplied_ && frame.rig->width == frame.bgr.cols) {
         rigApplied_ = frame.rig;
+        const bool wasCalibrated = detector_->calibrated();
         (void)detector_->setRigCalibration(*frame.rig);
+        if (wasCalibrated && !detector_->calibrated()) {
+            // The detector's calibration does not carry over to the new rig
+            // (the lattice's weak-pattern mode): calibrate again.
+            calibration_.clear();
+            needCalibration_ = true;
+        }
     }
 
     const std::int64_t detectStart = steadyNowUs();

@@ -96,7 +96,12 @@ public:
             return Status::error("rig calibration: rows*cols must equal the number of beam_directions (" +
                                  std::to_string(rig.beamDirections.size()) + ")");
         }
-        if (calibrated_) {
+        if (calibrated_ && model_.weak) {
+            // A weak pattern's references are the previous rig's dot
+            // positions placed on the calibration frames' mean, which are not
+            // kept: the new rig needs a new calibration.
+            calibrated_ = false;
+        } else if (calibrated_) {
             LatticeModel updated = model_;
             if (auto status = applyRigCalibration(updated, rig, frameSize_); !status) {
                 return status;

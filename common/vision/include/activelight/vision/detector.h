@@ -53,6 +53,9 @@ public:
 
     // Gives the detector the rig geometry (metric heights and distances).
     // Detectors that cannot use it return an error and keep working without.
+    // A calibrated detector applies the new rig to its calibration, or, where
+    // the calibration does not carry over (the lattice's weak-pattern mode),
+    // becomes uncalibrated and must be calibrated again.
     virtual Status setRigCalibration(const RigCalibration& rig);
 
 protected:
