@@ -1,5 +1,6 @@
 // The activelight-eval binary: command-line errors, directory search, the
-// per-method frames CSV and JSON on clips written with ClipWriter.
+// per-method frames CSV and JSON on clips written with ClipWriter; distances
+// on a clip rendered by activelight-sim.
 #include "activelight/media/clip.h"
 
 #include <gtest/gtest.h>
@@ -7,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -285,6 +287,38 @@ TEST(EvalCli, AllMethodsWriteOneFramesCsvEachAndJson)
         }
     }
     EXPECT_FALSE(fs::exists(tmp.sub("out/frames.csv")));
+}
+
+TEST(EvalCli, RenderedBoxIsFlaggedFarAheadWithItsDistanceMeasured)
+{
+    TempDir tmp;
+    const std::string clip = tmp.sub("box");
+    const std::string render = std::string(ACTIVELIGHT_SIM_BINARY) + " render " + ACTIVELIGHT_BOX_SCENARIO + " " +
+                               clip + " --seed 1 >/dev/null 2>&1";
+    ASSERT_EQ(std::system(render.c_str()), 0) << render;
+    const Result result =
+        runEval(tmp, "--quiet --method lattice,camshift --json " + tmp.sub("r.json") + " " + clip);
+    ASSERT_EQ(result.exitCode, 0) << result.err;
+    EXPECT_NE(result.out.find("Distance ahead of the rover front at the first flagged obstacle frame"),
+              std::string::npos)
+        << result.out;
+    EXPECT_NE(result.out.find("Distance estimate error"), std::string::npos) << result.out;
+    const auto report = nlohmann::json::parse(readFile(tmp.sub("r.json")));
+    // The lattice detector measures metric distances from the clip's rig.json.
+    const auto& lattice = report["clips"][0]["methods"]["lattice"];
+    ASSERT_TRUE(lattice["hit"].get<bool>()) << lattice.dump();
+    // The box enters the pattern 2-3 m ahead; flagged while more than 1 m away.
+    EXPECT_GT(lattice["first_detection_distance_m"].get<double>(), 1.0) << lattice.dump();
+    EXPECT_LT(lattice["first_detection_distance_error_m"].get<double>(), 0.15) << lattice.dump();
+    EXPECT_EQ(lattice["distance_error"]["samples"], lattice["detected_obstacle_frames"]) << lattice.dump();
+    EXPECT_EQ(report["overall"]["methods"]["lattice"]["first_detection_distance"]["samples"], 1);
+    // CamShift gives no distance: how far ahead it flagged, but no error.
+    const auto& camshift = report["clips"][0]["methods"]["camshift"];
+    if (camshift["hit"].get<bool>()) {
+        EXPECT_TRUE(camshift["first_detection_distance_m"].is_number()) << camshift.dump();
+    }
+    EXPECT_TRUE(camshift["first_detection_distance_error_m"].is_null()) << camshift.dump();
+    EXPECT_EQ(camshift["distance_error"]["samples"], 0);
 }
 
 TEST(EvalCli, CalibrationFailureScoresAsNoDetection)

@@ -236,5 +236,90 @@ TEST(Report, MismatchedResultsAreAnError)
     EXPECT_FALSE(buildReport({"a", "b"}, runs).hasValue());
 }
 
+// The sample runs with distances: obstacle frames 6..9 labelled 2.6, 2.4,
+// 2.2, 2.0 m; method a estimates 0.1 m short on every flagged frame.
+std::vector<ClipRun> runsWithDistances()
+{
+    std::vector<ClipRun> runs = sampleRuns();
+    for (ClipRun& run : runs) {
+        for (std::size_t i = 0; i < run.labels.size(); ++i) {
+            if (run.labels[i].obstacle) {
+                run.labels[i].distanceM = 2.6 - 0.2 * static_cast<double>(i - 6);
+                if (run.outcomes[0][i].obstacle) {
+                    run.outcomes[0][i].distanceM = *run.labels[i].distanceM - 0.1;
+                }
+            }
+        }
+    }
+    return runs;
+}
+
+const DistanceRow* distanceRow(const std::vector<DistanceTable>& tables, const std::string& value)
+{
+    for (const DistanceRow& r : tables.at(0).rows) {
+        if (r.value == value) {
+            return &r;
+        }
+    }
+    return nullptr;
+}
+
+TEST(Report, FirstFlagDistancesByRoverSpeedOverHitsOnly)
+{
+    const auto runs = runsWithDistances();
+    auto report = buildReport({"a", "b"}, runs);
+    ASSERT_TRUE(report.hasValue()) << report.error();
+    // a: box first flagged at frame 6 (2.6 m), trench at 6 (2.6 m); the cone
+    // is a miss (early false alarm) and not counted. b: cone at 6 (2.6 m),
+    // trench at 7 (2.4 m); box missed.
+    EXPECT_EQ(report->overallFlagDistance[0].samples, 2);
+    EXPECT_DOUBLE_EQ(report->overallFlagDistance[0].minM, 2.6);
+    EXPECT_EQ(report->overallFlagDistance[1].samples, 2);
+    EXPECT_NEAR(report->overallFlagDistance[1].minM, 2.4, 1e-12);
+    const DistanceRow* five = distanceRow(report->flagDistance, "5 km/h");
+    ASSERT_NE(five, nullptr);
+    EXPECT_EQ(five->clips, 2);  // box and trench; the clear run is left out
+    EXPECT_EQ(five->methods[1].samples, 1);
+    EXPECT_NEAR(five->methods[1].medianM, 2.4, 1e-12);
+    const DistanceRow* ten = distanceRow(report->flagDistance, "10 km/h");
+    ASSERT_NE(ten, nullptr);
+    EXPECT_EQ(ten->methods[0].samples, 0);
+    EXPECT_EQ(ten->methods[1].samples, 1);
+    EXPECT_EQ(report->flagDistance[0].rows.size(), 2U);
+}
+
+TEST(Report, DistanceErrorsOverFlaggedFramesAndFirstFlags)
+{
+    const auto runs = runsWithDistances();
+    auto report = buildReport({"a", "b"}, runs);
+    ASSERT_TRUE(report.hasValue()) << report.error();
+    // a flags 4 box, 4 cone and 1 trench obstacle frames, each 0.1 m short;
+    // b gives no distances.
+    EXPECT_EQ(report->overallDistanceError[0].samples, 9);
+    EXPECT_NEAR(report->overallDistanceError[0].medianM, 0.1, 1e-9);
+    EXPECT_EQ(report->overallDistanceError[1].samples, 0);
+    // First flags of hits only: box and trench.
+    EXPECT_EQ(report->overallFirstFlagError[0].samples, 2);
+    EXPECT_NEAR(report->overallFirstFlagError[0].maxM, 0.1, 1e-9);
+    const DistanceRow* negative = distanceRow(report->distanceError, "negative trench");
+    ASSERT_NE(negative, nullptr);
+    EXPECT_EQ(negative->methods[0].samples, 1);
+    EXPECT_EQ(distanceRow(report->distanceError, "none"), nullptr);
+    EXPECT_EQ(distanceRow(report->firstFlagError, "positive")->methods[0].samples, 1);
+
+    const std::string text = formatReport(*report);
+    EXPECT_NE(text.find("2.60 / 2.60 (2)"), std::string::npos) << text;
+    EXPECT_NE(text.find("0.100 / 0.100 (9)"), std::string::npos) << text;
+    const auto json = nlohmann::json::parse(reportJson(*report, runs));
+    EXPECT_EQ(json["overall"]["methods"]["a"]["distance_error"]["samples"], 9);
+    EXPECT_TRUE(json["overall"]["methods"]["b"]["distance_error"]["median_m"].is_null());
+    EXPECT_DOUBLE_EQ(json["clips"][0]["methods"]["a"]["first_detection_distance_m"].get<double>(), 2.6);
+    EXPECT_NEAR(json["clips"][0]["methods"]["a"]["first_detection_distance_error_m"].get<double>(), 0.1, 1e-9);
+    EXPECT_TRUE(json["clips"][0]["methods"]["b"]["first_detection_distance_m"].is_null());
+    EXPECT_EQ(json["clips"][1]["methods"]["a"]["distance_error"]["samples"], 4);
+    EXPECT_TRUE(json["first_detection_distance_tables"].is_array());
+    EXPECT_TRUE(json["distance_error_tables"].is_array());
+}
+
 }  // namespace
 }  // namespace activelight::eval

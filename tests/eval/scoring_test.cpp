@@ -1,4 +1,4 @@
-// scoreClip and summarizeLatency on hand-made labels.
+// scoreClip, distanceErrors and the latency and distance statistics on hand-made labels.
 #include "activelight/eval/scoring.h"
 
 #include <gtest/gtest.h>
@@ -154,6 +154,86 @@ TEST(Scoring, LatencyMedianAndP99)
     stats = summarizeLatency({});
     EXPECT_EQ(stats.frames, 0);
     EXPECT_DOUBLE_EQ(stats.p99Ms, 0.0);
+}
+
+// Labels as labels(), the obstacle frames `step` metres nearer each frame
+// from `first` metres.
+std::vector<media::LabelRow> approaching(const std::string& pattern, double first, double step)
+{
+    std::vector<media::LabelRow> rows = labels(pattern);
+    double distance = first;
+    for (media::LabelRow& row : rows) {
+        if (row.obstacle) {
+            row.distanceM = distance;
+            distance -= step;
+        }
+    }
+    return rows;
+}
+
+TEST(Scoring, FirstFlagCarriesTheLabelledDistanceAndTheEstimateError)
+{
+    // Obstacle frames 6..9 at 2.6, 2.4, 2.2, 2.0 m; first flag on frame 7.
+    std::vector<FrameOutcome> frames = flags(".......xx.");
+    frames[7].distanceM = 2.5;
+    frames[8].distanceM = 2.2;
+    auto result = scoreClip(approaching("......pppp", 2.6, 0.2), 2, frames);
+    ASSERT_TRUE(result.hasValue()) << result.error();
+    ASSERT_TRUE(result->firstDetectionDistanceM.has_value());
+    EXPECT_NEAR(*result->firstDetectionDistanceM, 2.4, 1e-12);
+    ASSERT_TRUE(result->firstDetectionDistanceErrorM.has_value());
+    EXPECT_NEAR(*result->firstDetectionDistanceErrorM, 0.1, 1e-12);
+
+    // A detector without distances: the labelled distance, no error.
+    result = scoreClip(approaching("......pppp", 2.6, 0.2), 2, flags(".......xx."));
+    ASSERT_TRUE(result.hasValue());
+    EXPECT_TRUE(result->firstDetectionDistanceM.has_value());
+    EXPECT_FALSE(result->firstDetectionDistanceErrorM.has_value());
+
+    // No flag on an obstacle frame: neither.
+    result = scoreClip(approaching("......pppp", 2.6, 0.2), 2, flags(".........."));
+    ASSERT_TRUE(result.hasValue());
+    EXPECT_FALSE(result->firstDetectionDistanceM.has_value());
+    EXPECT_FALSE(result->firstDetectionDistanceErrorM.has_value());
+}
+
+TEST(Scoring, DistanceErrorsOnFlaggedObstacleFramesWithBothDistances)
+{
+    std::vector<FrameOutcome> frames = flags("xx.x..xxxx");
+    for (FrameOutcome& frame : frames) {
+        frame.distanceM = 2.0;  // also on calibration and clear frames: not counted
+    }
+    frames[9].distanceM.reset();  // flagged without a distance: not counted
+    std::vector<media::LabelRow> truth = approaching("......pppp", 2.6, 0.2);
+    auto errors = distanceErrors(truth, 2, frames);
+    ASSERT_TRUE(errors.hasValue()) << errors.error();
+    ASSERT_EQ(errors->size(), 3U);
+    EXPECT_NEAR((*errors)[0], 0.6, 1e-12);
+    EXPECT_NEAR((*errors)[1], 0.4, 1e-12);
+    EXPECT_NEAR((*errors)[2], 0.2, 1e-12);
+    // An obstacle frame whose label has no distance is not counted either.
+    truth[6].distanceM.reset();
+    errors = distanceErrors(truth, 2, frames);
+    ASSERT_TRUE(errors.hasValue());
+    EXPECT_EQ(errors->size(), 2U);
+    EXPECT_FALSE(distanceErrors(truth, 2, flags("...")).hasValue());
+}
+
+TEST(Scoring, DistanceStatistics)
+{
+    std::vector<double> metres;
+    for (int i = 20; i >= 1; --i) {
+        metres.push_back(0.1 * i);
+    }
+    DistanceStats stats = summarizeDistances(metres);
+    EXPECT_EQ(stats.samples, 20);
+    EXPECT_DOUBLE_EQ(stats.minM, 0.1);
+    EXPECT_NEAR(stats.medianM, 1.05, 1e-12);  // mean of 1.0 and 1.1
+    EXPECT_DOUBLE_EQ(stats.p90M, 0.1 * 18);   // nearest rank 18 of 20
+    EXPECT_DOUBLE_EQ(stats.maxM, 2.0);
+    stats = summarizeDistances({});
+    EXPECT_EQ(stats.samples, 0);
+    EXPECT_DOUBLE_EQ(stats.medianM, 0.0);
 }
 
 }  // namespace

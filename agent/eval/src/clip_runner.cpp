@@ -86,6 +86,9 @@ eval::FrameOutcome timedDetect(vision::Detector& detector, const cv::Mat& frame)
     outcome.obstacle = detection.ready && detection.obstacle;
     outcome.kind = outcome.obstacle ? vision::toString(detection.kind) : "none";
     outcome.ms = std::chrono::duration<double, std::milli>(end - start).count();
+    if (outcome.obstacle && detection.distanceM) {
+        outcome.distanceM = *detection.distanceM;
+    }
     return outcome;
 }
 

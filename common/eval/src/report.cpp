@@ -38,6 +38,47 @@ std::vector<double> latencySamples(const std::vector<ClipRun>& runs, const std::
     return ms;
 }
 
+std::vector<double> flagDistanceSamples(const std::vector<std::vector<ClipScore>>& scores,
+                                        const std::vector<std::size_t>& clips, std::size_t method)
+{
+    std::vector<double> metres;
+    for (const std::size_t clip : clips) {
+        const ClipScore& score = scores[clip][method];
+        if (score.hit && score.firstDetectionDistanceM) {
+            metres.push_back(*score.firstDetectionDistanceM);
+        }
+    }
+    return metres;
+}
+
+std::vector<double> firstFlagErrorSamples(const std::vector<std::vector<ClipScore>>& scores,
+                                          const std::vector<std::size_t>& clips, std::size_t method)
+{
+    std::vector<double> metres;
+    for (const std::size_t clip : clips) {
+        const ClipScore& score = scores[clip][method];
+        if (score.hit && score.firstDetectionDistanceErrorM) {
+            metres.push_back(*score.firstDetectionDistanceErrorM);
+        }
+    }
+    return metres;
+}
+
+std::vector<double> errorSamples(const std::vector<std::vector<std::vector<double>>>& errors,
+                                 const std::vector<std::size_t>& clips, std::size_t method)
+{
+    std::vector<double> metres;
+    for (const std::size_t clip : clips) {
+        metres.insert(metres.end(), errors[clip][method].begin(), errors[clip][method].end());
+    }
+    return metres;
+}
+
+template <typename Samples>
+std::vector<DistanceTable> distanceTables(const std::vector<TableSpec>& specs, const std::vector<ClipRun>& runs,
+                                          const std::vector<ClipFacts>& facts, std::size_t methodCount,
+                                          const Samples& samples);
+
 // Clip indices per group value of one table, in natural order of the values.
 std::vector<std::pair<std::string, std::vector<std::size_t>>> groupClips(const TableSpec& spec,
                                                                          const std::vector<ClipRun>& runs,
@@ -55,6 +96,26 @@ std::vector<std::pair<std::string, std::vector<std::size_t>>> groupClips(const T
     return {groups.begin(), groups.end()};
 }
 
+template <typename Samples>
+std::vector<DistanceTable> distanceTables(const std::vector<TableSpec>& specs, const std::vector<ClipRun>& runs,
+                                          const std::vector<ClipFacts>& facts, std::size_t methodCount,
+                                          const Samples& samples)
+{
+    std::vector<DistanceTable> tables;
+    for (const TableSpec& spec : specs) {
+        DistanceTable table{spec.key, spec.title, {}};
+        for (const auto& [value, clips] : groupClips(spec, runs, facts)) {
+            DistanceRow row{value, static_cast<int>(clips.size()), {}};
+            for (std::size_t m = 0; m < methodCount; ++m) {
+                row.methods.push_back(summarizeDistances(samples(clips, m)));
+            }
+            table.rows.push_back(std::move(row));
+        }
+        tables.push_back(std::move(table));
+    }
+    return tables;
+}
+
 }  // namespace
 
 Expected<Report> buildReport(const std::vector<std::string>& methods, const std::vector<ClipRun>& runs)
@@ -63,12 +124,14 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
     report.methods = methods;
     const std::size_t methodCount = methods.size();
     std::vector<ClipFacts> facts;
+    std::vector<std::vector<std::vector<double>>> errors;  // [clip][method]
     for (const ClipRun& run : runs) {
         if (run.outcomes.size() != methodCount) {
             return Status::error(run.path + ": results for " + std::to_string(run.outcomes.size()) + " methods, expected " +
                                  std::to_string(methodCount));
         }
         std::vector<ClipScore> scores;
+        std::vector<std::vector<double>> methodErrors;
         for (std::size_t m = 0; m < methodCount; ++m) {
             auto score = scoreClip(run.labels, run.meta.calibrationFrames, run.outcomes[m]);
             if (!score) {
@@ -76,8 +139,14 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
             }
             score->calibrated = m >= run.calibrationErrors.size() || run.calibrationErrors[m].empty();
             scores.push_back(*score);
+            auto clipErrors = distanceErrors(run.labels, run.meta.calibrationFrames, run.outcomes[m]);
+            if (!clipErrors) {
+                return Status::error(run.path + " (" + methods[m] + "): " + clipErrors.error());
+            }
+            methodErrors.push_back(std::move(*clipErrors));
         }
         report.scores.push_back(std::move(scores));
+        errors.push_back(std::move(methodErrors));
         facts.push_back(ClipFacts::of(run));
     }
     std::vector<std::size_t> all(runs.size());
@@ -90,6 +159,9 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
             addScore(report.overall.methods[m], report.scores[clip][m]);
         }
         report.overallLatency.push_back(summarizeLatency(latencySamples(runs, all, m)));
+        report.overallFlagDistance.push_back(summarizeDistances(flagDistanceSamples(report.scores, all, m)));
+        report.overallDistanceError.push_back(summarizeDistances(errorSamples(errors, all, m)));
+        report.overallFirstFlagError.push_back(summarizeDistances(firstFlagErrorSamples(report.scores, all, m)));
     }
     for (const TableSpec& spec : detectionTables()) {
         DetectionTable table{spec.key, spec.title, {}};
@@ -115,6 +187,18 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
         }
         report.latency.push_back(std::move(table));
     }
+    report.flagDistance = distanceTables(flagDistanceTables(), runs, facts, methodCount,
+                                         [&](const std::vector<std::size_t>& clips, std::size_t m) {
+                                             return flagDistanceSamples(report.scores, clips, m);
+                                         });
+    report.firstFlagError = distanceTables(firstFlagErrorTables(), runs, facts, methodCount,
+                                           [&](const std::vector<std::size_t>& clips, std::size_t m) {
+                                               return firstFlagErrorSamples(report.scores, clips, m);
+                                           });
+    report.distanceError = distanceTables(distanceErrorTables(), runs, facts, methodCount,
+                                          [&](const std::vector<std::size_t>& clips, std::size_t m) {
+                                              return errorSamples(errors, clips, m);
+                                          });
     return report;
 }
 
@@ -150,6 +234,28 @@ std::string latencyCell(const LatencyStats& stats)
     return text;
 }
 
+// "min / median (n)" for flag distances, "median / p90 (n)" for errors; "-"
+// without samples.
+std::string flagDistanceCell(const DistanceStats& stats)
+{
+    if (stats.samples == 0) {
+        return "-";
+    }
+    char text[64];
+    std::snprintf(text, sizeof text, "%.2f / %.2f (%d)", stats.minM, stats.medianM, stats.samples);
+    return text;
+}
+
+std::string distanceErrorCell(const DistanceStats& stats)
+{
+    if (stats.samples == 0) {
+        return "-";
+    }
+    char text[64];
+    std::snprintf(text, sizeof text, "%.3f / %.3f (%d)", stats.medianM, stats.p90M, stats.samples);
+    return text;
+}
+
 std::string headerLine(const std::string& first, const std::vector<std::string>& methods)
 {
     std::string line = pad(first, kLabelWidth) + pad("clips", 6);
@@ -181,6 +287,21 @@ std::string formatReport(const Report& report)
         line += "| " + pad(latencyCell(stats), kCellWidth);
     }
     out += line + "\n";
+    line = pad("flagged at m min / median", kLabelWidth) + pad("", 6);
+    for (const DistanceStats& stats : report.overallFlagDistance) {
+        line += "| " + pad(flagDistanceCell(stats), kCellWidth);
+    }
+    out += line + "\n";
+    line = pad("first-flag dist. error m", kLabelWidth) + pad("", 6);
+    for (const DistanceStats& stats : report.overallFirstFlagError) {
+        line += "| " + pad(distanceErrorCell(stats), kCellWidth);
+    }
+    out += line + "\n";
+    line = pad("distance error m", kLabelWidth) + pad("", 6);
+    for (const DistanceStats& stats : report.overallDistanceError) {
+        line += "| " + pad(distanceErrorCell(stats), kCellWidth);
+    }
+    out += line + "\n";
     for (const DetectionTable& table : report.detection) {
         out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
         if (table.rows.empty()) {
@@ -207,6 +328,24 @@ std::string formatReport(const Report& report)
             out += line + "\n";
         }
     }
+    const auto formatDistances = [&](const std::vector<DistanceTable>& tables, auto cell) {
+        for (const DistanceTable& table : tables) {
+            out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
+            if (table.rows.empty()) {
+                out += "(no clips)\n";
+            }
+            for (const DistanceRow& row : table.rows) {
+                std::string text = pad(row.value, kLabelWidth) + pad(std::to_string(row.clips), 6);
+                for (const DistanceStats& stats : row.methods) {
+                    text += "| " + pad(cell(stats), kCellWidth);
+                }
+                out += text + "\n";
+            }
+        }
+    };
+    formatDistances(report.flagDistance, flagDistanceCell);
+    formatDistances(report.firstFlagError, distanceErrorCell);
+    formatDistances(report.distanceError, distanceErrorCell);
     return out;
 }
 
@@ -228,6 +367,18 @@ json latencyJson(const LatencyStats& stats)
     return {{"frames", stats.frames}, {"median_ms", stats.medianMs}, {"p99_ms", stats.p99Ms}, {"max_ms", stats.maxMs}};
 }
 
+json distanceJson(const DistanceStats& stats)
+{
+    if (stats.samples == 0) {
+        return {{"samples", 0}, {"min_m", nullptr}, {"median_m", nullptr}, {"p90_m", nullptr}, {"max_m", nullptr}};
+    }
+    return {{"samples", stats.samples},
+            {"min_m", stats.minM},
+            {"median_m", stats.medianM},
+            {"p90_m", stats.p90M},
+            {"max_m", stats.maxM}};
+}
+
 json scoreJson(const ClipScore& score)
 {
     return {{"attempt", score.attempt},
@@ -236,6 +387,10 @@ json scoreJson(const ClipScore& score)
             {"first_obstacle_frame", score.firstObstacleFrame},
             {"grace_frame", score.graceFrame},
             {"first_detection_frame", score.firstDetectionFrame},
+            {"first_detection_distance_m",
+             score.firstDetectionDistanceM ? json(*score.firstDetectionDistanceM) : json(nullptr)},
+            {"first_detection_distance_error_m",
+             score.firstDetectionDistanceErrorM ? json(*score.firstDetectionDistanceErrorM) : json(nullptr)},
             {"obstacle_frames", score.obstacleFrames},
             {"detected_obstacle_frames", score.detectedObstacleFrames},
             {"scored_clear_frames", score.scoredClearFrames},
@@ -252,6 +407,20 @@ json methodsJson(const std::vector<std::string>& methods, const auto& values, co
     return object;
 }
 
+json distanceTablesJson(const std::vector<std::string>& methods, const std::vector<DistanceTable>& tables)
+{
+    json array = json::array();
+    for (const DistanceTable& table : tables) {
+        json rows = json::array();
+        for (const DistanceRow& row : table.rows) {
+            rows.push_back(
+                {{"value", row.value}, {"clips", row.clips}, {"methods", methodsJson(methods, row.methods, distanceJson)}});
+        }
+        array.push_back({{"key", table.key}, {"title", table.title}, {"rows", rows}});
+    }
+    return array;
+}
+
 }  // namespace
 
 std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
@@ -261,6 +430,9 @@ std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
     json overall = methodsJson(report.methods, report.overall.methods, cellJson);
     for (std::size_t m = 0; m < report.methods.size(); ++m) {
         overall[report.methods[m]]["latency"] = latencyJson(report.overallLatency[m]);
+        overall[report.methods[m]]["first_detection_distance"] = distanceJson(report.overallFlagDistance[m]);
+        overall[report.methods[m]]["distance_error"] = distanceJson(report.overallDistanceError[m]);
+        overall[report.methods[m]]["first_detection_distance_error"] = distanceJson(report.overallFirstFlagError[m]);
     }
     root["overall"] = {{"clips", report.overall.clips}, {"methods", overall}};
     json detection = json::array();
@@ -283,6 +455,9 @@ std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
         latency.push_back({{"key", table.key}, {"title", table.title}, {"rows", rows}});
     }
     root["latency_tables"] = latency;
+    root["first_detection_distance_tables"] = distanceTablesJson(report.methods, report.flagDistance);
+    root["first_detection_distance_error_tables"] = distanceTablesJson(report.methods, report.firstFlagError);
+    root["distance_error_tables"] = distanceTablesJson(report.methods, report.distanceError);
     json clips = json::array();
     for (std::size_t i = 0; i < runs.size() && i < report.scores.size(); ++i) {
         const ClipRun& run = runs[i];
@@ -296,6 +471,8 @@ std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
             }
             json& entry = methods[report.methods[m]];
             entry["latency"] = latencyJson(summarizeLatency(std::move(ms)));
+            auto errors = distanceErrors(run.labels, run.meta.calibrationFrames, run.outcomes[m]);
+            entry["distance_error"] = distanceJson(summarizeDistances(errors ? std::move(*errors) : std::vector<double>{}));
             const bool failed = m < run.calibrationErrors.size() && !run.calibrationErrors[m].empty();
             entry["calibration_error"] = failed ? json(run.calibrationErrors[m]) : json(nullptr);
         }

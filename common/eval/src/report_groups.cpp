@@ -73,6 +73,23 @@ std::vector<std::string> speed(const ClipRun&, const ClipFacts& f)
     return {f.text("surface") + " " + f.text("speed_kmh") + " km/h"};
 }
 
+// Obstacle runs only: the distance tables have nothing to say about clear runs.
+std::vector<std::string> obstacleSpeed(const ClipRun&, const ClipFacts& f)
+{
+    if (f.kind == "none") {
+        return {};
+    }
+    return {f.text("speed_kmh") + " km/h"};
+}
+
+std::vector<std::string> obstacleType(const ClipRun& run, const ClipFacts& f)
+{
+    if (f.kind == "none") {
+        return {};
+    }
+    return type(run, f);
+}
+
 std::vector<std::string> lighting(const ClipRun&, const ClipFacts& f)
 {
     return {f.text("surface") + " " + f.text("lighting")};
@@ -134,7 +151,7 @@ ClipFacts ClipFacts::of(const ClipRun& run)
 
 bool ClipFacts::inTable(const TableSpec& spec) const
 {
-    if (!listsTables || tags.count(spec.key) > 0) {
+    if (spec.everyClip || !listsTables || tags.count(spec.key) > 0) {
         return true;
     }
     for (const std::string& number : spec.thesisTables) {
@@ -214,6 +231,43 @@ const std::vector<TableSpec>& latencyTables()
         {"fps", "Detection time by frame rate, ms median / p99 (thesis Table 11)", {"11"}, &fps},
         {"compression", "Detection time by image compression, ms median / p99 (thesis Table 12)", {"12"},
          &compression},
+    };
+    return kTables;
+}
+
+const std::vector<TableSpec>& flagDistanceTables()
+{
+    static const std::vector<TableSpec> kTables = {
+        {"speed_kmh",
+         "Distance ahead of the rover front at the first flagged obstacle frame, m, min / median (hits), by speed",
+         {},
+         &obstacleSpeed,
+         true},
+    };
+    return kTables;
+}
+
+const std::vector<TableSpec>& firstFlagErrorTables()
+{
+    static const std::vector<TableSpec> kTables = {
+        {"type",
+         "Distance estimate error |detector - label| at the first flagged obstacle frame, m, median / p90 (hits), by "
+         "obstacle type",
+         {},
+         &obstacleType,
+         true},
+    };
+    return kTables;
+}
+
+const std::vector<TableSpec>& distanceErrorTables()
+{
+    static const std::vector<TableSpec> kTables = {
+        {"type",
+         "Distance estimate error |detector - label|, m, median / p90 (every flagged obstacle frame), by obstacle type",
+         {},
+         &obstacleType,
+         true},
     };
     return kTables;
 }

@@ -20,6 +20,9 @@ struct TableSpec {
     std::vector<std::string> thesisTables;  // numbers of the thesis tables it reproduces
     // The group(s) the clip falls in; none leaves it out of the table.
     std::vector<std::string> (*values)(const ClipRun& run, const ClipFacts& facts);
+    // Counts every clip whatever tables its scenario lists (tables that are
+    // not one of the thesis' series).
+    bool everyClip = false;
 };
 
 struct ClipFacts {
@@ -41,5 +44,8 @@ struct NaturalLess {
 
 const std::vector<TableSpec>& detectionTables();
 const std::vector<TableSpec>& latencyTables();
+const std::vector<TableSpec>& flagDistanceTables();
+const std::vector<TableSpec>& firstFlagErrorTables();
+const std::vector<TableSpec>& distanceErrorTables();
 
 }  // namespace activelight::eval

@@ -1,4 +1,5 @@
-// Per-clip scoring (hit, grace frame, false alarms) and latency statistics.
+// Per-clip scoring (hit, grace frame, false alarms, distance at the first flag),
+// latency and distance statistics.
 #include "activelight/eval/scoring.h"
 
 #include <algorithm>
@@ -6,12 +7,38 @@
 
 namespace activelight::eval {
 
-Expected<ClipScore> scoreClip(const std::vector<media::LabelRow>& labels, int calibrationFrames,
-                              const std::vector<FrameOutcome>& frames)
+namespace {
+
+Status checkCounts(const std::vector<media::LabelRow>& labels, const std::vector<FrameOutcome>& frames)
 {
     if (labels.size() != frames.size()) {
         return Status::error("scoring needs one outcome per label row: " + std::to_string(frames.size()) +
                              " outcomes for " + std::to_string(labels.size()) + " rows");
+    }
+    return Status::ok();
+}
+
+// Nearest-rank percentile of sorted, non-empty samples.
+double nearestRank(const std::vector<double>& sorted, double fraction)
+{
+    const std::size_t n = sorted.size();
+    const auto rank = static_cast<std::size_t>(std::ceil(fraction * static_cast<double>(n)));
+    return sorted[std::clamp<std::size_t>(rank, 1, n) - 1];
+}
+
+double median(const std::vector<double>& sorted)
+{
+    const std::size_t n = sorted.size();
+    return n % 2 == 1 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
+}
+
+}  // namespace
+
+Expected<ClipScore> scoreClip(const std::vector<media::LabelRow>& labels, int calibrationFrames,
+                              const std::vector<FrameOutcome>& frames)
+{
+    if (Status counts = checkCounts(labels, frames); !counts) {
+        return counts;
     }
     const int count = static_cast<int>(labels.size());
     const int calibration = std::clamp(calibrationFrames, 0, count);
@@ -33,6 +60,11 @@ Expected<ClipScore> scoreClip(const std::vector<media::LabelRow>& labels, int ca
                 ++score.detectedObstacleFrames;
                 if (score.firstDetectionFrame < 0) {
                     score.firstDetectionFrame = i;
+                    score.firstDetectionDistanceM = labels[index].distanceM;
+                    if (labels[index].distanceM && frames[index].distanceM) {
+                        score.firstDetectionDistanceErrorM =
+                            std::abs(*frames[index].distanceM - *labels[index].distanceM);
+                    }
                 }
             }
             continue;
@@ -59,13 +91,44 @@ LatencyStats summarizeLatency(std::vector<double> ms)
         return stats;
     }
     std::sort(ms.begin(), ms.end());
-    const std::size_t n = ms.size();
-    stats.frames = static_cast<int>(n);
-    stats.medianMs = n % 2 == 1 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]);
-    const auto rank = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n)));
-    stats.p99Ms = ms[std::clamp<std::size_t>(rank, 1, n) - 1];
+    stats.frames = static_cast<int>(ms.size());
+    stats.medianMs = median(ms);
+    stats.p99Ms = nearestRank(ms, 0.99);
     stats.maxMs = ms.back();
     return stats;
+}
+
+DistanceStats summarizeDistances(std::vector<double> metres)
+{
+    DistanceStats stats;
+    if (metres.empty()) {
+        return stats;
+    }
+    std::sort(metres.begin(), metres.end());
+    stats.samples = static_cast<int>(metres.size());
+    stats.minM = metres.front();
+    stats.medianM = median(metres);
+    stats.p90M = nearestRank(metres, 0.90);
+    stats.maxM = metres.back();
+    return stats;
+}
+
+Expected<std::vector<double>> distanceErrors(const std::vector<media::LabelRow>& labels, int calibrationFrames,
+                                             const std::vector<FrameOutcome>& frames)
+{
+    if (Status counts = checkCounts(labels, frames); !counts) {
+        return counts;
+    }
+    std::vector<double> errors;
+    const int count = static_cast<int>(labels.size());
+    for (int i = std::clamp(calibrationFrames, 0, count); i < count; ++i) {
+        const media::LabelRow& label = labels[static_cast<std::size_t>(i)];
+        const FrameOutcome& frame = frames[static_cast<std::size_t>(i)];
+        if (label.obstacle && label.distanceM && frame.obstacle && frame.distanceM) {
+            errors.push_back(std::abs(*frame.distanceM - *label.distanceM));
+        }
+    }
+    return errors;
 }
 
 }  // namespace activelight::eval

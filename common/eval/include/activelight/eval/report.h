@@ -1,7 +1,9 @@
 // The Chapter 5 tables: detection ratio and false alarm rate grouped by the
 // scenario (shape, type, placement, compression, colour level, frame rate,
 // resolution, speed, lighting, surface) and latency by resolution, frame rate
-// and compression, for one or several methods side by side; text and JSON.
+// and compression, for one or several methods side by side; beside them how far
+// ahead obstacles are first flagged and the error of the detectors' distance
+// estimates; text and JSON.
 #pragma once
 
 #include "activelight/base/status.h"
@@ -63,10 +65,32 @@ struct LatencyTable {
     std::vector<LatencyRow> rows;
 };
 
+struct DistanceRow {
+    std::string value;
+    int clips = 0;
+    std::vector<DistanceStats> methods;
+};
+
+struct DistanceTable {
+    std::string key;
+    std::string title;
+    std::vector<DistanceRow> rows;
+};
+
 struct Report {
     std::vector<std::string> methods;
     GroupRow overall;                          // every clip
     std::vector<LatencyStats> overallLatency;  // per method, every frame
+    // Per method: the labels' distance at the first flagged obstacle frame of
+    // every hit, |estimate - label| on every flagged obstacle frame the
+    // detector gave a distance for, and that error on the first flagged
+    // obstacle frame of every hit alone.
+    std::vector<DistanceStats> overallFlagDistance;
+    std::vector<DistanceStats> overallDistanceError;
+    std::vector<DistanceStats> overallFirstFlagError;
+    std::vector<DistanceTable> flagDistance;    // by rover speed
+    std::vector<DistanceTable> firstFlagError;  // by obstacle type
+    std::vector<DistanceTable> distanceError;   // by obstacle type
     std::vector<DetectionTable> detection;
     std::vector<LatencyTable> latency;
     // scores[clip][method], clips in input order.

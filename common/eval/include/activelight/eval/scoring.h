@@ -1,6 +1,7 @@
 // Scoring of detector output against labels.csv, as /work/shared/spec/clip-format.md
 // defines it: per-clip detection attempts with the grace frame rule, false
-// alarms on clear frames, and latency statistics.
+// alarms on clear frames, latency statistics, and how far ahead obstacles are
+// flagged and how well their distance is estimated.
 #pragma once
 
 #include "activelight/base/status.h"
@@ -20,6 +21,9 @@ struct FrameOutcome {
     // False when the detector was not calibrated (it answered "not ready"):
     // the frame counts as not flagged and is left out of latency figures.
     bool ready = true;
+    // The detector's distance from the rover front to the obstacle, metres,
+    // when it flagged one and measured it (detectors with a rig calibration).
+    std::optional<double> distanceM;
 };
 
 // How one detector did on one clip.
@@ -35,6 +39,12 @@ struct ClipScore {
     int firstObstacleFrame = -1;  // first labelled obstacle frame, -1 when none
     int graceFrame = -1;          // the frame just before it, -1 when none
     int firstDetectionFrame = -1; // first flagged obstacle frame, -1 when none
+    // labels.csv's distance_m of firstDetectionFrame: how far ahead of the
+    // rover front the obstacle was when it was first flagged.
+    std::optional<double> firstDetectionDistanceM;
+    // |estimate - label| on firstDetectionFrame, when the detector measured
+    // the distance there (the distance it would stop the rover by).
+    std::optional<double> firstDetectionDistanceErrorM;
     int obstacleFrames = 0;       // labelled 1 (after calibration)
     int detectedObstacleFrames = 0;
     // Frames labelled 0 that count for the false alarm rate: not calibration,
@@ -60,5 +70,24 @@ struct LatencyStats {
 // Median (mean of the two middle values for an even count) and nearest-rank
 // 99th percentile; all zero for no samples.
 LatencyStats summarizeLatency(std::vector<double> ms);
+
+// Distances in metres: how far ahead obstacles were first flagged, or the
+// error of the detector's distance estimates.
+struct DistanceStats {
+    int samples = 0;
+    double minM = 0.0;
+    double medianM = 0.0;  // mean of the two middle values for an even count
+    double p90M = 0.0;     // nearest-rank 90th percentile
+    double maxM = 0.0;
+};
+
+// All zero for no samples.
+DistanceStats summarizeDistances(std::vector<double> metres);
+
+// |estimate - label| for every frame after calibration that is labelled an
+// obstacle with a distance_m and that the detector flagged with a distance.
+// Error when the outcome and label counts differ.
+Expected<std::vector<double>> distanceErrors(const std::vector<media::LabelRow>& labels, int calibrationFrames,
+                                             const std::vector<FrameOutcome>& frames);
 
 }  // namespace activelight::eval
