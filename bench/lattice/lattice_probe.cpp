@@ -1,6 +1,8 @@
 // Diagnostic replay of one clip through the lattice detector: per frame the
 // label, the answer, how many dots were found/missing/hazard, the hazard dots'
-// heights and the vibration shift; optionally an annotated PNG per frame.
+// heights and the vibration shift; optionally an annotated PNG per frame. Last,
+// the RMS height of the found dots on the labelled clear frames after
+// calibration (on flat ground: the height noise).
 #include "activelight/media/clip.h"
 #include "activelight/vision/detector.h"
 #include "activelight/vision/rig_calibration.h"
@@ -8,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -92,8 +95,22 @@ int main(int argc, char** argv)
     if (!pngDir.empty()) {
         std::filesystem::create_directories(pngDir);
     }
+    double clearSquares = 0.0;
+    long clearDots = 0;
+    int clearFrames = 0;
+    bool metric = false;
     for (size_t k = 0; k < frames.size(); ++k) {
         const vision::Detection d = detector->detect(frames[k]);
+        if (labels && k < labels->size() && !(*labels)[k].obstacle && k >= static_cast<size_t>(nc)) {
+            ++clearFrames;
+            metric = d.dots.metric;
+            for (size_t i = 0; i < d.dots.state.size(); ++i) {
+                if (d.dots.state[i] == vision::DotState::Found) {
+                    clearSquares += static_cast<double>(d.dots.height[i]) * d.dots.height[i];
+                    ++clearDots;
+                }
+            }
+        }
         int found = 0, missing = 0, interp = 0, hazard = 0;
         std::string hz;
         for (size_t i = 0; i < d.dots.state.size(); ++i) {
@@ -126,6 +143,13 @@ int main(int argc, char** argv)
         if (!pngDir.empty()) {
             annotate(frames[k], d, pngDir + "/f" + std::to_string(k) + ".png");
         }
+    }
+    if (clearDots > 0) {
+        std::printf("clear frames %d: height RMS %.4f %s over %ld found dots (%.1f per frame)\n", clearFrames,
+                    std::sqrt(clearSquares / static_cast<double>(clearDots)), metric ? "m" : "(normalised)", clearDots,
+                    static_cast<double>(clearDots) / clearFrames);
+    } else {
+        std::printf("clear frames %d: no found dots\n", clearFrames);
     }
     return 0;
 }
