@@ -197,6 +197,26 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
             motion = again;
         }
     }
+    // A coarse motion off by about half a lattice step laterally can also
+    // leave a match that finds most dots: each column path between two
+    // columns of spots takes the edge of one or the other within its band
+    // (grass at dusk, indoor daylight: 380-390 of 400 found, heights
+    // scattered over +-15 cm), the refinement balanced between them and
+    // the alias check's whole steps again half a step off. The laser under
+    // the predicted dots tells: where the previous frame's motion puts more
+    // of it than this one by the alias check's margin, the frame is matched
+    // again from there and the placement with more laser kept.
+    if (settings_.previousCheck && settings_.method != "previous" && settings_.refine && lastMotion_ != motion) {
+        const float margin = 0.25F * static_cast<float>(std::min(model_.rows, model_.cols));
+        const float here = latticeEvidence(plane_, model_, motion, match_.deform);
+        if (latticeEvidence(plane_, model_, lastMotion_, match_.deform) > here + margin) {
+            const cv::Point2f again = matchWithMotion(plane_, model_, settings_, lastMotion_, retryMatch_);
+            if (latticeEvidence(plane_, model_, again, retryMatch_.deform) > here + margin) {
+                std::swap(match_, retryMatch_);
+                motion = again;
+            }
+        }
+    }
     lastMotion_ = motion;
     out.stages.push_back({"match", msSince(stageStart)});
 

@@ -63,6 +63,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         choice("lattice.height_sign", L, "Raised dots move", {"toward_near", "toward_far"}, "toward_near", "Without a rig calibration: image direction of a rising surface (laser below camera: toward_near)"),
         choice("vibration.method", V, "Coarse motion", {"meanshift", "phase", "previous", "none"}, "meanshift", "Coarse common shift of the pattern before matching"),
         flag("vibration.refine", V, "Robust refinement", true, "Refine the common shift by a robust fit over the matched dots"),
+        flag("vibration.previous_check", V, "Check against the previous motion", true, "A frame whose placement puts clearly less laser under the dots than the previous frame's motion is matched again from that motion (a coarse motion about half a column off finds most dots at the edges of the path bands)"),
         number("vibration.robust_scale_px", V, "Robust scale", 0.2, 10.0, 0.1, "px", 1.0, "Residual at which a dot's pull on the common shift is halved"),
         number("vibration.deform_px", V, "Deformation prior", 0.0, 10.0, 0.1, "px", 0.0, "Prior size of the pitch/roll deformation of the pattern (displacement at the pattern's RMS radius) in the robust fit; 0 = translation only"),
     };
@@ -80,6 +81,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.raisedTowardNear = asString(v.at("lattice.height_sign")) == "toward_near";
     s.confirmWeak = asBool(v.at("lattice.confirm_weak"));
     s.refine = asBool(v.at("vibration.refine"));
+    s.previousCheck = asBool(v.at("vibration.previous_check"));
     s.robustScalePx = d("vibration.robust_scale_px");
     s.deformPx = d("vibration.deform_px");
     s.method = asString(v.at("vibration.method"));

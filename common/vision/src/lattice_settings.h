@@ -18,6 +18,9 @@ struct LatticeSettings {
     bool raisedTowardNear = true;
     bool confirmWeak = true;
     bool refine = true;
+    // A placement with clearly less laser under the dots than the previous
+    // frame's motion is matched again from that motion.
+    bool previousCheck = true;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     std::string method = "meanshift";

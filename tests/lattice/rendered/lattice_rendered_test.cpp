@@ -53,6 +53,19 @@ TEST(LatticeRendered, QuietOnSandAtDuskWhenTheCoarseMotionSlipsSideways)
     expectQuietRun("none_sand_dusk", 31, 0);
 }
 
+// Grass at dusk at 2 km/h (the seed-1 matrix run): in frame 18 the
+// MeanShift window is pulled about half a column (7 of 14 px) sideways;
+// each column path then lies between two columns of spots and takes the
+// edge of one or the other within its band, so 389 of 400 dots count as
+// found (the retry from the previous motion does not fire) with heights
+// scattered over +-15 cm, and the refinement stays balanced between them.
+// The previous frame's motion puts far more laser under the dots: the
+// frame is matched again from there.
+TEST(LatticeRendered, QuietOnGrassAtDuskWhenTheMotionSlipsHalfAColumn)
+{
+    expectQuietRun("none_grass_dusk_2kmh", 31, 0);
+}
+
 // Rough ground at 10 km/h: in frame 29 of the seed-1 run the rig pitches by
 // 15.8 px (2.2 row spacings) in one frame and the pattern stretches; the
 // coarse motion stopped one row short, every row was matched to its
