@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 #include <utility>
@@ -120,6 +121,44 @@ TEST(LatticeHazard, IsolatedMissingDotIsInterpolated)
     EXPECT_EQ(g.state[at(8, 8)], DotState::Interpolated);
     EXPECT_NEAR(g.height[at(8, 8)], 0.0F, 0.01F);
     EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);
+}
+
+// Two neighbouring dots missing at the grid's edge (a stone hides two near
+// dots from the camera) with every dot around them found on the ground are
+// estimated from those dots; with a dot of the ring missing (the shadow
+// behind a face), raised (a face beside them) or a third dot missing, they
+// stay evidence and the near-row rule alarms.
+TEST(LatticeHazard, TwoMissingDotsAtTheEdgeWithGroundAllAroundAreInterpolated)
+{
+    const auto pairAt = [](int r0, int c0, int r1, int c1) {
+        HazardGrid g = flatGrid(0.005F);
+        g.state[at(r0, c0)] = DotState::Missing;
+        g.state[at(r1, c1)] = DotState::Missing;
+        return g;
+    };
+    for (const auto& [r0, c0, r1, c1] : {std::array<int, 4>{0, 9, 0, 10}, std::array<int, 4>{19, 0, 19, 1},
+                                         std::array<int, 4>{6, 0, 7, 0}, std::array<int, 4>{12, 19, 13, 19}}) {
+        HazardGrid g = pairAt(r0, c0, r1, c1);
+        interpolateMissing(g, 0.065F);
+        EXPECT_EQ(g.state[at(r0, c0)], DotState::Interpolated) << r0 << "," << c0;
+        EXPECT_EQ(g.state[at(r1, c1)], DotState::Interpolated) << r1 << "," << c1;
+        EXPECT_NEAR(g.height[at(r0, c0)], 0.0F, 0.01F);
+        EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle) << r0 << "," << c0;
+    }
+    HazardGrid shadow = pairAt(0, 9, 0, 10);
+    shadow.state[at(1, 10)] = DotState::Missing;
+    HazardGrid face = pairAt(0, 9, 0, 10);
+    face.height[at(1, 10)] = 0.12F;
+    HazardGrid three = pairAt(0, 9, 0, 10);
+    three.state[at(0, 11)] = DotState::Missing;
+    for (HazardGrid* g : {&shadow, &face, &three}) {
+        interpolateMissing(*g, 0.065F);
+        EXPECT_EQ(g->state[at(0, 9)], DotState::Missing);
+        EXPECT_EQ(g->state[at(0, 10)], DotState::Missing);
+        const auto result = evaluateHazards(*g, HazardParams{});
+        EXPECT_TRUE(result.obstacle);
+        EXPECT_EQ(result.rule, "missing_near");
+    }
 }
 
 TEST(LatticeHazard, MissingDotBesideAStepStaysEvidence)

@@ -587,6 +587,62 @@ void interpolateMissing(HazardGrid& g, float consistency)
             }
         }
     }
+    // Two neighbouring missing dots along the grid's edge (a row's or a
+    // column's last dots have no neighbour beyond the edge to stand
+    // opposite): inside the grid such a pair is bridged by the dots across
+    // it, at the edge only by the found dots at both ends of the pair and
+    // the whole ring around it, all found and consistent. Something that
+    // takes two beams' light and matters casts more than that: a face lit
+    // by them shadows the beams behind it, raises or piles up the dots
+    // beside it, a hole or drop-off takes the dots beyond its edge as well.
+    // A stone that hides two near dots from the camera (a face the camera
+    // does not see) leaves every dot around them on the ground.
+    const auto ringConsistent = [&](int r0, int c0, int r1, int c1, float& mean) {
+        float lo = 1e9F;
+        float hi = -1e9F;
+        float sum = 0.0F;
+        int count = 0;
+        for (int r = std::min(r0, r1) - 1; r <= std::max(r0, r1) + 1; ++r) {
+            for (int c = std::min(c0, c1) - 1; c <= std::max(c0, c1) + 1; ++c) {
+                if (r < 0 || r >= g.rows || c < 0 || c >= g.cols || (r == r0 && c == c0) || (r == r1 && c == c1)) {
+                    continue;
+                }
+                const auto j = static_cast<size_t>(r * g.cols + c);
+                if (before[j] != DotState::Found) {
+                    return false;
+                }
+                const float h = g.height[j];
+                lo = std::min(lo, h);
+                hi = std::max(hi, h);
+                sum += h;
+                ++count;
+            }
+        }
+        if (count < 4 || hi - lo > consistency) {
+            return false;
+        }
+        mean = sum / static_cast<float>(count);
+        return true;
+    };
+    for (int r = 0; r < g.rows; ++r) {
+        for (int c = 0; c < g.cols; ++c) {
+            const bool alongRow = (r == 0 || r == g.rows - 1) && gap(r, c) && gap(r, c + 1);
+            const bool alongColumn = (c == 0 || c == g.cols - 1) && gap(r, c) && gap(r + 1, c);
+            if (!alongRow && !alongColumn) {
+                continue;
+            }
+            const int r1 = alongRow ? r : r + 1;
+            const int c1 = alongRow ? c + 1 : c;
+            float mean = 0.0F;
+            if (!ringConsistent(r, c, r1, c1, mean)) {
+                continue;
+            }
+            for (const auto j : {static_cast<size_t>(r * g.cols + c), static_cast<size_t>(r1 * g.cols + c1)}) {
+                g.height[j] = mean;
+                g.state[j] = DotState::Interpolated;
+            }
+        }
+    }
 }
 
 HazardResult evaluateHazards(const HazardGrid& g, const HazardParams& p)

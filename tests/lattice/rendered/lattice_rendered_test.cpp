@@ -76,6 +76,20 @@ TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpOfTwoRows)
     expectQuietRun("none_mud_rock_dark_10kmh", 31, 0);
 }
 
+// A cylinder on rough ground in the dark (the seed-3 matrix run, 4 km/h):
+// in frame 10 beams (0, 9) and (0, 10) hit a stone 2 cm high on a face the
+// camera does not see, two near dots go missing and the near-row rule
+// alarmed ten frames before the cylinder (a miss). Every dot around the
+// pair is found on the ground, so the pair is estimated from them; the
+// cylinder is flagged from its first frame.
+TEST(LatticeRendered, FlagsTheCylinderOnRoughGroundWithoutAnAlarmOnTwoHiddenNearDots)
+{
+    const Outcome run = runScenario("cylinder_mud_rock_dark_s3", 10, 31);
+    ASSERT_TRUE(run.calibrated);
+    EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";
+    EXPECT_TRUE(run.hit);
+}
+
 TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
 {
     const Outcome run = runScenario("box_road_dusk", 10, 60);
