@@ -184,14 +184,14 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     out.stages.push_back({"motion", msSince(stageStart)});
 
     stageStart = Clock::now();
-    motion = matchWithMotion(plane_, model_, settings_, motion, match_);
+    motion = matchWithMotion(plane_, model_, settings_, motion, match_, true);
     // A coarse motion off by about half a lattice step (the MeanShift window
     // pulled sideways by reddish ground) leaves most dots between two
     // columns, where neither the refinement nor the alias check recovers
     // them: such a frame is matched again from the previous frame's motion
     // and the match that finds more of the reliably seen dots is kept.
     if (settings_.method != "previous" && foundValid(match_) < kRetryFraction * expectedFound_) {
-        const cv::Point2f again = matchWithMotion(plane_, model_, settings_, lastMotion_, retryMatch_);
+        const cv::Point2f again = matchWithMotion(plane_, model_, settings_, lastMotion_, retryMatch_, true);
         if (foundValid(retryMatch_) > foundValid(match_)) {
             std::swap(match_, retryMatch_);
             motion = again;
@@ -210,7 +210,7 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
         const float margin = 0.25F * static_cast<float>(std::min(model_.rows, model_.cols));
         const float here = latticeEvidence(plane_, model_, motion, match_.deform);
         if (latticeEvidence(plane_, model_, lastMotion_, match_.deform) > here + margin) {
-            const cv::Point2f again = matchWithMotion(plane_, model_, settings_, lastMotion_, retryMatch_);
+            const cv::Point2f again = matchWithMotion(plane_, model_, settings_, lastMotion_, retryMatch_, true);
             if (latticeEvidence(plane_, model_, again, retryMatch_.deform) > here + margin) {
                 std::swap(match_, retryMatch_);
                 motion = again;

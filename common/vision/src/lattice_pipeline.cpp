@@ -137,7 +137,7 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
 }
 
 cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
-                            cv::Point2f motion, FrameMatch& match)
+                            cv::Point2f motion, FrameMatch& match, bool recheckAlias)
 {
     matchFrame(plane, model, motion, settings.match, match);
     if (!settings.refine) {
@@ -150,9 +150,25 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
     const float margin = 0.25F * static_cast<float>(std::min(model.rows, model.cols));
     const cv::Point2f resolved = resolveAlias(plane, model, motion, margin, match.deform);
     if (resolved != motion) {
+        const cv::Point2f replaced = motion;
         motion = resolved;
         matchFrame(plane, model, motion, settings.match, match, match.deform);
         refineWithMatch(plane, model, settings, motion, match);
+        // The decision was made at a motion that can still be a few pixels
+        // off (MeanShift pulled 2.4 px sideways on sand at dusk), where the
+        // alias it moved to looked as good as the placement it replaced,
+        // both equally misaligned. Refined, the alias is compared once more
+        // with that placement, the same step back: where that has clearly
+        // more laser, it was the truth.
+        if (recheckAlias) {
+            const cv::Point2f back = motion - (resolved - replaced);
+            if (latticeEvidence(plane, model, back, match.deform) >
+                latticeEvidence(plane, model, motion, match.deform) + margin) {
+                motion = back;
+                matchFrame(plane, model, motion, settings.match, match, match.deform);
+                refineWithMatch(plane, model, settings, motion, match);
+            }
+        }
     }
     checkRowAlias(plane, model, settings, motion, match);
     return motion;

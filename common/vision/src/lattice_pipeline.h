@@ -55,8 +55,10 @@ void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<f
 // robust fit when enabled (re-matching once if it moved), resolves lattice
 // aliases (whole-step errors of the motion, including a row lost to a large
 // pitch jump), returns the motion. `plane` holds the frame (see ScorePlane).
+// With `recheckAlias` (live frames) a move to an alias is compared once more,
+// refined, with the placement it replaced.
 cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
-                            cv::Point2f motion, FrameMatch& match);
+                            cv::Point2f motion, FrameMatch& match, bool recheckAlias = false);
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
                             cv::Point2f motion, FrameMatch& match);
 

@@ -66,6 +66,18 @@ TEST(LatticeRendered, QuietOnGrassAtDuskWhenTheMotionSlipsHalfAColumn)
     expectQuietRun("none_grass_dusk_2kmh", 31, 0);
 }
 
+// Sand at dusk at 8 km/h (the seed-1 matrix run): in frame 23 the refined
+// motion is still 2.4 px sideways, where the alias one column over looks
+// as good as the truth (both equally misaligned) and the alias check moved
+// to it: the whole lattice a column right, the real column 0 unmatched,
+// the edge column's 15 dots missing. Refined there, the alias is compared
+// once more with the placement it replaced, which now shows clearly more
+// laser.
+TEST(LatticeRendered, QuietOnSandAtDuskWhenTheAliasCheckStartsMisaligned)
+{
+    expectQuietRun("none_sand_dusk_8kmh", 31, 0);
+}
+
 // Rough ground at 10 km/h: in frame 29 of the seed-1 run the rig pitches by
 // 15.8 px (2.2 row spacings) in one frame and the pattern stretches; the
 // coarse motion stopped one row short, every row was matched to its
