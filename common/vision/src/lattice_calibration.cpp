@@ -763,6 +763,10 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
     LatticeSettings flat = input.settings;
     flat.match.displacedCost = std::max(flat.match.displacedCost, 0.5F * flat.match.skipCost);
     flat.match.followRuns = false;
+    // The references being measured are not yet known to lie on their
+    // spots (rig-grown beams start at their projections): an end row
+    // matched off them is no sign of an alias here, only a missing one.
+    flat.displacedEndRows = false;
     for (const cv::Mat& frame : input.frames) {
         motion = meanShiftMotion(frame, model, motion);
         motion = matchWithMotion(frame, model, flat, motion, match);

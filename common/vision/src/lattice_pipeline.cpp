@@ -70,60 +70,109 @@ bool laserAt(ScorePlane& plane, cv::Point2f p, float level)
     return v >= level;
 }
 
-// A pitch jump of about two row spacings in one frame (strong vibration at
-// speed) can leave the coarse motion one row short: every row is matched to
-// its neighbour's spots, which the translation fit and the alias check
-// accept (the pattern also stretches, so the alias's laser evidence,
-// sampled at its undeformed positions, is no better). Its signature: most
-// reliable dots of one end row missing, and laser one row step beyond the
-// other end at most of that row's reliable columns (the real row the alias
-// left out). Then the frame is matched again one row step over, towards the
-// far side of the missing end, with the motion refitted, and that match is
-// kept if it finds at least half an end row more reliable dots: an alias
-// explains the lost row by the unmatched one, where real relief (a hole, a
-// drop-off) does not gain a row by shifting. Without the laser beyond the
-// other end, a far row partly lost in weak light moved a matched frame a
-// row off (sand at dusk).
-void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
-                   cv::Point2f& motion, FrameMatch& match)
+// Reliable dots of one row (row >= 0) or of the whole lattice (row < 0)
+// that the match put on their own spots: found within half a row spacing
+// of where the motion puts them along their epipolar line (a dot matched
+// further off lies nearer its neighbour's spot than its own).
+ReliableCount reliableOnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, int row)
 {
-    for (const int row : {0, model.rows - 1}) {
-        const ReliableCount end = reliableFound(model, match, row);
-        if (end.reliable < 3 || 2 * (end.reliable - end.found) < end.reliable) {
-            continue;
-        }
-        // Row 0 is nearest the rover: its dots missing means the pattern lies one row farther.
-        const cv::Point2f step = row == 0 ? model.rowStep : -model.rowStep;
-        // The real row the alias left out lies one row step beyond the other end.
-        const int other = row == 0 ? model.rows - 1 : 0;
-        const int inner = row == 0 ? model.rows - 2 : 1;
-        int reliable = 0;
-        int lit = 0;
+    ReliableCount count;
+    const int first = row < 0 ? 0 : row;
+    const int last = row < 0 ? model.rows : row + 1;
+    for (int r = first; r < last; ++r) {
         for (int c = 0; c < model.cols; ++c) {
-            const auto e = static_cast<size_t>(other * model.cols + c);
-            const auto n = static_cast<size_t>(inner * model.cols + c);
-            const DotModel& dot = model.dots[e];
+            const auto i = static_cast<size_t>(r * model.cols + c);
+            const DotModel& dot = model.dots[i];
             if (!dot.valid || dot.detectRate < kReliableRate) {
                 continue;
             }
-            ++reliable;
-            const cv::Point2f beyond = expectedPosition(model, e, motion, match.deform) +
-                                       (model.dots[e].ref - model.dots[n].ref);
-            lit += laserAt(plane, beyond, settings.match.spotThreshold * dot.peak) ? 1 : 0;
+            ++count.reliable;
+            if (match.found[i]) {
+                const float shift = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(dot.raised);
+                count.found += std::abs(shift) <= 0.5F * dot.rowSpacing ? 1 : 0;
+            }
         }
-        if (reliable < 3 || 2 * lit < reliable) {
+    }
+    return count;
+}
+
+// A common motion a whole row off (a pitch jump of about two row spacings
+// in one frame at speed, or MeanShift pulled by bright ground below the
+// near row) matches every row to its neighbour's spots, which the
+// translation fit and the alias check accept (the pattern also stretches,
+// so the alias's laser evidence, sampled at its undeformed positions, is no
+// better; and one row nearer every dot lies on a brighter spot than its
+// own). Its signature: most reliable (>= 90 % calibration detection) dots
+// of one end row off their spots - missing, or matched more than half a
+// row spacing away (to ground texture beyond the pattern) - and laser one
+// row step beyond the other end at most of that row's reliable columns
+// (the real row the alias left out). Then the frame is matched again one
+// row step over, towards the far side of the lost end, with the motion
+// refitted, and that match is kept if it finds at least half an end row
+// more reliable dots, or puts that many more on their spots: an alias
+// explains the lost row by the unmatched one, where real relief (a hole, a
+// drop-off, a face) does not gain a row by shifting. Repeated once (a
+// motion two rows off). Without the laser beyond the other end, a far row
+// partly lost in weak light moved a matched frame a row off (sand at dusk);
+// an end row lost without it leaves the other end row to be checked (a
+// pitch jump stretching the pattern displaces the far row as well).
+void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                   cv::Point2f& motion, FrameMatch& match)
+{
+    for (int attempt = 0; attempt < 2; ++attempt) {
+        bool moved = false;
+        for (const int row : {0, model.rows - 1}) {
+            const ReliableCount end = settings.displacedEndRows ? reliableOnSpot(model, match, motion, row)
+                                                                : reliableFound(model, match, row);
+            if (end.reliable < 3 || 2 * (end.reliable - end.found) < end.reliable) {
+                continue;
+            }
+            // Row 0 is nearest the rover: its dots lost means the pattern lies one row farther.
+            const cv::Point2f step = row == 0 ? model.rowStep : -model.rowStep;
+            // The real row the alias left out lies one row step beyond the other end.
+            const int other = row == 0 ? model.rows - 1 : 0;
+            const int inner = row == 0 ? model.rows - 2 : 1;
+            int reliable = 0;
+            int lit = 0;
+            for (int c = 0; c < model.cols; ++c) {
+                const auto e = static_cast<size_t>(other * model.cols + c);
+                const auto n = static_cast<size_t>(inner * model.cols + c);
+                const DotModel& dot = model.dots[e];
+                if (!dot.valid || dot.detectRate < kReliableRate) {
+                    continue;
+                }
+                ++reliable;
+                const cv::Point2f beyond = expectedPosition(model, e, motion, match.deform) +
+                                           (model.dots[e].ref - model.dots[n].ref);
+                lit += laserAt(plane, beyond, settings.match.spotThreshold * dot.peak) ? 1 : 0;
+            }
+            if (reliable < 3 || 2 * lit < reliable) {
+                continue;
+            }
+            cv::Point2f candidate = motion + step;
+            thread_local FrameMatch again;
+            matchFrame(plane, model, candidate, settings.match, again, match.deform);
+            refineWithMatch(plane, model, settings, candidate, again);
+            const float need = 0.5F * static_cast<float>(end.reliable);
+            const auto found = [&](const FrameMatch& m) { return static_cast<float>(reliableFound(model, m, -1).found); };
+            const auto onSpot = [&](const FrameMatch& m, cv::Point2f at) {
+                return static_cast<float>(reliableOnSpot(model, m, at, -1).found);
+            };
+            // More on their spots counts only if no reliable dot is lost
+            // (a stretched pattern shifted a row puts its far rows on
+            // their spots and loses near ones).
+            const bool placed = settings.displacedEndRows && found(again) >= found(match) &&
+                                onSpot(again, candidate) - onSpot(match, motion) >= need;
+            if (found(again) - found(match) >= need || placed) {
+                std::swap(match, again);
+                motion = candidate;
+                moved = true;
+            }
+            break;
+        }
+        if (!moved) {
             return;
         }
-        cv::Point2f candidate = motion + step;
-        thread_local FrameMatch again;
-        matchFrame(plane, model, candidate, settings.match, again, match.deform);
-        refineWithMatch(plane, model, settings, candidate, again);
-        const float gain = static_cast<float>(reliableFound(model, again, -1).found - reliableFound(model, match, -1).found);
-        if (gain >= 0.5F * static_cast<float>(end.reliable)) {
-            std::swap(match, again);
-            motion = candidate;
-        }
-        return;
     }
 }
 

@@ -21,6 +21,10 @@ struct LatticeSettings {
     // A placement with clearly less laser under the dots than the previous
     // frame's motion is matched again from that motion.
     bool previousCheck = true;
+    // A motion a row off is also recognised by an end row matched more than
+    // half a row spacing off its spots (not only by one left missing);
+    // false in the calibration passes.
+    bool displacedEndRows = true;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     std::string method = "meanshift";

@@ -102,6 +102,18 @@ TEST(LatticeRendered, FlagsTheCylinderOnRoughGroundWithoutAnAlarmOnTwoHiddenNear
     EXPECT_TRUE(run.hit);
 }
 
+// Rough ground at dusk, 10 km/h, seed 3: in frame 40 the pattern lies
+// 17-20 px (about two and a half row spacings) above the calibration pose
+// and the coarse motion stops two rows short. The re-match one row over
+// finds the rows again but leaves the whole near row missing, with the
+// real near row's spots one row step beyond the far end: the check runs
+// once more and the frame is matched where the pattern is (before, one
+// re-match and the 20 missing near dots alarmed). Frame 33 still alarms.
+TEST(LatticeRendered, QuietOnRoughGroundAtDuskWhenTheMotionIsTwoRowsShort)
+{
+    expectQuietRun("none_mud_rock_dusk_10kmh_s3", 31, 1);
+}
+
 TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
 {
     const Outcome run = runScenario("box_road_dusk", 10, 60);
