@@ -156,6 +156,34 @@ TEST(LatticeSpots, ScoreRowEqualsScalarScore)
     }
 }
 
+TEST(LatticeSpots, ScoreRowEqualsScalarScoreWhereOneRedIsClipped)
+{
+    // Most 16-pixel blocks of a frame have no clipped red (< 250) and take the
+    // linear score alone; one clipped red anywhere in a block (also at 250
+    // exactly) needs the white-core branch for that pixel.
+    const SpotScorer scorer{cv::Vec3f(0.013F, 0.0171F, 0.0093F), -0.77F};
+    std::mt19937 rng(23);
+    std::uniform_int_distribution<int> byte(0, 255);
+    std::uniform_int_distribution<int> unclipped(0, 249);
+    constexpr int kCount = 53;
+    for (int clipped = -1; clipped < kCount; ++clipped) {
+        std::vector<std::uint8_t> pixels(3 * kCount);
+        for (int x = 0; x < kCount; ++x) {
+            pixels[static_cast<size_t>(3 * x)] = static_cast<std::uint8_t>(byte(rng));
+            pixels[static_cast<size_t>(3 * x + 1)] = static_cast<std::uint8_t>(byte(rng));
+            pixels[static_cast<size_t>(3 * x + 2)] = static_cast<std::uint8_t>(unclipped(rng));
+        }
+        if (clipped >= 0) {
+            pixels[static_cast<size_t>(3 * clipped + 2)] = static_cast<std::uint8_t>(clipped % 2 == 0 ? 250 : 253);
+        }
+        std::vector<float> row(kCount, -1234.5F);
+        scoreRow(scorer, pixels.data(), kCount, row.data());
+        for (int x = 0; x < kCount; ++x) {
+            ASSERT_EQ(row[static_cast<size_t>(x)], scorer.score(pixels.data() + 3 * x)) << "clipped " << clipped << " x " << x;
+        }
+    }
+}
+
 TEST(LatticeSpots, RobustTranslationIgnoresOutliers)
 {
     std::vector<cv::Point2f> ref;

@@ -459,12 +459,6 @@ void markLit(const LatticeModel& model, const ColumnPath& path, int column, cons
 
 }  // namespace
 
-cv::Point2f expectedPosition(const LatticeModel& model, size_t dot, cv::Point2f motion, const cv::Matx22f& deform)
-{
-    const cv::Point2f ref = model.dots[dot].ref;
-    return ref + motion + deform * (ref - model.deformOrigin);
-}
-
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                 const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform)
 {

@@ -523,12 +523,6 @@ float deformationChange(const LatticeModel& model, const cv::Matx22f& a, const c
     return largest;
 }
 
-float motionFitWeight(const LatticeModel& model, size_t dot)
-{
-    const int nearRows = std::max(1, (model.rows * 3) / 5);
-    return static_cast<int>(dot) / model.cols < nearRows ? 1.0F : 0.25F;
-}
-
 void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv::Point2f referenceMotion)
 {
     cv::Point2f weighted(0.0F, 0.0F);

@@ -8,6 +8,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -214,8 +215,13 @@ void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv:
 
 // Where dot `dot` lies under the common motion: its reference moved by
 // `motion` plus `deform` times its offset from the model's deformOrigin.
-cv::Point2f expectedPosition(const LatticeModel& model, size_t dot, cv::Point2f motion,
-                             const cv::Matx22f& deform = cv::Matx22f::zeros());
+// (Inline: every matching pass and the height grid evaluate it for each dot.)
+inline cv::Point2f expectedPosition(const LatticeModel& model, size_t dot, cv::Point2f motion,
+                                    const cv::Matx22f& deform = cv::Matx22f::zeros())
+{
+    const cv::Point2f ref = model.dots[dot].ref;
+    return ref + motion + deform * (ref - model.deformOrigin);
+}
 
 // Largest difference between the displacements two deformations give over
 // the reference pattern's corners, pixels.
@@ -224,7 +230,11 @@ float deformationChange(const LatticeModel& model, const cv::Matx22f& a, const c
 // Weights of the dots in the common-motion fit: far rows meet obstacles
 // first, so the near rows carry most of the weight and a large obstacle
 // cannot pass itself off as rig motion.
-float motionFitWeight(const LatticeModel& model, size_t dot);
+inline float motionFitWeight(const LatticeModel& model, size_t dot)
+{
+    const int nearRows = std::max(1, (model.rows * 3) / 5);
+    return static_cast<int>(dot) / model.cols < nearRows ? 1.0F : 0.25F;
+}
 
 // Every dot of the frame matched along its column path (ordered dynamic
 // programming, so shifts of several rows keep their identities), the paths

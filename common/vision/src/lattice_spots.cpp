@@ -104,6 +104,7 @@ void scoreRow(const SpotScorer& scorer, const std::uint8_t* bgr, int count, floa
     const cv::v_float32x4 w1Pos = cv::v_setall_f32(std::max(scorer.weights[1], 0.0F));
     const cv::v_float32x4 clipped = cv::v_setall_f32(scorer.weights[2] * 255.0F);
     const cv::v_float32x4 saturated = cv::v_setall_f32(static_cast<float>(SpotScorer::kSaturated));
+    const cv::v_uint8x16 saturated8 = cv::v_setall_u8(SpotScorer::kSaturated);
     auto toFloat = [](const cv::v_uint8x16& v, cv::v_float32x4 (&f)[4]) {
         cv::v_uint16x8 lo;
         cv::v_uint16x8 hi;
@@ -128,6 +129,13 @@ void scoreRow(const SpotScorer& scorer, const std::uint8_t* bgr, int count, floa
         toFloat(b8, b);
         toFloat(g8, g);
         toFloat(r8, r);
+        if (!cv::v_check_any(r8 >= saturated8)) {
+            // No clipped red among the 16 (most pixels): the score is the linear term.
+            for (int k = 0; k < 4; ++k) {
+                cv::v_store(out + x + 4 * k, w0 * b[k] + w1 * g[k] + w2 * r[k] + offset);
+            }
+            continue;
+        }
         for (int k = 0; k < 4; ++k) {
             const cv::v_float32x4 linear = w0 * b[k] + w1 * g[k] + w2 * r[k] + offset;
             const cv::v_float32x4 core = clipped + w1Pos * g[k] + w0Pos * b[k] + offset;
