@@ -138,6 +138,18 @@ private:
     // calibration frames): a group of dots whose light has gone is evidence.
     Detection detectWeak(const cv::Mat& frameBgr, Clock::time_point start);
 
+    // Whether motions `a` and `b` differ by at least a quarter of a lattice
+    // step along the rows or along the columns.
+    bool apartByAQuarterStep(cv::Point2f a, cv::Point2f b) const
+    {
+        const cv::Point2f d = a - b;
+        const auto steps = [&](cv::Point2f step) {
+            const float n = step.dot(step);
+            return n > 0.0F ? std::abs(d.dot(step)) / n : 0.0F;
+        };
+        return steps(model_.colStep) >= 0.25F || steps(model_.rowStep) >= 0.25F;
+    }
+
     // Valid dots the match found.
     float foundValid(const FrameMatch& match) const
     {
@@ -205,8 +217,11 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     // the alias check's whole steps again half a step off. The laser under
     // the predicted dots tells: where the previous frame's motion puts more
     // of it than this one by the alias check's margin, the frame is matched
-    // again from there and the placement with more laser kept.
-    if (settings_.previousCheck && settings_.method != "previous" && settings_.refine && lastMotion_ != motion) {
+    // again from there and the placement with more laser kept. Motions
+    // within a quarter of a lattice step of each other (along the rows and
+    // along the columns) place the dots on the same spots: nothing to check.
+    if (settings_.previousCheck && settings_.method != "previous" && settings_.refine &&
+        apartByAQuarterStep(motion, lastMotion_)) {
         const float margin = 0.25F * static_cast<float>(std::min(model_.rows, model_.cols));
         const float here = latticeEvidence(plane_, model_, motion, match_.deform);
         if (latticeEvidence(plane_, model_, lastMotion_, match_.deform) > here + margin) {
