@@ -113,6 +113,66 @@ TEST(LatticeScorePlane, CentroidEqualsPixelByPixelSum)
 // their dots; its choice must be the one the full evidence of every
 // placement gives (latticeEvidence, the first of the nine in its order that
 // beats the current motion by the margin, or a later one beating that).
+// latticeEvidence (which scores the box its neighbourhoods lie in first and
+// then reads them directly) equals the sum, in dot order, of each valid dot's
+// clipped best score of its pixel and the four beside it from the whole
+// frame's scores, -0.5 for a dot at or beyond the frame's edge; also on a
+// plane that has already scored other parts of the frame.
+TEST(LatticeScorePlane, LatticeEvidenceEqualsEachDotsScoreSummed)
+{
+    const cv::Mat frame = randomPlaneFrame(120, 90, 9);
+    LatticeModel model;
+    model.rows = 9;
+    model.cols = 11;
+    model.scorer = SpotScorer{cv::Vec3f(0.013F, -0.0071F, 0.0093F), -0.77F};
+    model.deformOrigin = cv::Point2f(60.0F, 45.0F);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> jitter(-0.5F, 0.5F);
+    std::uniform_real_distribution<float> peak(0.6F, 1.4F);
+    for (int r = 0; r < model.rows; ++r) {
+        for (int c = 0; c < model.cols; ++c) {
+            DotModel dot;
+            // The lattice reaches past the frame's left, top and bottom edges.
+            dot.ref = cv::Point2f(-4.0F + 11.5F * static_cast<float>(c) + jitter(rng),
+                                  -1.0F + 11.0F * static_cast<float>(r) + jitter(rng));
+            dot.valid = (r + 2 * c) % 7 != 0;
+            dot.peak = peak(rng);
+            model.dots.push_back(dot);
+        }
+    }
+    cv::Mat scores(frame.size(), CV_32F);
+    for (int y = 0; y < frame.rows; ++y) {
+        for (int x = 0; x < frame.cols; ++x) {
+            scores.at<float>(y, x) = model.scorer.score(frame.ptr<std::uint8_t>(y) + 3 * x);
+        }
+    }
+    const cv::Matx22f deform(0.01F, -0.02F, 0.015F, 0.005F);
+    for (const cv::Point2f motion : {cv::Point2f(0.0F, 0.0F), cv::Point2f(1.3F, -0.6F), cv::Point2f(-2.5F, 3.5F)}) {
+        float expected = 0.0F;
+        for (size_t i = 0; i < model.dots.size(); ++i) {
+            const DotModel& dot = model.dots[i];
+            if (!dot.valid) {
+                continue;
+            }
+            const cv::Point2f p = expectedPosition(model, i, motion, deform);
+            const int x = cvRound(p.x);
+            const int y = cvRound(p.y);
+            float term = -0.5F;
+            if (x >= 1 && y >= 1 && x + 1 < frame.cols && y + 1 < frame.rows) {
+                const float best = std::max({scores.at<float>(y, x), scores.at<float>(y, x + 1), scores.at<float>(y, x - 1),
+                                             scores.at<float>(y + 1, x), scores.at<float>(y - 1, x)});
+                term = std::clamp(best / dot.peak, -0.5F, 1.0F);
+            }
+            expected += term;
+        }
+        EXPECT_EQ(latticeEvidence(frame, model, motion, deform), expected);
+        ScorePlane plane(frame, model.scorer);
+        plane.cover(cv::Rect(30, 20, 40, 30));
+        (void)plane.row(70, 100, 110);
+        EXPECT_EQ(latticeEvidence(plane, model, motion, deform), expected);
+    }
+}
+
 TEST(LatticeScorePlane, AliasChoiceEqualsFullEvidenceOfEveryPlacement)
 {
     LatticeModel model;

@@ -762,18 +762,42 @@ float scoredCrossMax(const ScorePlane& plane, int x, int y)
 float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
                               const std::vector<cv::Point2f>& deformed)
 {
+    // The rounded positions first; the neighbourhoods inside the frame's
+    // interior are scored as one box (whole rows, SIMD) and read directly:
+    // the same scores, in the same order, as reading them one by one.
+    thread_local std::vector<cv::Point> at;
+    at.resize(model.dots.size());
+    int x0 = plane.cols();
+    int y0 = plane.rows();
+    int x1 = -1;
+    int y1 = -1;
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        if (!model.dots[i].valid) {
+            continue;
+        }
+        const cv::Point2f p = model.dots[i].ref + motion + deformed[i];
+        at[i] = cv::Point(cvRound(p.x), cvRound(p.y));
+        if (at[i].x >= 1 && at[i].y >= 1 && at[i].x + 1 < plane.cols() && at[i].y + 1 < plane.rows()) {
+            x0 = std::min(x0, at[i].x - 1);
+            x1 = std::max(x1, at[i].x + 1);
+            y0 = std::min(y0, at[i].y - 1);
+            y1 = std::max(y1, at[i].y + 1);
+        }
+    }
+    if (x0 <= x1) {
+        plane.cover(cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1));
+    }
     float sum = 0.0F;
     for (size_t i = 0; i < model.dots.size(); ++i) {
         const DotModel& dot = model.dots[i];
         if (!dot.valid) {
             continue;
         }
-        const cv::Point2f p = dot.ref + motion + deformed[i];
-        const int x = cvRound(p.x);
-        const int y = cvRound(p.y);
+        const int x = at[i].x;
+        const int y = at[i].y;
         float best = -0.5F;
         if (x >= 1 && y >= 1 && x + 1 < plane.cols() && y + 1 < plane.rows()) {
-            best = std::clamp(crossMax(plane, x, y) / dot.peak, -0.5F, 1.0F);
+            best = std::clamp(scoredCrossMax(plane, x, y) / dot.peak, -0.5F, 1.0F);
         }
         sum += best;
     }
