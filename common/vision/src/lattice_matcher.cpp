@@ -290,6 +290,19 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     }
 }
 
+// std::lower_bound(v.begin(), v.end(), key) of sorted `v` (its one index
+// where the values reach `key`), walked to from index `at`.
+size_t lowerBoundFrom(const std::vector<float>& v, size_t at, float key)
+{
+    while (at > 0 && !(v[at - 1] < key)) {
+        --at;
+    }
+    while (at < v.size() && v[at] < key) {
+        ++at;
+    }
+    return at;
+}
+
 // Ordered assignment of peaks to the path's rows: every row may be skipped
 // (missing dot), every peak left over (stray light), and a match costs a
 // little per row spacing of shift. The small shift cost lets a whole run of
@@ -340,6 +353,10 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         cost[j] = cost[j - 1] + skipPeak[j - 1];
         move[j] = 1;
     }
+    size_t runBegin = 0;
+    size_t runMiddle = 0;
+    size_t runFirst = 0;
+    size_t runLast = 0;
     for (size_t i = 1; i <= m; ++i) {
         const size_t r = i - 1;
         const float* up = cost.data() + r * w;
@@ -354,16 +371,33 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
             // From below the run by a margin: its first peak is the first
             // allowed one before the row's position (or the first at or after
             // it), its end the first one after that not allowed. Sorted
-            // positions make that rise then fall (rounding is monotone),
-            // so both are binary searches on either side of the row.
+            // positions make that rise then fall (rounding is monotone), so
+            // each bound is the one index where its test changes: found by
+            // walking from the previous row's (the rows come in path order,
+            // so it moves by about one peak), the index a binary search gives.
             const float reach = 2.0F * params.maxShiftRows * rowGap + 1.0F;
-            const auto begin = std::lower_bound(peakT.begin(), peakT.end(), rowT - reach);
-            const auto middle = std::lower_bound(begin, peakT.end(), rowT);
+            runBegin = lowerBoundFrom(peakT, runBegin, rowT - reach);
+            runMiddle = lowerBoundFrom(peakT, std::max(runMiddle, runBegin), rowT);
             // A match of the row to a peak at t is allowed within maxShiftRows.
-            const auto reachable = [&](float t) { return std::abs(t - rowT) / rowGap <= params.maxShiftRows; };
-            first = static_cast<size_t>(
-                std::partition_point(begin, middle, [&](float t) { return !reachable(t); }) - peakT.begin());
-            last = static_cast<size_t>(std::partition_point(middle, peakT.end(), reachable) - peakT.begin());
+            const auto reachable = [&](size_t p) { return std::abs(peakT[p] - rowT) / rowGap <= params.maxShiftRows; };
+            // First reachable in [runBegin, runMiddle), else runMiddle.
+            runFirst = std::clamp(runFirst, runBegin, runMiddle);
+            while (runFirst > runBegin && reachable(runFirst - 1)) {
+                --runFirst;
+            }
+            while (runFirst < runMiddle && !reachable(runFirst)) {
+                ++runFirst;
+            }
+            // First not reachable in [runMiddle, k), else k.
+            runLast = std::clamp(runLast, runMiddle, k);
+            while (runLast > runMiddle && !reachable(runLast - 1)) {
+                --runLast;
+            }
+            while (runLast < k && reachable(runLast)) {
+                ++runLast;
+            }
+            first = runFirst;
+            last = runLast;
         }
         row[0] = up[0] + skip;
         moveRow[0] = 0;
