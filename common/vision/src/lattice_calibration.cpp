@@ -860,6 +860,9 @@ Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, Lattice
     const auto measureTwice = [&]() -> Status {
         for (int pass = 0; pass < 2; ++pass) {
             if (pass > 0) {
+                if (input.rig != nullptr && input.settings.referencesFromRig) {
+                    checkReferencesAgainstRig(model, *input.rig, first.size());
+                }
                 regulariseReferences(model);
                 prepareSearch(model, input.settings, first, motions[chosen]);
             }

@@ -357,6 +357,168 @@ bool extendToRig(LatticeModel& model, const RigCalibration& original, cv::Size f
     return true;
 }
 
+int checkReferencesAgainstRig(LatticeModel& model, const RigCalibration& original, cv::Size frameSize)
+{
+    const auto projection = projectRig(original, frameSize, model);
+    if (!projection || model.rows != projection->rig.rows || model.cols != projection->rig.cols) {
+        return 0;
+    }
+    const BeamOffset offset = findBeamOffset(model, *projection, false);
+    if (!(offset.error < 0.5F * model.colSpacing) || offset.dr != 0 || offset.dc != 0) {
+        return 0;
+    }
+    // reference - projection = a + B (projection - centre), by Cauchy IRLS
+    // with the detection rates as prior weights.
+    std::vector<size_t> used;
+    std::vector<cv::Point2f> offsets;
+    cv::Point2f centre(0.0F, 0.0F);
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        if (model.dots[i].valid && projection->projected[i].x > -1e5F) {
+            used.push_back(i);
+            offsets.push_back(model.dots[i].ref - projection->projected[i]);
+            centre += projection->projected[i];
+        }
+    }
+    if (used.size() < 9) {
+        return 0;
+    }
+    centre *= 1.0F / static_cast<float>(used.size());
+    const auto basis = [&](size_t i) {
+        const cv::Point2f q = projection->projected[i] - centre;
+        return cv::Vec3d(1.0, q.x / 100.0, q.y / 100.0);
+    };
+    // Started from the densest cluster of offsets: the dots indexed right
+    // agree to about a pixel, a block indexed a row off lies a row spacing away.
+    const float rowSpacing = std::max(1.0F, length(model.rowStep));
+    size_t densest = 0;
+    cv::Point2f start = offset.translation;
+    for (const cv::Point2f& o : offsets) {
+        size_t count = 0;
+        cv::Point2f sum(0.0F, 0.0F);
+        for (const cv::Point2f& q : offsets) {
+            if (length(q - o) < 0.25F * rowSpacing) {
+                ++count;
+                sum += q;
+            }
+        }
+        if (count > densest) {
+            densest = count;
+            start = sum * (1.0F / static_cast<float>(count));
+        }
+    }
+    std::vector<double> prior;
+    prior.reserve(used.size());
+    for (size_t i : used) {
+        prior.push_back(std::max(0.05F, model.dots[i].detectRate));
+    }
+    std::vector<double> weight = prior;
+    cv::Vec3d ax(start.x, 0.0, 0.0);
+    cv::Vec3d ay(start.y, 0.0, 0.0);
+    double scale = 1.0;
+    std::vector<float> residual(used.size());
+    for (int iteration = 0; iteration < 10; ++iteration) {
+        std::vector<float> near;
+        for (size_t k = 0; k < used.size(); ++k) {
+            const cv::Vec3d b = basis(used[k]);
+            residual[k] = static_cast<float>(std::hypot(offsets[k].x - b.dot(ax), offsets[k].y - b.dot(ay)));
+            if (residual[k] < 0.4F * rowSpacing) {
+                near.push_back(residual[k]);
+            }
+        }
+        // Scale from the dots near the fit (a tenth of a pixel at least), so
+        // a large block a row off does not widen it.
+        scale = std::max(0.1, 1.4826 * medianOf(near, 1.0F));
+        for (size_t k = 0; k < used.size(); ++k) {
+            const double r = residual[k] / (2.0 * scale);
+            weight[k] = prior[k] / (1.0 + r * r);
+        }
+        cv::Matx33d ata = cv::Matx33d::zeros();
+        cv::Vec3d bx(0.0, 0.0, 0.0);
+        cv::Vec3d by(0.0, 0.0, 0.0);
+        for (size_t k = 0; k < used.size(); ++k) {
+            const cv::Vec3d b = basis(used[k]);
+            ata += weight[k] * (b * b.t());
+            bx += weight[k] * offsets[k].x * b;
+            by += weight[k] * offsets[k].y * b;
+        }
+        if (!cv::solve(ata, bx, ax, cv::DECOMP_CHOLESKY) || !cv::solve(ata, by, ay, cv::DECOMP_CHOLESKY)) {
+            return 0;
+        }
+    }
+    // Each valid dot labelled by the whole row step it lies off the field
+    // (+1 / -1, within a third of a spacing of it; 0 otherwise).
+    const float gate = std::max(3.0F * static_cast<float>(scale), 0.4F * rowSpacing);
+    const size_t n = model.dots.size();
+    std::vector<cv::Point2f> expected(n, cv::Point2f(0.0F, 0.0F));
+    std::vector<int> step(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+        if (projection->projected[i].x < -1e5F) {
+            continue;
+        }
+        const cv::Vec3d b = basis(i);
+        expected[i] = projection->projected[i] + cv::Point2f(static_cast<float>(b.dot(ax)), static_cast<float>(b.dot(ay)));
+        const cv::Point2f off = model.dots[i].ref - expected[i];
+        if (!model.dots[i].valid || length(off) <= gate) {
+            continue;
+        }
+        if (length(off - model.rowStep) < rowSpacing / 3.0F) {
+            step[i] = 1;
+        } else if (length(off + model.rowStep) < rowSpacing / 3.0F) {
+            step[i] = -1;
+        }
+    }
+    // Only blocks are moved: dots a row off the same way, connected along
+    // rows and columns, spanning at least two columns (a block of columns
+    // indexed onto the neighbouring beams). A lone dot off the field is as
+    // likely a spot on texture as a beam indexed wrong.
+    int moved = 0;
+    const cv::Rect image(0, 0, frameSize.width, frameSize.height);
+    std::vector<int> label(n, -1);
+    std::vector<size_t> component;
+    std::vector<size_t> stack;
+    for (size_t seed = 0; seed < n; ++seed) {
+        if (step[seed] == 0 || label[seed] >= 0) {
+            continue;
+        }
+        component.clear();
+        stack.assign(1, seed);
+        label[seed] = static_cast<int>(seed);
+        int firstCol = model.cols;
+        int lastCol = -1;
+        while (!stack.empty()) {
+            const size_t i = stack.back();
+            stack.pop_back();
+            component.push_back(i);
+            const int r = static_cast<int>(i) / model.cols;
+            const int c = static_cast<int>(i) % model.cols;
+            firstCol = std::min(firstCol, c);
+            lastCol = std::max(lastCol, c);
+            const int nr[4] = {r - 1, r + 1, r, r};
+            const int nc[4] = {c, c, c - 1, c + 1};
+            for (int k = 0; k < 4; ++k) {
+                if (nr[k] < 0 || nr[k] >= model.rows || nc[k] < 0 || nc[k] >= model.cols) {
+                    continue;
+                }
+                const auto j = static_cast<size_t>(nr[k] * model.cols + nc[k]);
+                if (step[j] == step[seed] && label[j] < 0) {
+                    label[j] = static_cast<int>(seed);
+                    stack.push_back(j);
+                }
+            }
+        }
+        if (lastCol - firstCol < 1 || component.size() < 4) {
+            continue;
+        }
+        for (size_t i : component) {
+            if (image.contains(cv::Point(cvRound(expected[i].x), cvRound(expected[i].y)))) {
+                model.dots[i].ref = expected[i];
+                ++moved;
+            }
+        }
+    }
+    return moved;
+}
+
 Expected<std::vector<cv::Point2f>> rigGroundPoints(const RigCalibration& rig, cv::Size frameSize)
 {
     auto projection = projectRig(rig, frameSize, LatticeModel{});

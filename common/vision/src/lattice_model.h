@@ -201,6 +201,16 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& rig, cv::S
 // False when nothing changed.
 bool extendToRig(LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
 
+// References checked against the rig's projected flat-ground beams (full
+// lattice only, identities already matching the rig): the references minus
+// the projections are a smooth field (the rig's mounting error, about an
+// affine map), fitted by Cauchy IRLS started from the densest cluster of
+// offsets. Dots more than max(3 sigma, 0.4 row spacings) off it were indexed
+// onto a neighbouring beam (a block of columns a row off) and take the
+// fitted position as candidate reference for the next pass. Returns how
+// many moved.
+int checkReferencesAgainstRig(LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
+
 // Each beam's flat-ground point projected into frames of `frameSize` (the
 // rig's intrinsics scaled to it), row-major rig.rows x rig.cols; beams
 // without a ground point or behind the camera are far off the image.

@@ -58,6 +58,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         flag("lattice.follow_runs", L, "Follow displaced runs", false, "Matching: a dot displaced like its neighbour on the column is cheap (right heights on extended relief, more false alarms on textured ground)"),
         flag("lattice.frame_outlier_rate", L, "Frame's own outlier rate", true, "Height, step and max-min findings need as many connected dots as chance clusters of the frame's own outliers (outside the finding) make unlikely, when those are more than the calibration frames showed"),
         flag("lattice.relief_across_columns", L, "Relief across columns", true, "Height, step and max-min findings need two dots in neighbouring columns displaced the same way (relief displaces neighbouring beams together; a column slid onto stray light does not)"),
+        flag("lattice.references_from_rig", L, "Check references against the rig", true, "With a rig calibration, reference dots off the smooth field of the projected beams by a row spacing or so (blocks of columns indexed a row off) take the fitted projection as candidate for the next reference pass (next calibration)"),
         flag("lattice.fit_plane", L, "Fit ground plane", true, "Judge heights against a robust ground plane (slopes and rig pitch do not alarm)"),
         flag("lattice.confirm_weak", L, "Confirm weak evidence", true, "Evidence just above threshold must persist for two frames; strong evidence alarms at once"),
         choice("lattice.height_sign", L, "Raised dots move", {"toward_near", "toward_far"}, "toward_near", "Without a rig calibration: image direction of a rising surface (laser below camera: toward_near)"),
@@ -82,6 +83,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.confirmWeak = asBool(v.at("lattice.confirm_weak"));
     s.refine = asBool(v.at("vibration.refine"));
     s.previousCheck = asBool(v.at("vibration.previous_check"));
+    s.referencesFromRig = asBool(v.at("lattice.references_from_rig"));
     s.robustScalePx = d("vibration.robust_scale_px");
     s.deformPx = d("vibration.deform_px");
     s.method = asString(v.at("vibration.method"));

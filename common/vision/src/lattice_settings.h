@@ -25,6 +25,10 @@ struct LatticeSettings {
     // half a row spacing off its spots (not only by one left missing);
     // false in the calibration passes.
     bool displacedEndRows = true;
+    // With a rig calibration, references off the field of the rig's
+    // projected beams by about a row spacing (blocks of columns indexed a
+    // row off) are moved onto it between the reference passes.
+    bool referencesFromRig = true;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     std::string method = "meanshift";

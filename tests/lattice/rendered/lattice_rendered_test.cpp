@@ -114,6 +114,17 @@ TEST(LatticeRendered, QuietOnRoughGroundAtDuskWhenTheMotionIsTwoRowsShort)
     expectQuietRun("none_mud_rock_dusk_10kmh_s3", 31, 1);
 }
 
+// Rough ground under neon light at 4 km/h (the seed-1 matrix run): the spot
+// indexing of the calibration frames puts blocks of columns onto the beams
+// one row over (chance peaks of the reddish soil between faint dots), and
+// the live frames alarmed on 2-4-dot clusters where those blocks meet the
+// rest (4 of 31 frames). With the rig given, such blocks lie a row step off
+// the smooth field of the rig's projected beams and are moved onto it.
+TEST(LatticeRendered, QuietOnRoughGroundUnderNeonWithBlocksOfColumnsIndexedARowOff)
+{
+    expectQuietRun("none_mud_rock_neon_4kmh", 31, 1);
+}
+
 TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
 {
     const Outcome run = runScenario("box_road_dusk", 10, 60);

@@ -1,0 +1,108 @@
+// The calibration's check of the reference lattice against the rig's
+// projected beams (checkReferencesAgainstRig): blocks of columns indexed a
+// row off move onto the rig's field, lone outliers and a consistent lattice
+// stay.
+#include "lattice_model.h"
+#include "synthetic_scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace activelight::vision {
+namespace {
+
+constexpr int kSide = 20;
+
+std::size_t at(int r, int c)
+{
+    return static_cast<std::size_t>(r * kSide + c);
+}
+
+// References on the rig's flat-ground points, moved by a mounting error the
+// rig does not know (a translation and a slight scale about the centre).
+struct Lattice {
+    LatticeModel model;
+    std::vector<cv::Point2f> truth;
+};
+
+Lattice latticeOnTheRig(const RigCalibration& rig)
+{
+    auto ground = rigGroundPoints(rig, cv::Size(320, 240));
+    EXPECT_TRUE(ground.hasValue()) << ground.error();
+    Lattice l;
+    l.model.rows = kSide;
+    l.model.cols = kSide;
+    l.model.dots.resize(static_cast<std::size_t>(kSide * kSide));
+    for (int r = 0; r < kSide; ++r) {
+        for (int c = 0; c < kSide; ++c) {
+            const cv::Point2f g = (*ground)[at(r, c)];
+            const cv::Point2f ref = cv::Point2f(1.5F, -2.0F) + g + 0.01F * (g - cv::Point2f(160.0F, 120.0F));
+            l.truth.push_back(ref);
+            DotModel& dot = l.model.dots[at(r, c)];
+            dot.ref = ref;
+            dot.valid = true;
+            dot.detectRate = 1.0F;
+        }
+    }
+    // Spacing and lattice steps as the calibration measures them (the steps
+    // in the near half of the rows).
+    estimateEpipolarFromLattice(l.model, true);
+    return l;
+}
+
+float distance(cv::Point2f a, cv::Point2f b)
+{
+    return static_cast<float>(cv::norm(a - b));
+}
+
+TEST(LatticeReferences, ABlockOfColumnsIndexedARowOffMovesOntoTheRigsBeams)
+{
+    const RigCalibration rig = test::makeRig(320, 240);
+    Lattice l = latticeOnTheRig(rig);
+    // Columns 3-6 indexed one row over: each reference on the next row's
+    // spot, the last row of the block left without a spot.
+    for (int c = 3; c <= 6; ++c) {
+        for (int r = 0; r + 1 < kSide; ++r) {
+            l.model.dots[at(r, c)].ref = l.truth[at(r + 1, c)];
+        }
+        l.model.dots[at(kSide - 1, c)].valid = false;
+    }
+    // A lone reference a row off (a spot on texture): not a block.
+    l.model.dots[at(12, 14)].ref = l.truth[at(13, 14)];
+    const int moved = checkReferencesAgainstRig(l.model, rig, cv::Size(320, 240));
+    // A reference counts as a row off when it lies within a third of a row
+    // spacing of one lattice step (as measured in the near half) from the
+    // field, so the farthest rows, whose spacing perspective shrinks most,
+    // may stay. Every block dot is either on its own beam or where it was,
+    // all of the near half moves, and most of the block.
+    int onBeam = 0;
+    for (int c = 3; c <= 6; ++c) {
+        for (int r = 0; r + 1 < kSide; ++r) {
+            const cv::Point2f ref = l.model.dots[at(r, c)].ref;
+            const bool fixed = distance(ref, l.truth[at(r, c)]) < 0.5F;
+            onBeam += fixed ? 1 : 0;
+            EXPECT_TRUE(fixed || distance(ref, l.truth[at(r + 1, c)]) < 1e-3F) << r << "," << c;
+            EXPECT_TRUE(fixed || r >= kSide / 2) << r << "," << c;
+        }
+        EXPECT_FALSE(l.model.dots[at(kSide - 1, c)].valid);
+    }
+    EXPECT_EQ(moved, onBeam);
+    EXPECT_GE(onBeam, 4 * 15);
+    EXPECT_LT(distance(l.model.dots[at(12, 14)].ref, l.truth[at(13, 14)]), 1e-3F);
+    EXPECT_LT(distance(l.model.dots[at(0, 0)].ref, l.truth[at(0, 0)]), 1e-3F);
+}
+
+TEST(LatticeReferences, AConsistentLatticeIsLeftAlone)
+{
+    const RigCalibration rig = test::makeRig(320, 240);
+    Lattice l = latticeOnTheRig(rig);
+    EXPECT_EQ(checkReferencesAgainstRig(l.model, rig, cv::Size(320, 240)), 0);
+    for (std::size_t i = 0; i < l.truth.size(); ++i) {
+        EXPECT_LT(distance(l.model.dots[i].ref, l.truth[i]), 1e-3F) << i;
+    }
+}
+
+}  // namespace
+}  // namespace activelight::vision
