@@ -15,7 +15,7 @@ namespace {
 
 constexpr int kSide = 20;
 
-std::size_t at(int r, int c)
+std::size_t dotIndex(int r, int c)
 {
     return static_cast<std::size_t>(r * kSide + c);
 }
@@ -37,10 +37,10 @@ Lattice latticeOnTheRig(const RigCalibration& rig)
     l.model.dots.resize(static_cast<std::size_t>(kSide * kSide));
     for (int r = 0; r < kSide; ++r) {
         for (int c = 0; c < kSide; ++c) {
-            const cv::Point2f g = (*ground)[at(r, c)];
+            const cv::Point2f g = (*ground)[dotIndex(r, c)];
             const cv::Point2f ref = cv::Point2f(1.5F, -2.0F) + g + 0.01F * (g - cv::Point2f(160.0F, 120.0F));
             l.truth.push_back(ref);
-            DotModel& dot = l.model.dots[at(r, c)];
+            DotModel& dot = l.model.dots[dotIndex(r, c)];
             dot.ref = ref;
             dot.valid = true;
             dot.detectRate = 1.0F;
@@ -52,7 +52,7 @@ Lattice latticeOnTheRig(const RigCalibration& rig)
     return l;
 }
 
-float distance(cv::Point2f a, cv::Point2f b)
+float pixelDistance(cv::Point2f a, cv::Point2f b)
 {
     return static_cast<float>(cv::norm(a - b));
 }
@@ -65,12 +65,12 @@ TEST(LatticeReferences, ABlockOfColumnsIndexedARowOffMovesOntoTheRigsBeams)
     // spot, the last row of the block left without a spot.
     for (int c = 3; c <= 6; ++c) {
         for (int r = 0; r + 1 < kSide; ++r) {
-            l.model.dots[at(r, c)].ref = l.truth[at(r + 1, c)];
+            l.model.dots[dotIndex(r, c)].ref = l.truth[dotIndex(r + 1, c)];
         }
-        l.model.dots[at(kSide - 1, c)].valid = false;
+        l.model.dots[dotIndex(kSide - 1, c)].valid = false;
     }
     // A lone reference a row off (a spot on texture): not a block.
-    l.model.dots[at(12, 14)].ref = l.truth[at(13, 14)];
+    l.model.dots[dotIndex(12, 14)].ref = l.truth[dotIndex(13, 14)];
     const int moved = checkReferencesAgainstRig(l.model, rig, cv::Size(320, 240));
     // A reference counts as a row off when it lies within a third of a row
     // spacing of one lattice step (as measured in the near half) from the
@@ -80,18 +80,18 @@ TEST(LatticeReferences, ABlockOfColumnsIndexedARowOffMovesOntoTheRigsBeams)
     int onBeam = 0;
     for (int c = 3; c <= 6; ++c) {
         for (int r = 0; r + 1 < kSide; ++r) {
-            const cv::Point2f ref = l.model.dots[at(r, c)].ref;
-            const bool fixed = distance(ref, l.truth[at(r, c)]) < 0.5F;
+            const cv::Point2f ref = l.model.dots[dotIndex(r, c)].ref;
+            const bool fixed = pixelDistance(ref, l.truth[dotIndex(r, c)]) < 0.5F;
             onBeam += fixed ? 1 : 0;
-            EXPECT_TRUE(fixed || distance(ref, l.truth[at(r + 1, c)]) < 1e-3F) << r << "," << c;
+            EXPECT_TRUE(fixed || pixelDistance(ref, l.truth[dotIndex(r + 1, c)]) < 1e-3F) << r << "," << c;
             EXPECT_TRUE(fixed || r >= kSide / 2) << r << "," << c;
         }
-        EXPECT_FALSE(l.model.dots[at(kSide - 1, c)].valid);
+        EXPECT_FALSE(l.model.dots[dotIndex(kSide - 1, c)].valid);
     }
     EXPECT_EQ(moved, onBeam);
     EXPECT_GE(onBeam, 4 * 15);
-    EXPECT_LT(distance(l.model.dots[at(12, 14)].ref, l.truth[at(13, 14)]), 1e-3F);
-    EXPECT_LT(distance(l.model.dots[at(0, 0)].ref, l.truth[at(0, 0)]), 1e-3F);
+    EXPECT_LT(pixelDistance(l.model.dots[dotIndex(12, 14)].ref, l.truth[dotIndex(13, 14)]), 1e-3F);
+    EXPECT_LT(pixelDistance(l.model.dots[dotIndex(0, 0)].ref, l.truth[dotIndex(0, 0)]), 1e-3F);
 }
 
 TEST(LatticeReferences, AConsistentLatticeIsLeftAlone)
@@ -100,7 +100,7 @@ TEST(LatticeReferences, AConsistentLatticeIsLeftAlone)
     Lattice l = latticeOnTheRig(rig);
     EXPECT_EQ(checkReferencesAgainstRig(l.model, rig, cv::Size(320, 240)), 0);
     for (std::size_t i = 0; i < l.truth.size(); ++i) {
-        EXPECT_LT(distance(l.model.dots[i].ref, l.truth[i]), 1e-3F) << i;
+        EXPECT_LT(pixelDistance(l.model.dots[i].ref, l.truth[i]), 1e-3F) << i;
     }
 }
 
