@@ -292,7 +292,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
 
 // std::lower_bound(v.begin(), v.end(), key) of sorted `v` (its one index
 // where the values reach `key`), walked to from index `at`.
-size_t lowerBoundFrom(const std::vector<float>& v, size_t at, float key)
+inline size_t lowerBoundFrom(const std::vector<float>& v, size_t at, float key)
 {
     while (at > 0 && !(v[at - 1] < key)) {
         --at;
