@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <map>
+#include <optional>
 
 namespace activelight::eval {
 
@@ -38,27 +39,15 @@ std::vector<double> latencySamples(const std::vector<ClipRun>& runs, const std::
     return ms;
 }
 
-std::vector<double> flagDistanceSamples(const std::vector<std::vector<ClipScore>>& scores,
-                                        const std::vector<std::size_t>& clips, std::size_t method)
+// One distance of ClipScore (`member`) from every hit of the clips that has it.
+std::vector<double> hitSamples(const std::vector<std::vector<ClipScore>>& scores, const std::vector<std::size_t>& clips,
+                               std::size_t method, std::optional<double> ClipScore::*member)
 {
     std::vector<double> metres;
     for (const std::size_t clip : clips) {
         const ClipScore& score = scores[clip][method];
-        if (score.hit && score.firstDetectionDistanceM) {
-            metres.push_back(*score.firstDetectionDistanceM);
-        }
-    }
-    return metres;
-}
-
-std::vector<double> firstFlagErrorSamples(const std::vector<std::vector<ClipScore>>& scores,
-                                          const std::vector<std::size_t>& clips, std::size_t method)
-{
-    std::vector<double> metres;
-    for (const std::size_t clip : clips) {
-        const ClipScore& score = scores[clip][method];
-        if (score.hit && score.firstDetectionDistanceErrorM) {
-            metres.push_back(*score.firstDetectionDistanceErrorM);
+        if (score.hit && score.*member) {
+            metres.push_back(*(score.*member));
         }
     }
     return metres;
@@ -159,9 +148,9 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
             addScore(report.overall.methods[m], report.scores[clip][m]);
         }
         report.overallLatency.push_back(summarizeLatency(latencySamples(runs, all, m)));
-        report.overallFlagDistance.push_back(summarizeDistances(flagDistanceSamples(report.scores, all, m)));
+        report.overallFlagDistance.push_back(summarizeDistances(hitSamples(report.scores, all, m, &ClipScore::firstDetectionDistanceM)));
         report.overallDistanceError.push_back(summarizeDistances(errorSamples(errors, all, m)));
-        report.overallFirstFlagError.push_back(summarizeDistances(firstFlagErrorSamples(report.scores, all, m)));
+        report.overallFirstFlagError.push_back(summarizeDistances(hitSamples(report.scores, all, m, &ClipScore::firstDetectionDistanceErrorM)));
     }
     for (const TableSpec& spec : detectionTables()) {
         DetectionTable table{spec.key, spec.title, {}};
@@ -189,11 +178,11 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
     }
     report.flagDistance = distanceTables(flagDistanceTables(), runs, facts, methodCount,
                                          [&](const std::vector<std::size_t>& clips, std::size_t m) {
-                                             return flagDistanceSamples(report.scores, clips, m);
+                                             return hitSamples(report.scores, clips, m, &ClipScore::firstDetectionDistanceM);
                                          });
     report.firstFlagError = distanceTables(firstFlagErrorTables(), runs, facts, methodCount,
                                            [&](const std::vector<std::size_t>& clips, std::size_t m) {
-                                               return firstFlagErrorSamples(report.scores, clips, m);
+                                               return hitSamples(report.scores, clips, m, &ClipScore::firstDetectionDistanceErrorM);
                                            });
     report.distanceError = distanceTables(distanceErrorTables(), runs, facts, methodCount,
                                           [&](const std::vector<std::size_t>& clips, std::size_t m) {

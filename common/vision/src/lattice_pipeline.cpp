@@ -38,7 +38,10 @@ struct ReliableCount {
     int found = 0;
 };
 
-ReliableCount reliableFound(const LatticeModel& model, const FrameMatch& match, int row)
+// Reliable dots of one row (row >= 0) or of the whole lattice (row < 0),
+// and how many of them `counts(i)` accepts.
+template <typename Counts>
+ReliableCount countReliable(const LatticeModel& model, int row, const Counts& counts)
 {
     ReliableCount count;
     const int first = row < 0 ? 0 : row;
@@ -51,10 +54,15 @@ ReliableCount reliableFound(const LatticeModel& model, const FrameMatch& match, 
                 continue;
             }
             ++count.reliable;
-            count.found += match.found[i] ? 1 : 0;
+            count.found += counts(i) ? 1 : 0;
         }
     }
     return count;
+}
+
+ReliableCount reliableFound(const LatticeModel& model, const FrameMatch& match, int row)
+{
+    return countReliable(model, row, [&](size_t i) { return match.found[i] != 0; });
 }
 
 // Laser at `p`: the score of its pixel or one of the four beside it reaches `level`.
@@ -76,24 +84,14 @@ bool laserAt(ScorePlane& plane, cv::Point2f p, float level)
 // further off lies nearer its neighbour's spot than its own).
 ReliableCount reliableOnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, int row)
 {
-    ReliableCount count;
-    const int first = row < 0 ? 0 : row;
-    const int last = row < 0 ? model.rows : row + 1;
-    for (int r = first; r < last; ++r) {
-        for (int c = 0; c < model.cols; ++c) {
-            const auto i = static_cast<size_t>(r * model.cols + c);
-            const DotModel& dot = model.dots[i];
-            if (!dot.valid || dot.detectRate < kReliableRate) {
-                continue;
-            }
-            ++count.reliable;
-            if (match.found[i]) {
-                const float shift = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(dot.raised);
-                count.found += std::abs(shift) <= 0.5F * dot.rowSpacing ? 1 : 0;
-            }
+    return countReliable(model, row, [&](size_t i) {
+        if (!match.found[i]) {
+            return false;
         }
-    }
-    return count;
+        const DotModel& dot = model.dots[i];
+        const float shift = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(dot.raised);
+        return std::abs(shift) <= 0.5F * dot.rowSpacing;
+    });
 }
 
 // A common motion a whole row off (a pitch jump of about two row spacings
