@@ -266,31 +266,20 @@ std::string formatReport(const Report& report)
         line += "| " + pad(detectionCell(cell), kCellWidth);
     }
     out += line + "\n";
-    line = pad("calibration failed", kLabelWidth) + pad("", 6);
-    for (const GroupCell& cell : report.overall.methods) {
-        line += "| " + pad(std::to_string(cell.calibrationFailures) + " clip(s)", kCellWidth);
-    }
-    out += line + "\n";
-    line = pad("latency ms median / p99", kLabelWidth) + pad("", 6);
-    for (const LatencyStats& stats : report.overallLatency) {
-        line += "| " + pad(latencyCell(stats), kCellWidth);
-    }
-    out += line + "\n";
-    line = pad("flagged at m min / median", kLabelWidth) + pad("", 6);
-    for (const DistanceStats& stats : report.overallFlagDistance) {
-        line += "| " + pad(flagDistanceCell(stats), kCellWidth);
-    }
-    out += line + "\n";
-    line = pad("first-flag dist. error m", kLabelWidth) + pad("", 6);
-    for (const DistanceStats& stats : report.overallFirstFlagError) {
-        line += "| " + pad(distanceErrorCell(stats), kCellWidth);
-    }
-    out += line + "\n";
-    line = pad("distance error m", kLabelWidth) + pad("", 6);
-    for (const DistanceStats& stats : report.overallDistanceError) {
-        line += "| " + pad(distanceErrorCell(stats), kCellWidth);
-    }
-    out += line + "\n";
+    // One overall line per figure: a label, then each method's cell.
+    const auto overallLine = [&](const char* label, const auto& values, const auto& cell) {
+        std::string text = pad(label, kLabelWidth) + pad("", 6);
+        for (const auto& value : values) {
+            text += "| " + pad(cell(value), kCellWidth);
+        }
+        out += text + "\n";
+    };
+    overallLine("calibration failed", report.overall.methods,
+                [](const GroupCell& cell) { return std::to_string(cell.calibrationFailures) + " clip(s)"; });
+    overallLine("latency ms median / p99", report.overallLatency, latencyCell);
+    overallLine("flagged at m min / median", report.overallFlagDistance, flagDistanceCell);
+    overallLine("first-flag dist. error m", report.overallFirstFlagError, distanceErrorCell);
+    overallLine("distance error m", report.overallDistanceError, distanceErrorCell);
     for (const DetectionTable& table : report.detection) {
         out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
         if (table.rows.empty()) {
