@@ -223,26 +223,28 @@ std::string latencyCell(const LatencyStats& stats)
     return text;
 }
 
-// "min / median (n)" for flag distances, "median / p90 (n)" for errors; "-"
-// without samples.
-std::string flagDistanceCell(const DistanceStats& stats)
+// Two of a DistanceStats' figures with `digits` decimals and its sample
+// count, "a / b (n)"; "-" without samples.
+std::string distanceCell(const DistanceStats& stats, int digits, double DistanceStats::*first,
+                         double DistanceStats::*second)
 {
     if (stats.samples == 0) {
         return "-";
     }
     char text[64];
-    std::snprintf(text, sizeof text, "%.2f / %.2f (%d)", stats.minM, stats.medianM, stats.samples);
+    std::snprintf(text, sizeof text, "%.*f / %.*f (%d)", digits, stats.*first, digits, stats.*second, stats.samples);
     return text;
+}
+
+// "min / median (n)" for flag distances, "median / p90 (n)" for errors.
+std::string flagDistanceCell(const DistanceStats& stats)
+{
+    return distanceCell(stats, 2, &DistanceStats::minM, &DistanceStats::medianM);
 }
 
 std::string distanceErrorCell(const DistanceStats& stats)
 {
-    if (stats.samples == 0) {
-        return "-";
-    }
-    char text[64];
-    std::snprintf(text, sizeof text, "%.3f / %.3f (%d)", stats.medianM, stats.p90M, stats.samples);
-    return text;
+    return distanceCell(stats, 3, &DistanceStats::medianM, &DistanceStats::p90M);
 }
 
 std::string headerLine(const std::string& first, const std::vector<std::string>& methods)

@@ -34,6 +34,16 @@ void expectQuietRun(const std::string& name, int frames, int maxAlarms)
     EXPECT_LE(run.earlyAlarms, maxAlarms) << name << " over " << run.clearFrames << " clear frames";
 }
 
+// An obstacle run: calibrated on its first ten frames, the obstacle flagged
+// within `frames` and at most `maxAlarms` of the clear frames before it flagged.
+void expectFlaggedRun(const std::string& name, int frames, int maxAlarms)
+{
+    const Outcome run = runScenario(name, 10, frames);
+    ASSERT_TRUE(run.calibrated) << name;
+    EXPECT_LE(run.earlyAlarms, maxAlarms) << name << " over " << run.clearFrames << " clear frames";
+    EXPECT_TRUE(run.hit) << name;
+}
+
 TEST(LatticeRendered, QuietOnGrassAtDuskAndUnderNeon)
 {
     for (const char* name : {"none_grass_dusk", "none_grass_neon"}) {
@@ -96,10 +106,7 @@ TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpOfTwoRows)
 // cylinder is flagged from its first frame.
 TEST(LatticeRendered, FlagsTheCylinderOnRoughGroundWithoutAnAlarmOnTwoHiddenNearDots)
 {
-    const Outcome run = runScenario("cylinder_mud_rock_dark_s3", 10, 31);
-    ASSERT_TRUE(run.calibrated);
-    EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";
-    EXPECT_TRUE(run.hit);
+    expectFlaggedRun("cylinder_mud_rock_dark_s3", 31, 0);
 }
 
 // Rough ground at dusk, 10 km/h, seed 3: in frame 40 the pattern lies
@@ -127,10 +134,7 @@ TEST(LatticeRendered, QuietOnRoughGroundUnderNeonWithBlocksOfColumnsIndexedARowO
 
 TEST(LatticeRendered, FlagsTheBoxOnARoadAtDusk)
 {
-    const Outcome run = runScenario("box_road_dusk", 10, 60);
-    ASSERT_TRUE(run.calibrated);
-    EXPECT_TRUE(run.hit);
-    EXPECT_LE(run.earlyAlarms, 1) << "over " << run.clearFrames << " clear frames";
+    expectFlaggedRun("box_road_dusk", 60, 1);
 }
 
 // A box indoors in the dark at JPEG quality 1 (the matrix's compression
@@ -183,10 +187,7 @@ TEST(LatticeRendered, QuietOnARoadInDaylightJudgedByGroupsOfDots)
 
 TEST(LatticeRendered, FlagsTheBoxOnARoadInDaylightByTheLightItsDotsLose)
 {
-    const Outcome run = runScenario("box_road_daylight", 10, 14);
-    ASSERT_TRUE(run.calibrated);
-    EXPECT_EQ(run.earlyAlarms, 0) << "over " << run.clearFrames << " clear frames";
-    EXPECT_TRUE(run.hit);
+    expectFlaggedRun("box_road_daylight", 14, 0);
 }
 
 }  // namespace
