@@ -8,7 +8,9 @@ target_link_libraries(lattice_bench PRIVATE activelight_vision opencv_imgproc op
   benchmark::benchmark)
 
 # Diagnostic replay of a clip through the lattice detector (per-frame dot
-# counts, hazard dots, annotated frames); not a benchmark, a development tool.
+# counts, hazard dots, annotated frames; with LATTICE_PROBE_TRUTH=1 the found
+# dots against the simulator's beams); not a benchmark, a development tool.
 add_executable(lattice_probe lattice_probe.cpp)
 activelight_target_defaults(lattice_probe)
-target_link_libraries(lattice_probe PRIVATE activelight_vision activelight_media opencv_imgcodecs opencv_imgproc)
+target_link_libraries(lattice_probe PRIVATE activelight_vision activelight_media activelight_sim opencv_imgcodecs
+  opencv_imgproc)

@@ -2,16 +2,27 @@
 // label, the answer, how many dots were found/missing/hazard, the hazard dots'
 // heights and the vibration shift; optionally an annotated PNG per frame. Last,
 // the RMS height of the found dots on the labelled clear frames after
-// calibration (on flat ground: the height noise).
+// calibration (on flat ground: the height noise). With LATTICE_PROBE_TRUTH=1
+// the clip's scenario.yaml is rendered again and every found dot of those
+// frames is checked against the simulator's beams: per quarter of the rows,
+// how many lie on their own beam's spot and the height RMS of those on it and
+// of those off it (a wrong spot, not centroid noise), and how many frames
+// were matched as a whole a row or column off (a lattice alias).
 #include "activelight/media/clip.h"
+#include "activelight/sim/renderer.h"
+#include "activelight/sim/scenario.h"
 #include "activelight/vision/detector.h"
 #include "activelight/vision/rig_calibration.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <optional>
+#include <utility>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -40,6 +51,134 @@ void annotate(const cv::Mat& frame, const vision::Detection& d, const std::strin
     }
     cv::imwrite(path, big);
 }
+
+// Found dots of the clear frames against the simulator's beams.
+class TruthCheck {
+public:
+    static std::optional<TruthCheck> open(const std::string& clip)
+    {
+        auto scenario = sim::loadScenario(clip + "/scenario.yaml");
+        if (!scenario) {
+            std::fprintf(stderr, "truth: %s\n", scenario.status().message().c_str());
+            return std::nullopt;
+        }
+        return TruthCheck(*scenario);
+    }
+
+    // Frame k of the clip (frames come in order); `clear` = counted.
+    void add(const vision::Detection& d, bool clear)
+    {
+        sim::RenderedFrame frame;
+        if (!sequence_.next(frame) || !clear || d.dots.rows * d.dots.cols != static_cast<int>(frame.beams.size())) {
+            return;
+        }
+        const int rows = d.dots.rows;
+        const int cols = d.dots.cols;
+        auto beam = [&](int r, int c) -> const sim::BeamSample& {
+            return frame.beams[static_cast<size_t>(r * cols + c)];
+        };
+        // The frame's alias: the most common row/column offset from each
+        // found dot to the nearest visible beam within 3 px.
+        std::map<std::pair<int, int>, int> offsets;
+        for (int i = 0; i < rows * cols; ++i) {
+            if (d.dots.state[static_cast<size_t>(i)] != vision::DotState::Found) {
+                continue;
+            }
+            const cv::Point2f m = d.dots.measured[static_cast<size_t>(i)];
+            double best = 9.0;
+            std::pair<int, int> at{0, 0};
+            bool any = false;
+            for (int b = 0; b < rows * cols; ++b) {
+                const sim::BeamSample& s = frame.beams[static_cast<size_t>(b)];
+                const double dd = s.visible ? std::pow(s.pixel.x - m.x, 2) + std::pow(s.pixel.y - m.y, 2) : 1e9;
+                if (dd < best) {
+                    best = dd;
+                    at = {b / cols - i / cols, b % cols - i % cols};
+                    any = true;
+                }
+            }
+            if (any) {
+                ++offsets[at];
+            }
+        }
+        std::pair<int, int> alias{0, 0};
+        int most = 0;
+        for (const auto& [o, k] : offsets) {
+            if (k > most) {
+                most = k;
+                alias = o;
+            }
+        }
+        const bool aliased = alias != std::pair<int, int>{0, 0};
+        ++frames_;
+        aliased_ += aliased ? 1 : 0;
+        for (int i = 0; i < rows * cols; ++i) {
+            if (d.dots.state[static_cast<size_t>(i)] != vision::DotState::Found) {
+                continue;
+            }
+            const int r = i / cols;
+            const int c = i % cols;
+            Band& band = bands_[static_cast<size_t>(std::min(3, 4 * r / rows))];
+            const double h = d.dots.height[static_cast<size_t>(i)];
+            if (aliased) {
+                band.aliased.add(h);
+                continue;
+            }
+            const sim::BeamSample& own = beam(r, c);
+            // On its spot: within a third of the row spacing of its own beam
+            // (the calibration's gate for a dot's reference).
+            const sim::BeamSample& other = beam(r + 1 < rows ? r + 1 : r - 1, c);
+            const double gap = std::hypot(other.pixel.x - own.pixel.x, other.pixel.y - own.pixel.y);
+            const cv::Point2f m = d.dots.measured[static_cast<size_t>(i)];
+            const bool onSpot = own.visible && other.visible &&
+                                std::hypot(m.x - own.pixel.x, m.y - own.pixel.y) <= std::max(1.0, 0.35 * gap);
+            (onSpot ? band.onSpot : band.offSpot).add(h);
+        }
+        rows_ = rows;
+    }
+
+    void print(const char* unit) const
+    {
+        std::printf("truth: %d clear frames, %d matched as a whole a row or column off (lattice alias)\n", frames_,
+                    aliased_);
+        for (size_t b = 0; b < bands_.size(); ++b) {
+            const Band& band = bands_[b];
+            const long other = band.onSpot.n + band.offSpot.n;
+            std::printf("truth rows %2d-%2d: %5ld found in the other frames, %5.1f %% on their own beam's spot, height RMS "
+                        "%.4f on it, %.4f off it, %.4f all; in alias frames %.4f over %ld %s\n",
+                        static_cast<int>(b) * rows_ / 4, (static_cast<int>(b) + 1) * rows_ / 4 - 1, other,
+                        other > 0 ? 100.0 * static_cast<double>(band.onSpot.n) / static_cast<double>(other) : 0.0,
+                        band.onSpot.rms(), band.offSpot.rms(), Sum::merged(band.onSpot, band.offSpot).rms(),
+                        band.aliased.rms(), band.aliased.n, unit);
+        }
+    }
+
+private:
+    explicit TruthCheck(const sim::Scenario& scenario) : sequence_(scenario) {}
+
+    struct Sum {
+        double sq = 0.0;
+        long n = 0;
+        void add(double h)
+        {
+            sq += h * h;
+            ++n;
+        }
+        double rms() const { return n > 0 ? std::sqrt(sq / static_cast<double>(n)) : 0.0; }
+        static Sum merged(const Sum& a, const Sum& b) { return Sum{a.sq + b.sq, a.n + b.n}; }
+    };
+    struct Band {
+        Sum onSpot;
+        Sum offSpot;
+        Sum aliased;
+    };
+
+    sim::FrameSequence sequence_;
+    std::array<Band, 4> bands_{};
+    int frames_ = 0;
+    int aliased_ = 0;
+    int rows_ = 4;
+};
 
 }  // namespace
 
@@ -95,13 +234,24 @@ int main(int argc, char** argv)
     if (!pngDir.empty()) {
         std::filesystem::create_directories(pngDir);
     }
+    std::optional<TruthCheck> truth;
+    if (const char* t = std::getenv("LATTICE_PROBE_TRUTH"); t != nullptr && std::string(t) == "1") {
+        truth = TruthCheck::open(clip);
+        if (!truth) {
+            return 1;
+        }
+    }
     double clearSquares = 0.0;
     long clearDots = 0;
     int clearFrames = 0;
     bool metric = false;
     for (size_t k = 0; k < frames.size(); ++k) {
         const vision::Detection d = detector->detect(frames[k]);
-        if (labels && k < labels->size() && !(*labels)[k].obstacle && k >= static_cast<size_t>(nc)) {
+        const bool clear = labels && k < labels->size() && !(*labels)[k].obstacle && k >= static_cast<size_t>(nc);
+        if (truth) {
+            truth->add(d, clear);
+        }
+        if (clear) {
             ++clearFrames;
             metric = d.dots.metric;
             for (size_t i = 0; i < d.dots.state.size(); ++i) {
@@ -150,6 +300,9 @@ int main(int argc, char** argv)
                     static_cast<double>(clearDots) / clearFrames);
     } else {
         std::printf("clear frames %d: no found dots\n", clearFrames);
+    }
+    if (truth) {
+        truth->print(metric ? "m" : "(normalised)");
     }
     return 0;
 }
