@@ -1,18 +1,20 @@
 // The activelight-eval binary: command-line errors, directory search, the
 // per-method frames CSV and JSON on clips written with ClipWriter; distances
-// on a clip rendered by activelight-sim.
+// and dot heights on clips rendered by activelight-sim.
 #include "activelight/media/clip.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <utility>
 
 #include <sys/wait.h>
 
@@ -136,7 +138,8 @@ TEST(EvalCli, HelpDescribesTheOptions)
     TempDir tmp;
     const Result result = runEval(tmp, "--help");
     EXPECT_EQ(result.exitCode, 0);
-    for (const char* option : {"--method", "--profile", "--rig", "--frames-csv", "--json", "--jobs"}) {
+    for (const char* option : {"--method", "--profile", "--rig", "--frames-csv", "--json", "--jobs", "--height-band",
+                               "--relief-surfaces"}) {
         EXPECT_NE(result.out.find(option), std::string::npos) << option;
     }
 }
@@ -365,6 +368,93 @@ TEST(EvalCli, SingleMethodWritesTheNamedFile)
     ASSERT_EQ(csv.size(), 11U);
     EXPECT_EQ(csv[1].rfind("clip,0,", 0), 0U) << csv[1];
     EXPECT_NE(result.out.find("Table 5"), std::string::npos);
+}
+
+TEST(EvalCli, HeightBandOutOfRangeIsAnError)
+{
+    TempDir tmp;
+    writeClip(tmp.sub("clip"), 8, 6);
+    for (const char* band : {"3,2", "-1,2", "2,60", "2", "two,3"}) {
+        const Result result = runEval(tmp, std::string("--quiet --method lattice --height-band ") + band + " " +
+                                               tmp.sub("clip"));
+        EXPECT_EQ(result.exitCode, 1) << band;
+        EXPECT_NE(result.err.find("--height-band must be NEAR,FAR in metres ahead of the rover front with 0 <= NEAR "
+                                  "< FAR <= 50, got '" +
+                                  std::string(band) + "'"),
+                  std::string::npos)
+            << result.err;
+        EXPECT_TRUE(result.out.empty()) << result.out;
+    }
+}
+
+TEST(EvalCli, RenderedFloorDotHeightsAgainstTheGround)
+{
+    TempDir tmp;
+    {
+        std::ofstream scenario(tmp.sub("floor.yaml"));
+        scenario << "name: floor\nsurface: indoor\nlighting: dark\nseed: 3\nduration_s: 4\n";
+    }
+    const std::string clip = tmp.sub("floor");
+    const std::string render =
+        std::string(ACTIVELIGHT_SIM_BINARY) + " render " + tmp.sub("floor.yaml") + " " + clip + " >/dev/null 2>&1";
+    ASSERT_EQ(std::system(render.c_str()), 0) << render;
+    const auto heightsOf = [&](const std::string& options, const std::string& target) {
+        const Result result =
+            runEval(tmp, "--quiet --method lattice,camshift --json " + tmp.sub("r.json") + " " + options + " " + target);
+        EXPECT_EQ(result.exitCode, 0) << result.err;
+        const auto report = nlohmann::json::parse(readFile(tmp.sub("r.json")));
+        return std::make_pair(result.out, report["height_error"]);
+    };
+
+    // The clip's rig.json makes the heights metric; every frame after the
+    // 10 calibration frames is scored.
+    auto [text, heights] = heightsOf("", clip);
+    const auto clipReport = nlohmann::json::parse(readFile(tmp.sub("r.json")))["clips"][0];
+    const int frames = clipReport["frames"].get<int>() - clipReport["calibration_frames"].get<int>();
+    ASSERT_GT(frames, 5) << clipReport.dump();
+    EXPECT_NE(text.find("Height error of the found dots 2-3 m ahead on clear frames"), std::string::npos) << text;
+    EXPECT_NE(text.find("indoor dark"), std::string::npos) << text;
+    const auto& lattice = heights["overall"]["lattice"];
+    EXPECT_EQ(lattice["heights"], "metric") << lattice.dump();
+    EXPECT_EQ(lattice["frames"], frames) << lattice.dump();
+    // Flat floor, lights off: millimetres (the bound is 2 cm).
+    EXPECT_LT(lattice["rms_m"].get<double>(), 0.02) << lattice.dump();
+    EXPECT_LT(std::abs(lattice["bias_m"].get<double>()), 0.01) << lattice.dump();
+    EXPECT_EQ(heights["overall"]["camshift"]["heights"], "none");
+    EXPECT_EQ(heights["overall"]["camshift"]["samples"], 0);
+    EXPECT_EQ(heights["rows"][0]["value"], "indoor dark");
+    EXPECT_EQ(heights["rows"][0]["relief"], false);
+    // The simulator's grating bends the rows: the near row lies a little
+    // short of 2 m and the far row a little beyond 3 m, so the 2-3 m band
+    // holds 18 of the 20 rows; the whole range holds every found dot.
+    const int inBand = lattice["samples"].get<int>();
+    EXPECT_LE(inBand, 18 * 20 * frames);
+    EXPECT_GT(inBand, 17 * 20 * frames);
+    auto [wideText, wide] = heightsOf("--height-band 0,50", clip);
+    EXPECT_GT(wide["overall"]["lattice"]["samples"].get<int>(), 18 * 20 * frames) << wide.dump();
+    EXPECT_NE(wideText.find("found dots 0-50 m ahead"), std::string::npos) << wideText;
+    auto [narrowText, narrow] = heightsOf("--height-band 2.4,2.6", clip);
+    EXPECT_LT(narrow["overall"]["lattice"]["samples"].get<int>(), inBand / 2) << narrow.dump();
+    EXPECT_GT(narrow["overall"]["lattice"]["samples"].get<int>(), 0) << narrow.dump();
+
+    // Marked as a surface with relief of its own.
+    auto [reliefText, relief] = heightsOf("--relief-surfaces indoor,mud_rock", clip);
+    EXPECT_NE(reliefText.find("indoor dark *"), std::string::npos) << reliefText;
+    EXPECT_EQ(relief["rows"][0]["relief"], true);
+    EXPECT_EQ(relief["without_relief"]["lattice"]["samples"], 0);
+    EXPECT_EQ(relief["relief_surfaces"], nlohmann::json({"indoor", "mud_rock"}));
+
+    // Without the rig the lattice heights are in row spacings: not scored.
+    const std::string bare = tmp.sub("bare");
+    fs::create_directories(bare);
+    for (const char* file : {"video.avi", "labels.csv", "meta.json"}) {
+        fs::copy_file(fs::path(clip) / file, fs::path(bare) / file);
+    }
+    auto [bareText, unscaled] = heightsOf("", bare);
+    EXPECT_EQ(unscaled["overall"]["lattice"]["heights"], "normalised") << unscaled.dump();
+    EXPECT_EQ(unscaled["overall"]["lattice"]["samples"], 0);
+    EXPECT_TRUE(unscaled["overall"]["lattice"]["rms_m"].is_null());
+    EXPECT_NE(bareText.find("not metric"), std::string::npos) << bareText;
 }
 
 }  // namespace

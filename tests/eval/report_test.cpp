@@ -1,9 +1,11 @@
 // buildReport/formatReport/reportJson: grouping by scenario, table membership,
-// methods side by side.
+// methods side by side, distance and dot height figures.
 #include "activelight/eval/report.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include <cmath>
 
 namespace activelight::eval {
 namespace {
@@ -319,6 +321,122 @@ TEST(Report, DistanceErrorsOverFlaggedFramesAndFirstFlags)
     EXPECT_EQ(json["clips"][1]["methods"]["a"]["distance_error"]["samples"], 4);
     EXPECT_TRUE(json["first_detection_distance_tables"].is_array());
     EXPECT_TRUE(json["distance_error_tables"].is_array());
+}
+
+// Method a measures metric dot heights on every frame (each dot 2.5 m ahead
+// reading the given millimetres), method b normalised heights on the floor
+// clip and none elsewhere.
+std::vector<ClipRun> runsWithHeights()
+{
+    std::vector<ClipRun> runs = {
+        makeRun("floor", R"({"obstacle":"none","surface":"indoor","lighting":"dark"})", "none",
+                {"..........", ".........."}),
+        makeRun("stones", R"({"obstacle":"none","surface":"mud_rock","lighting":"dark"})", "none",
+                {"..........", ".........."}),
+        makeRun("box", R"({"obstacle":"box","surface":"indoor","lighting":"dark"})", "positive",
+                {"......xxxx", "......xxxx"}),
+    };
+    const std::vector<std::vector<float>> readings = {{0.002F, -0.002F}, {0.010F}, {0.004F}};
+    for (std::size_t clip = 0; clip < runs.size(); ++clip) {
+        for (FrameOutcome& frame : runs[clip].outcomes[0]) {
+            frame.dotHeights = DotHeights::Metric;
+            for (const float height : readings[clip]) {
+                frame.foundDots.push_back({height, 2.5F});
+            }
+        }
+    }
+    for (FrameOutcome& frame : runs[0].outcomes[1]) {
+        frame.dotHeights = DotHeights::Normalised;
+        frame.foundDots.clear();
+    }
+    return runs;
+}
+
+const HeightRow* heightRow(const Report& report, const std::string& value)
+{
+    for (const HeightRow& r : report.height) {
+        if (r.value == value) {
+            return &r;
+        }
+    }
+    return nullptr;
+}
+
+TEST(Report, DotHeightsOnClearFramesBySurfaceAndLightingWithReliefApart)
+{
+    const auto runs = runsWithHeights();
+    auto report = buildReport({"a", "b"}, runs);
+    ASSERT_TRUE(report.hasValue()) << report.error();
+    // Floor: frames 2..9, two dots each; stones: 8 frames, one dot; box:
+    // frames 2..4 before its grace frame, one dot.
+    EXPECT_EQ(report->overallHeight[0].samples, 16 + 8 + 3);
+    EXPECT_EQ(report->overallHeight[0].frames, 8 + 8 + 3);
+    const HeightStats& flat = report->heightWithoutRelief[0];
+    EXPECT_EQ(flat.samples, 19);
+    EXPECT_NEAR(flat.rmsM, 0.001 * std::sqrt((16.0 * 4.0 + 3.0 * 16.0) / 19.0), 1e-6);
+    EXPECT_NEAR(flat.biasM, 0.001 * 12.0 / 19.0, 1e-6);
+    EXPECT_NEAR(flat.medianAbsM, 0.002, 1e-6);
+    EXPECT_NEAR(flat.p95AbsM, 0.004, 1e-6);
+    const HeightRow* indoor = heightRow(*report, "indoor dark");
+    const HeightRow* stones = heightRow(*report, "mud_rock dark");
+    ASSERT_NE(indoor, nullptr);
+    ASSERT_NE(stones, nullptr);
+    EXPECT_EQ(report->height.size(), 2U);
+    EXPECT_EQ(indoor->clips, 2);
+    EXPECT_FALSE(indoor->relief);
+    EXPECT_TRUE(stones->relief);
+    EXPECT_NEAR(stones->methods[0].rmsM, 0.010, 1e-6);
+    EXPECT_NEAR(indoor->methods[0].rmsM, flat.rmsM, 1e-12);
+    EXPECT_EQ(report->overallHeight[1].heights, DotHeights::Normalised);
+    EXPECT_EQ(report->overallHeight[1].samples, 0);
+    EXPECT_EQ(stones->methods[1].heights, DotHeights::None);
+    EXPECT_NEAR(report->heights[1][0].rmsM, 0.010, 1e-6);  // per clip
+
+    const std::string text = formatReport(*report);
+    EXPECT_NE(text.find("Height error of the found dots 2-3 m ahead on clear frames"), std::string::npos) << text;
+    EXPECT_NE(text.find("mud_rock dark *"), std::string::npos) << text;
+    EXPECT_NE(text.find("* includes real relief"), std::string::npos) << text;
+    EXPECT_NE(text.find("10.0 / 10.0 / 10.0 / +10.0 (8)"), std::string::npos) << text;
+    EXPECT_NE(text.find("not metric"), std::string::npos) << text;
+    EXPECT_NE(text.find("no dot heights"), std::string::npos) << text;
+    EXPECT_NE(text.find("height mm rms/p95, flat"), std::string::npos) << text;
+
+    const auto json = nlohmann::json::parse(reportJson(*report, runs));
+    const auto& heights = json["height_error"];
+    EXPECT_DOUBLE_EQ(heights["band_m"]["near"].get<double>(), 2.0);
+    EXPECT_DOUBLE_EQ(heights["band_m"]["far"].get<double>(), 3.0);
+    EXPECT_EQ(heights["relief_surfaces"], nlohmann::json({"mud_rock"}));
+    EXPECT_EQ(heights["overall"]["a"]["samples"], 27);
+    EXPECT_EQ(heights["overall"]["a"]["heights"], "metric");
+    EXPECT_EQ(heights["overall"]["b"]["heights"], "normalised");
+    EXPECT_TRUE(heights["overall"]["b"]["rms_m"].is_null());
+    EXPECT_NEAR(heights["without_relief"]["a"]["rms_m"].get<double>(), flat.rmsM, 1e-9);
+    ASSERT_EQ(heights["rows"].size(), 2U);
+    EXPECT_EQ(heights["rows"][1]["value"], "mud_rock dark");
+    EXPECT_EQ(heights["rows"][1]["relief"], true);
+    EXPECT_NEAR(json["clips"][1]["methods"]["a"]["height_error"]["rms_m"].get<double>(), 0.010, 1e-6);
+    EXPECT_EQ(json["clips"][2]["methods"]["a"]["height_error"]["frames"], 3);
+}
+
+TEST(Report, HeightBandAndReliefSurfacesAreOptions)
+{
+    const auto runs = runsWithHeights();
+    ReportOptions options;
+    options.reliefSurfaces.clear();
+    auto report = buildReport({"a", "b"}, runs, options);
+    ASSERT_TRUE(report.hasValue()) << report.error();
+    EXPECT_EQ(report->heightWithoutRelief[0].samples, report->overallHeight[0].samples);
+    EXPECT_FALSE(heightRow(*report, "mud_rock dark")->relief);
+    EXPECT_EQ(formatReport(*report).find("* includes real relief"), std::string::npos);
+    // No dot within 2.6-3 m.
+    options.heightBand = {2.6, 3.0};
+    report = buildReport({"a", "b"}, runs, options);
+    ASSERT_TRUE(report.hasValue());
+    EXPECT_EQ(report->overallHeight[0].heights, DotHeights::Metric);
+    EXPECT_EQ(report->overallHeight[0].samples, 0);
+    const std::string text = formatReport(*report);
+    EXPECT_NE(text.find("found dots 2.6-3 m ahead"), std::string::npos) << text;
+    EXPECT_NE(text.find("no dot in the band"), std::string::npos) << text;
 }
 
 }  // namespace

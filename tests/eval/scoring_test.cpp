@@ -1,8 +1,10 @@
-// scoreClip, distanceErrors and the latency and distance statistics on hand-made labels.
+// scoreClip, distanceErrors, heightErrors and the latency, distance and height
+// statistics on hand-made labels.
 #include "activelight/eval/scoring.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 namespace activelight::eval {
@@ -234,6 +236,117 @@ TEST(Scoring, DistanceStatistics)
     stats = summarizeDistances({});
     EXPECT_EQ(stats.samples, 0);
     EXPECT_DOUBLE_EQ(stats.medianM, 0.0);
+}
+
+// Metric dot heights on every frame: frame i's dots at 1.9, 2.0, 2.5, 3.0 and
+// 3.1 m ahead read `base + i` millimetres, the last two of them (3.0, 3.1)
+// `base - i`.
+void addDots(std::vector<FrameOutcome>& frames, double base)
+{
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+        const auto up = static_cast<float>(0.001 * (base + static_cast<double>(i)));
+        const auto down = static_cast<float>(0.001 * (base - static_cast<double>(i)));
+        frames[i].dotHeights = DotHeights::Metric;
+        frames[i].foundDots = {{up, 1.9F}, {up, 2.0F}, {up, 2.5F}, {down, 3.0F}, {down, 3.1F}};
+    }
+}
+
+TEST(Scoring, HeightErrorsOnClearFramesBeforeTheObstacleWithinTheBand)
+{
+    // Frames 0, 1 calibrate, 5 is the grace frame, 6.. obstacle, 9 clear
+    // again after it: only frames 2, 3, 4 count, with the dots at 2.0, 2.5
+    // and 3.0 m (the band's ends included).
+    std::vector<media::LabelRow> truth = labels("......ppp.");
+    std::vector<FrameOutcome> frames = flags("xx.x..xxxx");
+    addDots(frames, 10.0);
+    auto samples = heightErrors(truth, 2, frames, HeightBand{2.0, 3.0});
+    ASSERT_TRUE(samples.hasValue()) << samples.error();
+    EXPECT_EQ(samples->heights, DotHeights::Metric);
+    EXPECT_EQ(samples->frames, 3);
+    const std::vector<double> expected = {0.012, 0.012, 0.008, 0.013, 0.013, 0.007, 0.014, 0.014, 0.006};
+    ASSERT_EQ(samples->errorsM.size(), expected.size());
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+        EXPECT_NEAR(samples->errorsM[i], expected[i], 1e-6) << i;
+    }
+    // A narrower band keeps only the dot 2.5 m ahead.
+    samples = heightErrors(truth, 2, frames, HeightBand{2.2, 2.8});
+    ASSERT_TRUE(samples.hasValue());
+    EXPECT_EQ(samples->errorsM.size(), 3U);
+    // An obstacle-free clip counts every frame after calibration.
+    samples = heightErrors(labels(".........."), 2, frames, HeightBand{2.0, 3.0});
+    ASSERT_TRUE(samples.hasValue());
+    EXPECT_EQ(samples->frames, 8);
+    EXPECT_EQ(samples->errorsM.size(), 24U);
+    EXPECT_FALSE(heightErrors(truth, 2, flags("..."), HeightBand{}).hasValue());
+}
+
+TEST(Scoring, HeightsThatAreNotMetricGiveNoErrors)
+{
+    std::vector<FrameOutcome> frames = flags("......");
+    addDots(frames, 5.0);
+    for (FrameOutcome& frame : frames) {
+        frame.dotHeights = DotHeights::Normalised;
+    }
+    frames[4].dotHeights = DotHeights::None;  // not ready, say
+    auto samples = heightErrors(labels("......"), 2, frames, HeightBand{});
+    ASSERT_TRUE(samples.hasValue());
+    EXPECT_EQ(samples->heights, DotHeights::Normalised);
+    EXPECT_EQ(samples->frames, 0);
+    EXPECT_TRUE(samples->errorsM.empty());
+    samples = heightErrors(labels("......"), 2, flags("......"), HeightBand{});
+    ASSERT_TRUE(samples.hasValue());
+    EXPECT_EQ(samples->heights, DotHeights::None);
+    EXPECT_STREQ(toString(DotHeights::Metric), "metric");
+    EXPECT_STREQ(toString(DotHeights::Normalised), "normalised");
+    EXPECT_STREQ(toString(DotHeights::None), "none");
+}
+
+TEST(Scoring, HeightStatisticsMergeClips)
+{
+    // 3, -4 and 0 cm in one clip, 12 cm (one wild dot) in another.
+    HeightSamples a;
+    a.heights = DotHeights::Metric;
+    a.frames = 2;
+    a.errorsM = {0.03, -0.04, 0.0};
+    HeightSamples b;
+    b.heights = DotHeights::Normalised;
+    HeightSamples c;
+    c.heights = DotHeights::Metric;
+    c.frames = 1;
+    c.errorsM = {0.12};
+    const HeightStats stats = summarizeHeights({&a, &b, &c});
+    EXPECT_EQ(stats.heights, DotHeights::Metric);
+    EXPECT_EQ(stats.frames, 3);
+    EXPECT_EQ(stats.samples, 4);
+    EXPECT_NEAR(stats.rmsM, std::sqrt((0.0009 + 0.0016 + 0.0144) / 4.0), 1e-12);
+    EXPECT_NEAR(stats.medianAbsM, 0.035, 1e-12);  // |e| 0, 0.03, 0.04, 0.12
+    EXPECT_NEAR(stats.p95AbsM, 0.12, 1e-12);      // nearest rank 4 of 4
+    EXPECT_NEAR(stats.biasM, 0.11 / 4.0, 1e-12);
+    EXPECT_NEAR(stats.maxAbsM, 0.12, 1e-12);
+    const HeightStats none = summarizeHeights({&b});
+    EXPECT_EQ(none.heights, DotHeights::Normalised);
+    EXPECT_EQ(none.samples, 0);
+    EXPECT_DOUBLE_EQ(none.rmsM, 0.0);
+    EXPECT_EQ(summarizeHeights({}).heights, DotHeights::None);
+}
+
+TEST(Scoring, HeightBandIsParsedAndChecked)
+{
+    auto band = parseHeightBand("2,3");
+    ASSERT_TRUE(band.hasValue()) << band.error();
+    EXPECT_DOUBLE_EQ(band->nearM, 2.0);
+    EXPECT_DOUBLE_EQ(band->farM, 3.0);
+    band = parseHeightBand("0,50");
+    ASSERT_TRUE(band.hasValue()) << band.error();
+    EXPECT_DOUBLE_EQ(band->farM, 50.0);
+    ASSERT_TRUE(parseHeightBand("1.5,2.25").hasValue());
+    for (const char* bad : {"3,2", "2,2", "-1,2", "0,50.5", "2", "2,", ",3", "2,3,4", "a,b", "2,3m", "nan,3", ""}) {
+        band = parseHeightBand(bad);
+        ASSERT_FALSE(band.hasValue()) << bad;
+        EXPECT_NE(band.error().find("--height-band"), std::string::npos) << band.error();
+        EXPECT_NE(band.error().find("0 <= NEAR < FAR <= 50"), std::string::npos) << band.error();
+        EXPECT_NE(band.error().find(std::string("'") + bad + "'"), std::string::npos) << band.error();
+    }
 }
 
 }  // namespace

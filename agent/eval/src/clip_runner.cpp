@@ -8,8 +8,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <mutex>
 #include <thread>
 
@@ -54,29 +56,99 @@ Expected<std::optional<vision::RigCalibration>> clipRig(const media::ClipReader&
     return std::optional<vision::RigCalibration>();
 }
 
-Expected<std::vector<MethodState>> makeDetectors(const media::ClipReader& reader, const RunOptions& options)
+Expected<std::vector<MethodState>> makeDetectors(const std::optional<vision::RigCalibration>& rig,
+                                                 const RunOptions& options)
 {
-    auto rig = clipRig(reader, options);
-    if (!rig) {
-        return rig.status();
-    }
     std::vector<MethodState> states;
     for (const std::string& method : options.methods) {
         auto detector = options.makeDetector(method);
         if (!detector) {
             return Status::error(method + ": " + detector.error());
         }
-        if (*rig) {
+        if (rig) {
             // Detectors without metric geometry decline the rig and work
             // without it; that is not an error for scoring.
-            (void)(*detector)->setRigCalibration(**rig);
+            (void)(*detector)->setRigCalibration(*rig);
         }
         states.push_back({method, std::move(*detector), {}, {}});
     }
     return states;
 }
 
-eval::FrameOutcome timedDetect(vision::Detector& detector, const cv::Mat& frame)
+constexpr float kNoDistance = std::numeric_limits<float>::quiet_NaN();
+
+// Forward (rover-frame x) distance where a ray from `origin` along `direction`
+// meets the ground plane z = 0; NaN when it does not descend.
+float groundAhead(const cv::Vec3d& origin, const cv::Vec3d& direction)
+{
+    if (!(direction[2] < 0.0) || !(origin[2] > 0.0)) {
+        return kNoDistance;
+    }
+    return static_cast<float>(origin[0] + direction[0] * (origin[2] / -direction[2]));
+}
+
+// The camera ray (rover frame) through an image point, undoing the rig's
+// radial distortion (fixed-point iteration on the normalised coordinates).
+cv::Vec3d cameraRay(const vision::RigCalibration& rig, const cv::Point2f& pixel)
+{
+    const double xd = (pixel.x - rig.cx) / rig.fx;
+    const double yd = (pixel.y - rig.cy) / rig.fy;
+    double x = xd;
+    double y = yd;
+    for (int i = 0; i < 20; ++i) {
+        const double r2 = x * x + y * y;
+        const double scale = 1.0 + rig.k1 * r2 + rig.k2 * r2 * r2;
+        x = xd / scale;
+        y = yd / scale;
+    }
+    return rig.roverFromCamera * cv::Vec3d(x, y, 1.0);
+}
+
+// Each dot's flat-ground distance ahead of the rover front: where its beam
+// meets the ground when the grid is the rig's beam grid (row 0 nearest, as
+// both number them), else the ground point seen at its flat-ground
+// (reference) pixel. NaN where neither meets the ground.
+std::vector<float> dotsAhead(const vision::DotGrid& dots, const vision::RigCalibration& rig)
+{
+    const auto n = static_cast<std::size_t>(dots.rows) * static_cast<std::size_t>(dots.cols);
+    std::vector<float> ahead(n, kNoDistance);
+    if (dots.rows == rig.rows && dots.cols == rig.cols && rig.beamDirections.size() == n) {
+        for (std::size_t i = 0; i < n; ++i) {
+            ahead[i] = groundAhead(rig.laserOrigin, rig.beamDirections[i]);
+        }
+        return ahead;
+    }
+    for (std::size_t i = 0; i < n && i < dots.reference.size(); ++i) {
+        ahead[i] = groundAhead(rig.cameraPosition, cameraRay(rig, dots.reference[i]));
+    }
+    return ahead;
+}
+
+// The detection's dot heights as scoring reads them.
+void keepDotHeights(const vision::Detection& detection, const vision::RigCalibration* rig, eval::FrameOutcome& outcome)
+{
+    const vision::DotGrid& dots = detection.dots;
+    const auto n = static_cast<std::size_t>(std::max(dots.rows, 0)) * static_cast<std::size_t>(std::max(dots.cols, 0));
+    if (!detection.ready || n == 0 || dots.height.size() != n || dots.state.size() != n) {
+        return;
+    }
+    if (!dots.metric) {
+        outcome.dotHeights = eval::DotHeights::Normalised;
+        return;
+    }
+    outcome.dotHeights = eval::DotHeights::Metric;
+    if (rig == nullptr) {
+        return;  // no geometry to place the dots ahead of the rover
+    }
+    const std::vector<float> ahead = dotsAhead(dots, *rig);
+    for (std::size_t i = 0; i < n; ++i) {
+        if (dots.state[i] == vision::DotState::Found && std::isfinite(ahead[i]) && std::isfinite(dots.height[i])) {
+            outcome.foundDots.push_back({dots.height[i], ahead[i]});
+        }
+    }
+}
+
+eval::FrameOutcome timedDetect(vision::Detector& detector, const cv::Mat& frame, const vision::RigCalibration* rig)
 {
     const auto start = std::chrono::steady_clock::now();
     const vision::Detection detection = detector.detect(frame);
@@ -89,6 +161,7 @@ eval::FrameOutcome timedDetect(vision::Detector& detector, const cv::Mat& frame)
     if (outcome.obstacle && detection.distanceM) {
         outcome.distanceM = *detection.distanceM;
     }
+    keepDotHeights(detection, rig, outcome);
     return outcome;
 }
 
@@ -124,7 +197,12 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
     if (Status status = checkClip(reader); !status) {
         return status;
     }
-    auto states = makeDetectors(reader, options);
+    auto rig = clipRig(reader, options);
+    if (!rig) {
+        return Status::error(reader.dir() + ": " + rig.error());
+    }
+    const vision::RigCalibration* clipGeometry = *rig ? &**rig : nullptr;
+    auto states = makeDetectors(*rig, options);
     if (!states) {
         return Status::error(reader.dir() + ": " + states.error());
     }
@@ -151,7 +229,7 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
     }
     for (const cv::Mat& reference : calibration) {
         for (MethodState& state : *states) {
-            state.frames.push_back(timedDetect(*state.detector, reference));
+            state.frames.push_back(timedDetect(*state.detector, reference, clipGeometry));
         }
     }
     calibration.clear();
@@ -164,7 +242,7 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
             break;
         }
         for (MethodState& state : *states) {
-            state.frames.push_back(timedDetect(*state.detector, frame));
+            state.frames.push_back(timedDetect(*state.detector, frame, clipGeometry));
         }
     }
     eval::ClipRun run;

@@ -32,6 +32,8 @@ struct CliOptions {
     std::string rig;
     std::string framesCsv;
     std::string json;
+    std::string heightBand = "2,3";
+    std::vector<std::string> reliefSurfaces = {"mud_rock"};
     int jobs = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
     bool quiet = false;
     std::vector<std::string> inputs;
@@ -157,6 +159,13 @@ void addOptions(CLI::App& app, CliOptions& cli)
                    "Write per-frame results 'clip,frame,obstacle,kind,ms'; with several methods one file each, "
                    "named OUT_<method>.csv");
     app.add_option("--json", cli.json, "Write the tables and per-clip scores as JSON");
+    app.add_option("--height-band", cli.heightBand,
+                   "NEAR,FAR: metres ahead of the rover front of the dots whose clear-frame heights are scored "
+                   "(default 2,3)");
+    app.add_option("--relief-surfaces", cli.reliefSurfaces,
+                   "Scenario surfaces whose ground has relief the clips do not carry: height rows marked, left out "
+                   "of the flat figure (default mud_rock; 'none' for no such surface)")
+        ->delimiter(',');
     app.add_option("--jobs,-j", cli.jobs, "Clips evaluated in parallel (default: hardware threads)")
         ->check(CLI::Range(1, 256));
     app.add_flag("--quiet,-q", cli.quiet, "No per-clip progress on stderr");
@@ -171,6 +180,18 @@ int run(const CliOptions& cli)
     }
     if (Status status = checkOutputFolders(cli); !status) {
         return fail(status.message());
+    }
+    eval::ReportOptions reportOptions;
+    auto band = eval::parseHeightBand(cli.heightBand);
+    if (!band) {
+        return fail(band.error());
+    }
+    reportOptions.heightBand = *band;
+    reportOptions.reliefSurfaces.clear();
+    for (const std::string& surface : cli.reliefSurfaces) {
+        if (surface != "none" && !surface.empty()) {
+            reportOptions.reliefSurfaces.push_back(surface);
+        }
     }
     auto clips = collectClips(cli.inputs);
     if (!clips) {
@@ -222,7 +243,7 @@ int run(const CliOptions& cli)
         std::fprintf(stderr, "activelight-eval: no clip could be evaluated\n");
         return kExitClipFailed;
     }
-    auto report = eval::buildReport(*methods, runs);
+    auto report = eval::buildReport(*methods, runs, reportOptions);
     if (!report) {
         return fail(report.error());
     }

@@ -105,15 +105,59 @@ std::vector<DistanceTable> distanceTables(const std::vector<TableSpec>& specs, c
     return tables;
 }
 
+// The height samples of the given clips for one method, merged.
+HeightStats heightStats(const std::vector<std::vector<HeightSamples>>& samples, const std::vector<std::size_t>& clips,
+                        std::size_t method)
+{
+    std::vector<const HeightSamples*> merged;
+    for (const std::size_t clip : clips) {
+        merged.push_back(&samples[clip][method]);
+    }
+    return summarizeHeights(merged);
+}
+
+// Height rows by scenario surface and lighting, plus the clips without relief.
+void addHeightRows(const std::vector<ClipFacts>& facts, const std::vector<std::vector<HeightSamples>>& samples,
+                   std::size_t methodCount, Report& report)
+{
+    const std::vector<std::string>& relief = report.options.reliefSurfaces;
+    std::map<std::string, std::vector<std::size_t>, NaturalLess> groups;
+    std::map<std::string, bool> groupRelief;
+    std::vector<std::size_t> withoutRelief;
+    for (std::size_t i = 0; i < facts.size(); ++i) {
+        const std::string surface = facts[i].text("surface");
+        const bool rough = std::find(relief.begin(), relief.end(), surface) != relief.end();
+        const std::string value = surface + " " + facts[i].text("lighting");
+        groups[value].push_back(i);
+        groupRelief[value] = rough;
+        if (!rough) {
+            withoutRelief.push_back(i);
+        }
+    }
+    for (std::size_t m = 0; m < methodCount; ++m) {
+        report.heightWithoutRelief.push_back(heightStats(samples, withoutRelief, m));
+    }
+    for (const auto& [value, clips] : groups) {
+        HeightRow row{value, static_cast<int>(clips.size()), groupRelief[value], {}};
+        for (std::size_t m = 0; m < methodCount; ++m) {
+            row.methods.push_back(heightStats(samples, clips, m));
+        }
+        report.height.push_back(std::move(row));
+    }
+}
+
 }  // namespace
 
-Expected<Report> buildReport(const std::vector<std::string>& methods, const std::vector<ClipRun>& runs)
+Expected<Report> buildReport(const std::vector<std::string>& methods, const std::vector<ClipRun>& runs,
+                             const ReportOptions& options)
 {
     Report report;
     report.methods = methods;
+    report.options = options;
     const std::size_t methodCount = methods.size();
     std::vector<ClipFacts> facts;
     std::vector<std::vector<std::vector<double>>> errors;  // [clip][method]
+    std::vector<std::vector<HeightSamples>> heightSamples;  // [clip][method]
     for (const ClipRun& run : runs) {
         if (run.outcomes.size() != methodCount) {
             return Status::error(run.path + ": results for " + std::to_string(run.outcomes.size()) + " methods, expected " +
@@ -121,6 +165,7 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
         }
         std::vector<ClipScore> scores;
         std::vector<std::vector<double>> methodErrors;
+        std::vector<HeightSamples> methodHeights;
         for (std::size_t m = 0; m < methodCount; ++m) {
             auto score = scoreClip(run.labels, run.meta.calibrationFrames, run.outcomes[m]);
             if (!score) {
@@ -133,9 +178,20 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
                 return Status::error(run.path + " (" + methods[m] + "): " + clipErrors.error());
             }
             methodErrors.push_back(std::move(*clipErrors));
+            auto clipHeights = heightErrors(run.labels, run.meta.calibrationFrames, run.outcomes[m], options.heightBand);
+            if (!clipHeights) {
+                return Status::error(run.path + " (" + methods[m] + "): " + clipHeights.error());
+            }
+            methodHeights.push_back(std::move(*clipHeights));
         }
         report.scores.push_back(std::move(scores));
         errors.push_back(std::move(methodErrors));
+        std::vector<HeightStats> clipHeightStats;
+        for (const HeightSamples& samples : methodHeights) {
+            clipHeightStats.push_back(summarizeHeights({&samples}));
+        }
+        report.heights.push_back(std::move(clipHeightStats));
+        heightSamples.push_back(std::move(methodHeights));
         facts.push_back(ClipFacts::of(run));
     }
     std::vector<std::size_t> all(runs.size());
@@ -151,7 +207,9 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
         report.overallFlagDistance.push_back(summarizeDistances(hitSamples(report.scores, all, m, &ClipScore::firstDetectionDistanceM)));
         report.overallDistanceError.push_back(summarizeDistances(errorSamples(errors, all, m)));
         report.overallFirstFlagError.push_back(summarizeDistances(hitSamples(report.scores, all, m, &ClipScore::firstDetectionDistanceErrorM)));
+        report.overallHeight.push_back(heightStats(heightSamples, all, m));
     }
+    addHeightRows(facts, heightSamples, methodCount, report);
     for (const TableSpec& spec : detectionTables()) {
         DetectionTable table{spec.key, spec.title, {}};
         for (const auto& [value, clips] : groupClips(spec, runs, facts)) {
@@ -247,13 +305,88 @@ std::string distanceErrorCell(const DistanceStats& stats)
     return distanceCell(stats, 3, &DistanceStats::medianM, &DistanceStats::p90M);
 }
 
-std::string headerLine(const std::string& first, const std::vector<std::string>& methods)
+std::string headerLine(const std::string& first, const std::vector<std::string>& methods, int cellWidth = kCellWidth)
 {
     std::string line = pad(first, kLabelWidth) + pad("clips", 6);
     for (const std::string& method : methods) {
-        line += "| " + pad(method, kCellWidth);
+        line += "| " + pad(method, cellWidth);
     }
     return line + "\n";
+}
+
+constexpr int kHeightCellWidth = 38;
+
+// Why a method has no height figures, or "" when it has some.
+std::string heightGap(const HeightStats& stats)
+{
+    if (stats.heights == DotHeights::None) {
+        return "no dot heights";
+    }
+    if (stats.heights == DotHeights::Normalised) {
+        return "not metric";
+    }
+    return stats.samples == 0 ? "no dot in the band" : "";
+}
+
+// "rms / median|e| / p95|e| / bias (dots)", millimetres.
+std::string heightCell(const HeightStats& stats)
+{
+    if (std::string gap = heightGap(stats); !gap.empty()) {
+        return gap;
+    }
+    char text[96];
+    std::snprintf(text, sizeof text, "%.1f / %.1f / %.1f / %+.1f (%d)", 1000.0 * stats.rmsM, 1000.0 * stats.medianAbsM,
+                  1000.0 * stats.p95AbsM, 1000.0 * stats.biasM, stats.samples);
+    return text;
+}
+
+// "rms / p95|e|", millimetres (the overall table's line).
+std::string heightSummaryCell(const HeightStats& stats)
+{
+    if (std::string gap = heightGap(stats); !gap.empty()) {
+        return gap;
+    }
+    char text[64];
+    std::snprintf(text, sizeof text, "%.1f / %.1f", 1000.0 * stats.rmsM, 1000.0 * stats.p95AbsM);
+    return text;
+}
+
+std::string bandText(const HeightBand& band)
+{
+    char text[64];
+    std::snprintf(text, sizeof text, "%g-%g m", band.nearM, band.farM);
+    return text;
+}
+
+std::string formatHeights(const Report& report)
+{
+    std::string out = "\nHeight error of the found dots " + bandText(report.options.heightBand) +
+                      " ahead on clear frames before any obstacle, mm, rms / median|e| / p95|e| / bias (dots); "
+                      "truth: the ground plane (0 m)\n" +
+                      headerLine("surface lighting", report.methods, kHeightCellWidth);
+    bool anyRelief = false;
+    const auto line = [&](const std::string& label, int clips, const std::vector<HeightStats>& methods) {
+        std::string text = pad(label, kLabelWidth) + pad(std::to_string(clips), 6);
+        for (const HeightStats& stats : methods) {
+            text += "| " + pad(heightCell(stats), kHeightCellWidth);
+        }
+        out += text + "\n";
+    };
+    int withoutRelief = 0;
+    for (const HeightRow& row : report.height) {
+        withoutRelief += row.relief ? 0 : row.clips;
+    }
+    line(report.overall.value, report.overall.clips, report.overallHeight);
+    line("flat (without relief)", withoutRelief, report.heightWithoutRelief);
+    for (const HeightRow& row : report.height) {
+        anyRelief = anyRelief || row.relief;
+        line(row.value + (row.relief ? " *" : ""), row.clips, row.methods);
+    }
+    if (anyRelief) {
+        out += "* includes real relief: the clips do not carry the ground's own relief, which counts as error "
+               "(--relief-surfaces)\n";
+    }
+    return out;
 }
 
 }  // namespace
@@ -282,6 +415,7 @@ std::string formatReport(const Report& report)
     overallLine("flagged at m min / median", report.overallFlagDistance, flagDistanceCell);
     overallLine("first-flag dist. error m", report.overallFirstFlagError, distanceErrorCell);
     overallLine("distance error m", report.overallDistanceError, distanceErrorCell);
+    overallLine("height mm rms/p95, flat", report.heightWithoutRelief, heightSummaryCell);
     for (const DetectionTable& table : report.detection) {
         out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
         if (table.rows.empty()) {
@@ -326,6 +460,7 @@ std::string formatReport(const Report& report)
     formatDistances(report.flagDistance, flagDistanceCell);
     formatDistances(report.firstFlagError, distanceErrorCell);
     formatDistances(report.distanceError, distanceErrorCell);
+    out += formatHeights(report);
     return out;
 }
 
@@ -357,6 +492,18 @@ json distanceJson(const DistanceStats& stats)
             {"median_m", stats.medianM},
             {"p90_m", stats.p90M},
             {"max_m", stats.maxM}};
+}
+
+json heightJson(const HeightStats& stats)
+{
+    json object = {{"heights", toString(stats.heights)}, {"frames", stats.frames}, {"samples", stats.samples}};
+    const bool any = stats.samples > 0;
+    object["rms_m"] = any ? json(stats.rmsM) : json(nullptr);
+    object["median_abs_m"] = any ? json(stats.medianAbsM) : json(nullptr);
+    object["p95_abs_m"] = any ? json(stats.p95AbsM) : json(nullptr);
+    object["bias_m"] = any ? json(stats.biasM) : json(nullptr);
+    object["max_abs_m"] = any ? json(stats.maxAbsM) : json(nullptr);
+    return object;
 }
 
 json scoreJson(const ClipScore& score)
@@ -438,6 +585,19 @@ std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
     root["first_detection_distance_tables"] = distanceTablesJson(report.methods, report.flagDistance);
     root["first_detection_distance_error_tables"] = distanceTablesJson(report.methods, report.firstFlagError);
     root["distance_error_tables"] = distanceTablesJson(report.methods, report.distanceError);
+    json heightRows = json::array();
+    for (const HeightRow& row : report.height) {
+        heightRows.push_back({{"value", row.value},
+                              {"clips", row.clips},
+                              {"relief", row.relief},
+                              {"methods", methodsJson(report.methods, row.methods, heightJson)}});
+    }
+    root["height_error"] = {{"band_m", {{"near", report.options.heightBand.nearM}, {"far", report.options.heightBand.farM}}},
+                            {"truth", "ground plane"},
+                            {"relief_surfaces", report.options.reliefSurfaces},
+                            {"overall", methodsJson(report.methods, report.overallHeight, heightJson)},
+                            {"without_relief", methodsJson(report.methods, report.heightWithoutRelief, heightJson)},
+                            {"rows", heightRows}};
     json clips = json::array();
     for (std::size_t i = 0; i < runs.size() && i < report.scores.size(); ++i) {
         const ClipRun& run = runs[i];
@@ -455,6 +615,9 @@ std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
             entry["distance_error"] = distanceJson(summarizeDistances(errors ? std::move(*errors) : std::vector<double>{}));
             const bool failed = m < run.calibrationErrors.size() && !run.calibrationErrors[m].empty();
             entry["calibration_error"] = failed ? json(run.calibrationErrors[m]) : json(nullptr);
+            if (i < report.heights.size() && m < report.heights[i].size()) {
+                entry["height_error"] = heightJson(report.heights[i][m]);
+            }
         }
         clips.push_back({{"name", run.name},
                          {"path", run.path},

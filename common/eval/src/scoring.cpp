@@ -1,9 +1,11 @@
 // Per-clip scoring (hit, grace frame, false alarms, distance at the first flag),
-// latency and distance statistics.
+// latency, distance and dot height statistics.
 #include "activelight/eval/scoring.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace activelight::eval {
 
@@ -32,7 +34,34 @@ double median(const std::vector<double>& sorted)
     return n % 2 == 1 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
 }
 
+// A number that fills all of `text` (no sign-only, no trailing characters).
+std::optional<double> wholeNumber(const std::string& text)
+{
+    if (text.empty()) {
+        return std::nullopt;
+    }
+    char* end = nullptr;
+    const double value = std::strtod(text.c_str(), &end);
+    if (end != text.c_str() + text.size() || !std::isfinite(value)) {
+        return std::nullopt;
+    }
+    return value;
+}
+
 }  // namespace
+
+const char* toString(DotHeights heights)
+{
+    switch (heights) {
+    case DotHeights::Normalised:
+        return "normalised";
+    case DotHeights::Metric:
+        return "metric";
+    case DotHeights::None:
+        break;
+    }
+    return "none";
+}
 
 Expected<ClipScore> scoreClip(const std::vector<media::LabelRow>& labels, int calibrationFrames,
                               const std::vector<FrameOutcome>& frames)
@@ -129,6 +158,82 @@ Expected<std::vector<double>> distanceErrors(const std::vector<media::LabelRow>&
         }
     }
     return errors;
+}
+
+Expected<HeightBand> parseHeightBand(const std::string& text)
+{
+    char range[128];
+    std::snprintf(range, sizeof range, "NEAR,FAR in metres ahead of the rover front with 0 <= NEAR < FAR <= %g",
+                  kMaxHeightBandM);
+    const std::size_t comma = text.find(',');
+    const auto nearM = comma == std::string::npos ? std::nullopt : wholeNumber(text.substr(0, comma));
+    const auto farM = comma == std::string::npos ? std::nullopt : wholeNumber(text.substr(comma + 1));
+    if (!nearM || !farM || *nearM < 0.0 || *nearM >= *farM || *farM > kMaxHeightBandM) {
+        return Status::error("--height-band must be " + std::string(range) + ", got '" + text + "'");
+    }
+    return HeightBand{*nearM, *farM};
+}
+
+Expected<HeightSamples> heightErrors(const std::vector<media::LabelRow>& labels, int calibrationFrames,
+                                     const std::vector<FrameOutcome>& frames, const HeightBand& band)
+{
+    if (Status counts = checkCounts(labels, frames); !counts) {
+        return counts;
+    }
+    const int count = static_cast<int>(labels.size());
+    const int calibration = std::clamp(calibrationFrames, 0, count);
+    // Up to the grace frame of the first obstacle after calibration.
+    int end = count;
+    for (int i = calibration; i < count; ++i) {
+        if (labels[static_cast<std::size_t>(i)].obstacle) {
+            end = i - 1;
+            break;
+        }
+    }
+    HeightSamples samples;
+    for (int i = calibration; i < end; ++i) {
+        const FrameOutcome& frame = frames[static_cast<std::size_t>(i)];
+        samples.heights = std::max(samples.heights, frame.dotHeights);
+        if (frame.dotHeights != DotHeights::Metric) {
+            continue;
+        }
+        ++samples.frames;
+        for (const DotHeight& dot : frame.foundDots) {
+            if (dot.aheadM >= band.nearM && dot.aheadM <= band.farM) {
+                samples.errorsM.push_back(dot.heightM);  // truth: the ground plane, 0 m
+            }
+        }
+    }
+    return samples;
+}
+
+HeightStats summarizeHeights(const std::vector<const HeightSamples*>& clips)
+{
+    HeightStats stats;
+    std::vector<double> magnitudes;
+    double sum = 0.0;
+    double squares = 0.0;
+    for (const HeightSamples* clip : clips) {
+        stats.heights = std::max(stats.heights, clip->heights);
+        stats.frames += clip->frames;
+        for (const double error : clip->errorsM) {
+            sum += error;
+            squares += error * error;
+            magnitudes.push_back(std::abs(error));
+        }
+    }
+    if (magnitudes.empty()) {
+        return stats;
+    }
+    std::sort(magnitudes.begin(), magnitudes.end());
+    const auto n = static_cast<double>(magnitudes.size());
+    stats.samples = static_cast<int>(magnitudes.size());
+    stats.rmsM = std::sqrt(squares / n);
+    stats.medianAbsM = median(magnitudes);
+    stats.p95AbsM = nearestRank(magnitudes, 0.95);
+    stats.biasM = sum / n;
+    stats.maxAbsM = magnitudes.back();
+    return stats;
 }
 
 }  // namespace activelight::eval

@@ -2,8 +2,8 @@
 // scenario (shape, type, placement, compression, colour level, frame rate,
 // resolution, speed, lighting, surface) and latency by resolution, frame rate
 // and compression, for one or several methods side by side; beside them how far
-// ahead obstacles are first flagged and the error of the detectors' distance
-// estimates; text and JSON.
+// ahead obstacles are first flagged, the error of the detectors' distance
+// estimates and of their per-dot ground heights; text and JSON.
 #pragma once
 
 #include "activelight/base/status.h"
@@ -77,8 +77,28 @@ struct DistanceTable {
     std::vector<DistanceRow> rows;
 };
 
+// Height errors of one surface x lighting group (HeightSamples, merged).
+struct HeightRow {
+    std::string value;  // "indoor dark", ...
+    int clips = 0;
+    // The group's surface is one of ReportOptions::reliefSurfaces: its
+    // figures include the ground's real relief.
+    bool relief = false;
+    std::vector<HeightStats> methods;
+};
+
+struct ReportOptions {
+    HeightBand heightBand;
+    // Scenario surfaces whose ground has relief that the clips do not carry
+    // (activelight-sim's mud_rock: stones of a few centimetres; docs/eval.md):
+    // their height rows are marked as including it and left out of the
+    // figure without relief.
+    std::vector<std::string> reliefSurfaces = {"mud_rock"};
+};
+
 struct Report {
     std::vector<std::string> methods;
+    ReportOptions options;
     GroupRow overall;                          // every clip
     std::vector<LatencyStats> overallLatency;  // per method, every frame
     // Per method: the labels' distance at the first flagged obstacle frame of
@@ -93,14 +113,22 @@ struct Report {
     std::vector<DistanceTable> distanceError;   // by obstacle type
     std::vector<DetectionTable> detection;
     std::vector<LatencyTable> latency;
-    // scores[clip][method], clips in input order.
+    // Per method: the dots' height errors on clear frames (heightErrors) over
+    // every clip, over the clips whose surface is not a relief surface, and
+    // by scenario surface and lighting.
+    std::vector<HeightStats> overallHeight;
+    std::vector<HeightStats> heightWithoutRelief;
+    std::vector<HeightRow> height;
+    // scores[clip][method], clips in input order; heights[clip][method] alike.
     std::vector<std::vector<ClipScore>> scores;
+    std::vector<std::vector<HeightStats>> heights;
 };
 
 // Scores every clip and builds the tables. A clip whose scenario lists the
 // thesis tables it belongs to ("tables": ["5", "table7", "shape", ...]) is
 // counted only in those tables; a clip without the list counts in all.
-Expected<Report> buildReport(const std::vector<std::string>& methods, const std::vector<ClipRun>& runs);
+Expected<Report> buildReport(const std::vector<std::string>& methods, const std::vector<ClipRun>& runs,
+                             const ReportOptions& options = {});
 
 // The tables as aligned text, methods side by side.
 std::string formatReport(const Report& report);

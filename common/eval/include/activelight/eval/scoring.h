@@ -1,17 +1,35 @@
 // Scoring of detector output against labels.csv, as /work/shared/spec/clip-format.md
 // defines it: per-clip detection attempts with the grace frame rule, false
-// alarms on clear frames, latency statistics, and how far ahead obstacles are
-// flagged and how well their distance is estimated.
+// alarms on clear frames, latency statistics, how far ahead obstacles are
+// flagged and how well their distance is estimated, and how well detectors
+// that measure every laser dot measure the clear ground's height.
 #pragma once
 
 #include "activelight/base/status.h"
 #include "activelight/media/clip.h"
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace activelight::eval {
+
+// What a frame's answer says about the heights of the laser dots.
+enum class DotHeights : std::uint8_t {
+    None,        // no per-dot height grid (the detector does not measure dots, or was not ready)
+    Normalised,  // a grid whose heights are not in metres (no rig calibration)
+    Metric,      // heights in metres
+};
+
+// "none", "normalised", "metric" (the JSON spelling).
+const char* toString(DotHeights heights);
+
+// One dot the detector found, as the height scoring reads it.
+struct DotHeight {
+    float heightM = 0.0F;  // the detector's height of the struck ground over the ground plane, metres
+    float aheadM = 0.0F;   // the dot's beam on flat ground: distance ahead of the rover front, metres
+};
 
 // A detector's answer for one frame.
 struct FrameOutcome {
@@ -24,6 +42,9 @@ struct FrameOutcome {
     // The detector's distance from the rover front to the obstacle, metres,
     // when it flagged one and measured it (detectors with a rig calibration).
     std::optional<double> distanceM;
+    DotHeights dotHeights = DotHeights::None;
+    // Metric only: every dot the detector found whose distance ahead is known.
+    std::vector<DotHeight> foundDots;
 };
 
 // How one detector did on one clip.
@@ -89,5 +110,48 @@ DistanceStats summarizeDistances(std::vector<double> metres);
 // Error when the outcome and label counts differ.
 Expected<std::vector<double>> distanceErrors(const std::vector<media::LabelRow>& labels, int calibrationFrames,
                                              const std::vector<FrameOutcome>& frames);
+
+// The distances ahead of the rover front (metres, both included) whose dots
+// the height figures count.
+struct HeightBand {
+    double nearM = 2.0;
+    double farM = 3.0;
+};
+inline constexpr double kMaxHeightBandM = 50.0;
+
+// "NEAR,FAR" in metres with 0 <= NEAR < FAR <= 50; the error names the
+// --height-band option and that range.
+Expected<HeightBand> parseHeightBand(const std::string& text);
+
+// Height errors of one clip: on its clear frames before any obstacle (after
+// the calibration frames, before the grace frame; frames labelled 0 after an
+// obstacle run are left out, as the obstacle may still stand in the pattern
+// below the 0.08 m threshold), every found dot within the band, its height
+// minus the truth. The truth is the ground plane (0 m): a clear frame's
+// labels say no more than that the struck ground lies within 0.08 m of it,
+// so relief of rough ground counts as error.
+struct HeightSamples {
+    DotHeights heights = DotHeights::None;  // the most any of those frames gave (metric > normalised > none)
+    int frames = 0;                         // those frames with metric heights
+    std::vector<double> errorsM;            // metric frames only
+};
+// Error when the outcome and label counts differ.
+Expected<HeightSamples> heightErrors(const std::vector<media::LabelRow>& labels, int calibrationFrames,
+                                     const std::vector<FrameOutcome>& frames, const HeightBand& band);
+
+struct HeightStats {
+    DotHeights heights = DotHeights::None;
+    int frames = 0;
+    int samples = 0;
+    double rmsM = 0.0;
+    double medianAbsM = 0.0;  // median |error| (mean of the two middle values for an even count)
+    double p95AbsM = 0.0;     // nearest-rank 95th percentile of |error|
+    double biasM = 0.0;       // mean error (negative: read low)
+    double maxAbsM = 0.0;
+};
+
+// The samples of one or several clips merged (heights: the most any gave);
+// figures all zero without samples.
+HeightStats summarizeHeights(const std::vector<const HeightSamples*>& clips);
 
 }  // namespace activelight::eval
