@@ -405,7 +405,7 @@ TEST(Report, DotHeightsOnClearFramesBySurfaceAndLightingWithReliefApart)
     const auto& heights = json["height_error"];
     EXPECT_DOUBLE_EQ(heights["band_m"]["near"].get<double>(), 2.0);
     EXPECT_DOUBLE_EQ(heights["band_m"]["far"].get<double>(), 3.0);
-    EXPECT_EQ(heights["relief_surfaces"], nlohmann::json({"mud_rock"}));
+    EXPECT_EQ(heights["relief_surfaces"], nlohmann::json({"grass", "mud_rock", "sand"}));
     EXPECT_EQ(heights["overall"]["a"]["samples"], 27);
     EXPECT_EQ(heights["overall"]["a"]["heights"], "metric");
     EXPECT_EQ(heights["overall"]["b"]["heights"], "normalised");

@@ -33,7 +33,7 @@ struct CliOptions {
     std::string framesCsv;
     std::string json;
     std::string heightBand = "2,3";
-    std::vector<std::string> reliefSurfaces = {"mud_rock"};
+    std::vector<std::string> reliefSurfaces = eval::ReportOptions{}.reliefSurfaces;
     int jobs = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
     bool quiet = false;
     std::vector<std::string> inputs;
@@ -164,7 +164,7 @@ void addOptions(CLI::App& app, CliOptions& cli)
                    "(default 2,3)");
     app.add_option("--relief-surfaces", cli.reliefSurfaces,
                    "Scenario surfaces whose ground has relief the clips do not carry: height rows marked, left out "
-                   "of the flat figure (default mud_rock; 'none' for no such surface)")
+                   "of the flat figure (default grass,mud_rock,sand; 'none' for no such surface)")
         ->delimiter(',');
     app.add_option("--jobs,-j", cli.jobs, "Clips evaluated in parallel (default: hardware threads)")
         ->check(CLI::Range(1, 256));

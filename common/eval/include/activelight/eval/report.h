@@ -90,10 +90,10 @@ struct HeightRow {
 struct ReportOptions {
     HeightBand heightBand;
     // Scenario surfaces whose ground has relief that the clips do not carry
-    // (activelight-sim's mud_rock: stones of a few centimetres; docs/eval.md):
-    // their height rows are marked as including it and left out of the
-    // figure without relief.
-    std::vector<std::string> reliefSurfaces = {"mud_rock"};
+    // (activelight-sim's grass, mud_rock and sand: 3-11 mm RMS about the
+    // ground plane at the dots, docs/eval.md): their height rows are marked
+    // as including it and left out of the figure without relief.
+    std::vector<std::string> reliefSurfaces = {"grass", "mud_rock", "sand"};
 };
 
 struct Report {
