@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -141,6 +142,9 @@ void keepDotHeights(const vision::Detection& detection, const vision::RigCalibra
         return;  // no geometry to place the dots ahead of the rover
     }
     const std::vector<float> ahead = dotsAhead(dots, *rig);
+    // Kept for every frame of every clip until the report: no spare capacity.
+    outcome.foundDots.reserve(static_cast<std::size_t>(
+        std::count(dots.state.begin(), dots.state.end(), vision::DotState::Found)));
     for (std::size_t i = 0; i < n; ++i) {
         if (dots.state[i] == vision::DotState::Found && std::isfinite(ahead[i]) && std::isfinite(dots.height[i])) {
             outcome.foundDots.push_back({dots.height[i], ahead[i]});

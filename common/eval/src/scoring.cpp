@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 
@@ -225,14 +226,20 @@ HeightStats summarizeHeights(const std::vector<const HeightSamples*>& clips)
     if (magnitudes.empty()) {
         return stats;
     }
-    std::sort(magnitudes.begin(), magnitudes.end());
-    const auto n = static_cast<double>(magnitudes.size());
-    stats.samples = static_cast<int>(magnitudes.size());
+    // Millions of dots per group: order statistics by selection, not a sort.
+    const std::size_t count = magnitudes.size();
+    const auto at = [&](std::size_t rank) {
+        std::nth_element(magnitudes.begin(), magnitudes.begin() + static_cast<std::ptrdiff_t>(rank), magnitudes.end());
+        return magnitudes[rank];
+    };
+    const auto n = static_cast<double>(count);
+    stats.samples = static_cast<int>(count);
     stats.rmsM = std::sqrt(squares / n);
-    stats.medianAbsM = median(magnitudes);
-    stats.p95AbsM = nearestRank(magnitudes, 0.95);
+    stats.medianAbsM = count % 2 == 1 ? at(count / 2) : 0.5 * (at(count / 2 - 1) + at(count / 2));
+    const auto rank95 = static_cast<std::size_t>(std::ceil(0.95 * n));
+    stats.p95AbsM = at(std::clamp<std::size_t>(rank95, 1, count) - 1);
+    stats.maxAbsM = *std::max_element(magnitudes.begin(), magnitudes.end());
     stats.biasM = sum / n;
-    stats.maxAbsM = magnitudes.back();
     return stats;
 }
 
