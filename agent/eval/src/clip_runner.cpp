@@ -108,8 +108,9 @@ cv::Vec3d cameraRay(const vision::RigCalibration& rig, const cv::Point2f& pixel)
 // Each dot's flat-ground distance ahead of the rover front: where its beam
 // meets the ground when the grid is the rig's beam grid (row 0 nearest, as
 // both number them), else the ground point seen at its flat-ground
-// (reference) pixel. NaN where neither meets the ground.
-std::vector<float> dotsAhead(const vision::DotGrid& dots, const vision::RigCalibration& rig)
+// (reference) pixel of a `frameSize` image (the rig's intrinsics scaled to
+// it). NaN where neither meets the ground.
+std::vector<float> dotsAhead(const vision::DotGrid& dots, const vision::RigCalibration& rig, cv::Size frameSize)
 {
     const auto n = static_cast<std::size_t>(dots.rows) * static_cast<std::size_t>(dots.cols);
     std::vector<float> ahead(n, kNoDistance);
@@ -119,14 +120,19 @@ std::vector<float> dotsAhead(const vision::DotGrid& dots, const vision::RigCalib
         }
         return ahead;
     }
+    const float sx = frameSize.width > 0 ? static_cast<float>(rig.width) / static_cast<float>(frameSize.width) : 1.0F;
+    const float sy =
+        frameSize.height > 0 ? static_cast<float>(rig.height) / static_cast<float>(frameSize.height) : 1.0F;
     for (std::size_t i = 0; i < n && i < dots.reference.size(); ++i) {
-        ahead[i] = groundAhead(rig.cameraPosition, cameraRay(rig, dots.reference[i]));
+        const cv::Point2f pixel(dots.reference[i].x * sx, dots.reference[i].y * sy);
+        ahead[i] = groundAhead(rig.cameraPosition, cameraRay(rig, pixel));
     }
     return ahead;
 }
 
 // The detection's dot heights as scoring reads them.
-void keepDotHeights(const vision::Detection& detection, const vision::RigCalibration* rig, eval::FrameOutcome& outcome)
+void keepDotHeights(const vision::Detection& detection, const vision::RigCalibration* rig, cv::Size frameSize,
+                    eval::FrameOutcome& outcome)
 {
     const vision::DotGrid& dots = detection.dots;
     const auto n = static_cast<std::size_t>(std::max(dots.rows, 0)) * static_cast<std::size_t>(std::max(dots.cols, 0));
@@ -141,7 +147,7 @@ void keepDotHeights(const vision::Detection& detection, const vision::RigCalibra
     if (rig == nullptr) {
         return;  // no geometry to place the dots ahead of the rover
     }
-    const std::vector<float> ahead = dotsAhead(dots, *rig);
+    const std::vector<float> ahead = dotsAhead(dots, *rig, frameSize);
     // Kept for every frame of every clip until the report: no spare capacity.
     outcome.foundDots.reserve(static_cast<std::size_t>(
         std::count(dots.state.begin(), dots.state.end(), vision::DotState::Found)));
@@ -165,7 +171,7 @@ eval::FrameOutcome timedDetect(vision::Detector& detector, const cv::Mat& frame,
     if (outcome.obstacle && detection.distanceM) {
         outcome.distanceM = *detection.distanceM;
     }
-    keepDotHeights(detection, rig, outcome);
+    keepDotHeights(detection, rig, frame.size(), outcome);
     return outcome;
 }
 
