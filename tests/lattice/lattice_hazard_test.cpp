@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 #include <utility>
+#include <vector>
 
 namespace activelight::vision {
 namespace {
@@ -352,6 +353,47 @@ TEST(LatticeHazard, ColumnsDisplacedOppositeWaysAreNoObstacle)
     // ... but three neighbouring beams of a row as low are a hole's edge.
     slid.height[at(16, 7)] = -0.12F;
     EXPECT_TRUE(evaluateHazards(slid, p).obstacle);
+}
+
+TEST(LatticeHazard, RangeRuleTrimsTheExtremeDots)
+{
+    // The max-min rule takes the trim-th smallest and largest height
+    // (trim = min_hazard_dots - 1) as a sort puts them: `trim` isolated dots
+    // far above and as many far below the plane are left out, one more on
+    // each side spreads the heights past the threshold, and the coherent
+    // low bump (under the height and step thresholds) is then the finding.
+    // Trims from 1 to 11 (a short scan and nth_element for the larger).
+    std::vector<std::pair<int, int>> isolated;
+    for (int r = 0; r <= 10; r += 2) {
+        for (int c = 0; c < 20; c += 2) {
+            isolated.emplace_back(r, c);
+        }
+    }
+    for (int trim = 1; trim <= 11; ++trim) {
+        HazardParams p;
+        p.minHazardDots = trim + 1;
+        for (const int extremes : {trim, trim + 1}) {
+            HazardGrid g = flatGrid();
+            for (int r = 14; r < 18; ++r) {
+                for (int c = 12; c < 16; ++c) {
+                    g.height[at(r, c)] = 0.051F;
+                }
+            }
+            for (int k = 0; k < 2 * extremes; ++k) {
+                const auto [r, c] = isolated[static_cast<size_t>(k)];
+                g.height[at(r, c)] = k % 2 == 0 ? 0.3F + 0.01F * static_cast<float>(k) : -0.3F - 0.01F * static_cast<float>(k);
+            }
+            const HazardResult result = evaluateHazards(g, p);
+            if (extremes == trim) {
+                EXPECT_FALSE(result.obstacle) << "trim " << trim << ": " << result.rule;
+            } else {
+                EXPECT_TRUE(result.obstacle) << "trim " << trim;
+                EXPECT_EQ(result.rule, "range") << "trim " << trim;
+                EXPECT_EQ(result.hazard[at(15, 13)], 1) << "trim " << trim;
+                EXPECT_EQ(result.hazard[at(0, 0)], 0) << "trim " << trim;
+            }
+        }
+    }
 }
 
 TEST(LatticeHazard, MalformedGridIsQuiet)

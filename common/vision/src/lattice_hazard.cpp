@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <utility>
 
 namespace activelight::vision {
 
@@ -31,11 +32,6 @@ float medianInPlace(std::vector<float>& values)
     return values[mid];
 }
 
-float median(std::vector<float> values)
-{
-    return medianInPlace(values);
-}
-
 // Weighted least squares of height = a + b*u + c*v on the inliers, seeded by
 // the median height of the near half (obstacles enter from the far end).
 void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
@@ -43,12 +39,15 @@ void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
     const size_t n = g.height.size();
     // The found valid dots, in dot order: every pass below reads only them.
     thread_local std::vector<size_t> fitted;
+    thread_local std::vector<float> near;
     fitted.clear();
-    std::vector<float> near;
+    near.clear();
+    // Dots before this index lie in the near half of the rows.
+    const auto nearEnd = static_cast<size_t>((g.rows + 1) / 2) * static_cast<size_t>(g.cols);
     for (size_t i = 0; i < n; ++i) {
         if (g.valid[i] && g.state[i] == DotState::Found) {
             fitted.push_back(i);
-            if (static_cast<int>(i) / g.cols < (g.rows + 1) / 2) {
+            if (i < nearEnd) {
                 near.push_back(g.height[i]);
             }
         }
@@ -58,7 +57,7 @@ void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
             near.push_back(g.height[i]);
         }
     }
-    double a = median(near);
+    double a = medianInPlace(near);
     double b = 0.0;
     double c = 0.0;
     if (p.fitPlane) {
@@ -141,10 +140,12 @@ float dotThreshold(const HazardGrid& g, const HazardParams& p, float base, size_
 template <typename Member>
 std::vector<std::vector<int>> components(int rows, int cols, const Member& member)
 {
-    std::vector<int> label(static_cast<size_t>(rows * cols), -1);
+    // Not reentrant: `member` must not call components().
+    thread_local std::vector<int> label;
+    label.assign(static_cast<size_t>(rows * cols), -1);
     std::vector<std::vector<int>> out;
     for (int start = 0; start < rows * cols; ++start) {
-        if (label[static_cast<size_t>(start)] >= 0 || !member(start)) {
+        if (!member(start) || label[static_cast<size_t>(start)] >= 0) {
             continue;
         }
         std::vector<int> comp{start};
@@ -268,29 +269,38 @@ bool isRelief(const HazardGrid& g, const std::vector<float>& residual, const std
            (below.size() >= 2 && spansColumnsTogether(g, residual, below, true) && belowGroundIsResolved(g, residual, below));
 }
 
-// Found valid dots of the frame and which of them lie beyond their height
-// threshold: the frame's own outliers.
+// What the height, step and max-min rules read of one frame's grid, once:
+// which dots are found and valid, each dot's height threshold
+// (dotThreshold), and the found valid dots and those of them beyond their
+// height threshold (the frame's own outliers).
 struct FrameOutliers {
     int found = 0;
     int outliers = 0;
     std::vector<std::uint8_t> outlier;
+    std::vector<std::uint8_t> foundValid;
+    std::vector<float> heightThreshold;
 };
 
-FrameOutliers frameOutliers(const HazardGrid& g, const HazardParams& p, const std::vector<float>& residual)
+void frameOutliers(const HazardGrid& g, const HazardParams& p, const std::vector<float>& residual, FrameOutliers& f)
 {
-    FrameOutliers f;
-    f.outlier.assign(g.state.size(), 0);
-    for (size_t i = 0; i < g.state.size(); ++i) {
-        if (!g.valid[i] || g.state[i] != DotState::Found) {
+    const size_t n = g.state.size();
+    f.found = 0;
+    f.outliers = 0;
+    f.outlier.assign(n, 0);
+    f.foundValid.resize(n);
+    f.heightThreshold.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        f.heightThreshold[i] = dotThreshold(g, p, p.heightThreshold, i);
+        f.foundValid[i] = g.valid[i] && g.state[i] == DotState::Found ? 1 : 0;
+        if (!f.foundValid[i]) {
             continue;
         }
         ++f.found;
-        if (std::abs(residual[i]) > dotThreshold(g, p, p.heightThreshold, i)) {
+        if (std::abs(residual[i]) > f.heightThreshold[i]) {
             f.outlier[i] = 1;
             ++f.outliers;
         }
     }
-    return f;
 }
 
 // Connected dots finding `comp` needs: min_hazard_dots, more where flat
@@ -388,54 +398,67 @@ void missingRules(const HazardGrid& g, const HazardParams& p, HazardResult& out,
     }
 }
 
-void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult& out, Evidence& ev)
+void heightAndStepRules(const HazardGrid& g, const HazardParams& p, const FrameOutliers& frame, HazardResult& out,
+                        Evidence& ev)
 {
     const size_t n = g.height.size();
-    std::vector<float> ratio(n, 0.0F);
+    thread_local std::vector<float> ratio;
+    thread_local std::vector<float> stepRatio;
     // Each dot's step threshold, once.
     thread_local std::vector<float> stepThreshold;
+    ratio.assign(n, 0.0F);
+    stepRatio.assign(n, 0.0F);
     stepThreshold.resize(n);
+    const std::vector<float>& res = out.residual;
     for (size_t i = 0; i < n; ++i) {
         if (g.valid[i] && hasHeight(g.state[i])) {
-            ratio[i] = std::abs(out.residual[i]) / dotThreshold(g, p, p.heightThreshold, i);
+            ratio[i] = std::abs(res[i]) / frame.heightThreshold[i];
         }
         stepThreshold[i] = dotThreshold(g, p, p.stepThreshold, i);
     }
     // Step: a neighbour pair differing by more than the step threshold marks
     // the dot farther from the plane (both where they are equally far).
-    // Each pair once: the neighbour to the right and the three in the next row.
-    constexpr std::array<std::pair<int, int>, 4> kForward{{{0, 1}, {1, -1}, {1, 0}, {1, 1}}};
-    std::vector<float> stepRatio(n, 0.0F);
+    const auto step = [&](size_t i, size_t j) {
+        const float thr = std::max(stepThreshold[i], stepThreshold[j]);
+        const float s = std::abs(res[i] - res[j]) / thr;
+        const float ai = std::abs(res[i]);
+        const float aj = std::abs(res[j]);
+        if (ai >= aj) {
+            stepRatio[i] = std::max(stepRatio[i], s);
+        }
+        if (aj >= ai) {
+            stepRatio[j] = std::max(stepRatio[j], s);
+        }
+    };
+    // Each pair once, between found valid dots: the neighbour to the right,
+    // then the three in the next row (left, below, right).
+    const std::vector<std::uint8_t>& fv = frame.foundValid;
+    const auto cols = static_cast<size_t>(g.cols);
     for (int r = 0; r < g.rows; ++r) {
+        const bool below = r + 1 < g.rows;
         for (int c = 0; c < g.cols; ++c) {
             const auto i = static_cast<size_t>(r * g.cols + c);
-            if (!g.valid[i] || g.state[i] != DotState::Found) {
+            if (!fv[i]) {
                 continue;
             }
-            for (const auto& [dr, dc] : kForward) {
-                const int rr = r + dr;
-                const int cc = c + dc;
-                if (rr < 0 || rr >= g.rows || cc < 0 || cc >= g.cols) {
-                    continue;
+            const bool right = c + 1 < g.cols;
+            if (right && fv[i + 1]) {
+                step(i, i + 1);
+            }
+            if (below) {
+                const size_t j = i + cols;
+                if (c > 0 && fv[j - 1]) {
+                    step(i, j - 1);
                 }
-                const auto j = static_cast<size_t>(rr * g.cols + cc);
-                if (!g.valid[j] || g.state[j] != DotState::Found) {
-                    continue;
+                if (fv[j]) {
+                    step(i, j);
                 }
-                const float thr = std::max(stepThreshold[i], stepThreshold[j]);
-                const float s = std::abs(out.residual[i] - out.residual[j]) / thr;
-                const float ai = std::abs(out.residual[i]);
-                const float aj = std::abs(out.residual[j]);
-                if (ai >= aj) {
-                    stepRatio[i] = std::max(stepRatio[i], s);
-                }
-                if (aj >= ai) {
-                    stepRatio[j] = std::max(stepRatio[j], s);
+                if (right && fv[j + 1]) {
+                    step(i, j + 1);
                 }
             }
         }
     }
-    const FrameOutliers frame = frameOutliers(g, p, out.residual);
     auto apply = [&](const std::vector<float>& rs, const char* rule) {
         for (const auto& comp : components(g.rows, g.cols, [&](int i) { return rs[static_cast<size_t>(i)] > 1.0F; })) {
             const int needed = supportNeeded(g, p, frame, comp);
@@ -465,11 +488,70 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, HazardResult
     apply(stepRatio, "step");
 }
 
-void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Evidence& ev)
+// The trim-th smallest and largest of `values` (the values a full sort puts
+// at those places; needs values.size() >= 2 * trim + 2). Reorders `values`
+// only where it holds a NaN or trim is large: then by nth_element.
+std::pair<float, float> trimmedExtremes(std::vector<float>& values, size_t trim)
 {
-    std::vector<float> res;
+    constexpr size_t kScanned = 8;
+    if (trim < kScanned) {
+        // The trim + 1 smallest and largest so far, each sorted from the extreme inwards.
+        std::array<float, kScanned> low{};
+        std::array<float, kScanned> high{};
+        size_t kept = 0;
+        bool ordered = true;
+        for (const float v : values) {
+            if (std::isnan(v)) {
+                ordered = false;
+                break;
+            }
+            if (kept <= trim) {
+                size_t k = kept;
+                for (; k > 0 && v < low[k - 1]; --k) {
+                    low[k] = low[k - 1];
+                }
+                low[k] = v;
+                k = kept;
+                for (; k > 0 && v > high[k - 1]; --k) {
+                    high[k] = high[k - 1];
+                }
+                high[k] = v;
+                ++kept;
+                continue;
+            }
+            if (v < low[trim]) {
+                size_t k = trim;
+                for (; k > 0 && v < low[k - 1]; --k) {
+                    low[k] = low[k - 1];
+                }
+                low[k] = v;
+            }
+            if (v > high[trim]) {
+                size_t k = trim;
+                for (; k > 0 && v > high[k - 1]; --k) {
+                    high[k] = high[k - 1];
+                }
+                high[k] = v;
+            }
+        }
+        if (ordered) {
+            return {low[trim], high[trim]};
+        }
+    }
+    const auto loAt = values.begin() + static_cast<long>(trim);
+    const auto hiAt = values.end() - 1 - static_cast<long>(trim);
+    std::nth_element(values.begin(), loAt, values.end());
+    const float lo = *loAt;
+    std::nth_element(loAt + 1, hiAt, values.end());
+    return {lo, *hiAt};
+}
+
+void rangeRule(const HazardGrid& g, const HazardParams& p, const FrameOutliers& frame, HazardResult& out, Evidence& ev)
+{
+    thread_local std::vector<float> res;
+    res.clear();
     for (size_t i = 0; i < g.height.size(); ++i) {
-        if (g.valid[i] && g.state[i] == DotState::Found) {
+        if (frame.foundValid[i]) {
             res.push_back(out.residual[i]);
         }
     }
@@ -477,24 +559,23 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
     if (res.size() < 2 * trim + 2) {
         return;
     }
-    // The trim-th smallest and largest residual (the values a full sort puts there).
-    const auto loAt = res.begin() + static_cast<long>(trim);
-    const auto hiAt = res.end() - 1 - static_cast<long>(trim);
-    std::nth_element(res.begin(), loAt, res.end());
-    const float lo = *loAt;
-    std::nth_element(loAt + 1, hiAt, res.end());
-    const float hi = *hiAt;
+    const auto [lo, hi] = trimmedExtremes(res, trim);
     const float spread = hi - lo;
+    // The threshold below is at least range_threshold.
+    if (spread <= p.rangeThreshold) {
+        return;
+    }
     // Pure measurement noise spreads the trimmed heights of a few hundred dots
     // over about six sigma; the rule is only meaningful beyond that, so its
     // threshold is at least twice noise_factor times the typical dot noise.
-    std::vector<float> noise;
+    thread_local std::vector<float> noise;
+    noise.clear();
     for (size_t i = 0; i < g.noise.size(); ++i) {
-        if (g.valid[i] && g.state[i] == DotState::Found) {
+        if (frame.foundValid[i]) {
             noise.push_back(g.noise[i]);
         }
     }
-    const float threshold = std::max(p.rangeThreshold, 2.0F * p.noiseFactor * median(noise));
+    const float threshold = std::max(p.rangeThreshold, 2.0F * p.noiseFactor * medianInPlace(noise));
     if (spread <= threshold) {
         return;
     }
@@ -508,7 +589,6 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, HazardResult& out, Ev
         return g.valid[k] && g.state[k] == DotState::Found &&
                std::abs(out.residual[k]) >= dotThreshold(g, p, 0.5F * threshold, k);
     };
-    const FrameOutliers frame = frameOutliers(g, p, out.residual);
     std::vector<int> marked;
     for (const auto& comp : components(g.rows, g.cols, outlier)) {
         if (static_cast<int>(comp.size()) >= supportNeeded(g, p, frame, comp) &&
@@ -545,7 +625,21 @@ int chanceClusterSize(float outlierRate, int dots, int minDots)
 
 void interpolateMissing(HazardGrid& g, float consistency)
 {
-    const std::vector<DotState> before = g.state;
+    // Only valid missing dots are estimated (both passes below visit them in
+    // dot order).
+    thread_local std::vector<int> missing;
+    missing.clear();
+    const size_t n = std::min({g.state.size(), g.valid.size(), static_cast<size_t>(std::max(0, g.rows * g.cols))});
+    for (size_t i = 0; i < n; ++i) {
+        if (g.state[i] == DotState::Missing && g.valid[i]) {
+            missing.push_back(static_cast<int>(i));
+        }
+    }
+    if (missing.empty()) {
+        return;
+    }
+    thread_local std::vector<DotState> before;
+    before.assign(g.state.begin(), g.state.end());
     auto known = [&](int r, int c) {
         if (r < 0 || r >= g.rows || c < 0 || c >= g.cols) {
             return false;
@@ -557,34 +651,31 @@ void interpolateMissing(HazardGrid& g, float consistency)
                g.valid[static_cast<size_t>(r * g.cols + c)] &&
                before[static_cast<size_t>(r * g.cols + c)] == DotState::Missing;
     };
-    for (int r = 0; r < g.rows; ++r) {
-        for (int c = 0; c < g.cols; ++c) {
-            const auto i = static_cast<size_t>(r * g.cols + c);
-            if (before[i] != DotState::Missing || !g.valid[i]) {
-                continue;
+    for (const int m : missing) {
+        const int r = m / g.cols;
+        const int c = m % g.cols;
+        const auto i = static_cast<size_t>(m);
+        const bool opposite = (known(r, c - 1) && known(r, c + 1)) || (known(r - 1, c) && known(r + 1, c));
+        const int beside = gap(r - 1, c) + gap(r + 1, c) + gap(r, c - 1) + gap(r, c + 1);
+        if (!opposite || beside > 1) {
+            continue;
+        }
+        float lo = 1e9F;
+        float hi = -1e9F;
+        float sum = 0.0F;
+        int count = 0;
+        for (const auto& [dr, dc] : kNeighbours) {
+            if (known(r + dr, c + dc)) {
+                const float h = g.height[static_cast<size_t>((r + dr) * g.cols + c + dc)];
+                lo = std::min(lo, h);
+                hi = std::max(hi, h);
+                sum += h;
+                ++count;
             }
-            const bool opposite = (known(r, c - 1) && known(r, c + 1)) || (known(r - 1, c) && known(r + 1, c));
-            const int gaps = gap(r - 1, c) + gap(r + 1, c) + gap(r, c - 1) + gap(r, c + 1);
-            if (!opposite || gaps > 1) {
-                continue;
-            }
-            float lo = 1e9F;
-            float hi = -1e9F;
-            float sum = 0.0F;
-            int count = 0;
-            for (const auto& [dr, dc] : kNeighbours) {
-                if (known(r + dr, c + dc)) {
-                    const float h = g.height[static_cast<size_t>((r + dr) * g.cols + c + dc)];
-                    lo = std::min(lo, h);
-                    hi = std::max(hi, h);
-                    sum += h;
-                    ++count;
-                }
-            }
-            if (count >= 3 && hi - lo <= consistency) {
-                g.height[i] = sum / static_cast<float>(count);
-                g.state[i] = DotState::Interpolated;
-            }
+        }
+        if (count >= 3 && hi - lo <= consistency) {
+            g.height[i] = sum / static_cast<float>(count);
+            g.state[i] = DotState::Interpolated;
         }
     }
     // Two neighbouring missing dots along the grid's edge (a row's or a
@@ -624,23 +715,23 @@ void interpolateMissing(HazardGrid& g, float consistency)
         mean = sum / static_cast<float>(count);
         return true;
     };
-    for (int r = 0; r < g.rows; ++r) {
-        for (int c = 0; c < g.cols; ++c) {
-            const bool alongRow = (r == 0 || r == g.rows - 1) && gap(r, c) && gap(r, c + 1);
-            const bool alongColumn = (c == 0 || c == g.cols - 1) && gap(r, c) && gap(r + 1, c);
-            if (!alongRow && !alongColumn) {
-                continue;
-            }
-            const int r1 = alongRow ? r : r + 1;
-            const int c1 = alongRow ? c + 1 : c;
-            float mean = 0.0F;
-            if (!ringConsistent(r, c, r1, c1, mean)) {
-                continue;
-            }
-            for (const auto j : {static_cast<size_t>(r * g.cols + c), static_cast<size_t>(r1 * g.cols + c1)}) {
-                g.height[j] = mean;
-                g.state[j] = DotState::Interpolated;
-            }
+    for (const int m : missing) {
+        const int r = m / g.cols;
+        const int c = m % g.cols;
+        const bool alongRow = (r == 0 || r == g.rows - 1) && gap(r, c) && gap(r, c + 1);
+        const bool alongColumn = (c == 0 || c == g.cols - 1) && gap(r, c) && gap(r + 1, c);
+        if (!alongRow && !alongColumn) {
+            continue;
+        }
+        const int r1 = alongRow ? r : r + 1;
+        const int c1 = alongRow ? c + 1 : c;
+        float mean = 0.0F;
+        if (!ringConsistent(r, c, r1, c1, mean)) {
+            continue;
+        }
+        for (const auto j : {static_cast<size_t>(r * g.cols + c), static_cast<size_t>(r1 * g.cols + c1)}) {
+            g.height[j] = mean;
+            g.state[j] = DotState::Interpolated;
         }
     }
 }
@@ -656,10 +747,12 @@ HazardResult evaluateHazards(const HazardGrid& g, const HazardParams& p)
     }
     out.hazard.assign(n, 0);
     fitPlane(g, p, out);
+    thread_local FrameOutliers frame;
+    frameOutliers(g, p, out.residual, frame);
     Evidence ev;
     missingRules(g, p, out, ev);
-    heightAndStepRules(g, p, out, ev);
-    rangeRule(g, p, out, ev);
+    heightAndStepRules(g, p, frame, out, ev);
+    rangeRule(g, p, frame, out, ev);
     if (out.obstacle) {
         out.kind = ev.positive >= ev.negative ? ObstacleKind::Positive : ObstacleKind::Negative;
         if (out.rule.rfind("missing", 0) == 0 || out.score >= 1.5F) {
