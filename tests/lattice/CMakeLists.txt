@@ -12,9 +12,10 @@ add_executable(lattice_tests
   lattice_alias_test.cpp
   lattice_calibration_test.cpp
   lattice_block_test.cpp
-  lattice_references_test.cpp)
+  lattice_references_test.cpp
+  lattice_simd_test.cpp)
 activelight_target_defaults(lattice_tests)
-# The score plane and reference tests read the detector's internal header.
+# The score plane, reference and SIMD tests read the detector's internal headers.
 target_include_directories(lattice_tests PRIVATE ${PROJECT_SOURCE_DIR}/common/vision/src)
 target_link_libraries(lattice_tests PRIVATE activelight_vision opencv_imgcodecs opencv_imgproc GTest::gtest_main)
 include(GoogleTest)

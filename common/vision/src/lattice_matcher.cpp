@@ -2,6 +2,7 @@
 // phase correlation) and the ordered matching of spots to dots along each
 // column's search path.
 #include "lattice_model.h"
+#include "lattice_simd.h"
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
@@ -581,7 +582,8 @@ CentroidSums centroidSums(ScorePlane& plane, cv::Rect box)
     double sw = 0.0;
     double sx = 0.0;
     double sy = 0.0;
-    // Whole rows are scored at once (SIMD), even with step 2. Every term
+    // Whole rows are summed in SIMD blocks (8 pixels with AVX2, else 4), even
+    // with step 2. Every term
     // (v, v * x, v * y, as floats) is a multiple of 2^-25: v = score - 0.35
     // with score > 0.35, x and y integers. Sums of such terms below 2^27
     // are exact in double, so any summation order gives the same bits as
@@ -589,11 +591,19 @@ CentroidSums centroidSums(ScorePlane& plane, cv::Rect box)
     // possible total stays below that.
     const int x1 = box.x + box.width;
     out.exact = exactCentroidSums(plane, box);
+    const bool useAvx2 = latticeSimd() == LatticeSimd::kAvx2;
     for (int y = box.y; y < box.y + box.height; y += step) {
         const float* scores = plane.row(y, box.x, x1);
         int x = box.x;
+        if (useAvx2 && 4 % step == 0 && out.exact) {
+            double sums[3] = {sw, sx, sy};
+            x = avx2::centroidRow(scores, x, x1, y, step, kFloor, sums);
+            sw = sums[0];
+            sx = sums[1];
+            sy = sums[2];
+        }
 #if CV_SIMD128 && CV_SIMD128_64F
-        if (4 % step == 0 && out.exact) {
+        else if (4 % step == 0 && out.exact) {
             const cv::v_float32x4 floor = cv::v_setall_f32(kFloor);
             const cv::v_float32x4 zero = cv::v_setzero_f32();
             const cv::v_float32x4 four = cv::v_setall_f32(4.0F);

@@ -1,6 +1,7 @@
 // Laser spot scoring, sub-pixel centroids and whole-frame spot finding for the
 // lattice detector.
 #include "activelight/vision/lattice.h"
+#include "lattice_simd.h"
 
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
@@ -92,6 +93,11 @@ cv::Mat scoreImage(const cv::Mat& bgr, const SpotScorer& scorer)
 
 void scoreRow(const SpotScorer& scorer, const std::uint8_t* bgr, int count, float* out)
 {
+    if (latticeSimd() == LatticeSimd::kAvx2) {
+        const float weights[3] = {scorer.weights[0], scorer.weights[1], scorer.weights[2]};
+        avx2::scoreRow(weights, scorer.offset, bgr, count, out);
+        return;
+    }
     int x = 0;
 #if CV_SIMD128
     // The same products and sums in the same order as SpotScorer::score (no
@@ -139,7 +145,9 @@ void scoreRow(const SpotScorer& scorer, const std::uint8_t* bgr, int count, floa
         for (int k = 0; k < 4; ++k) {
             const cv::v_float32x4 linear = w0 * b[k] + w1 * g[k] + w2 * r[k] + offset;
             const cv::v_float32x4 core = clipped + w1Pos * g[k] + w0Pos * b[k] + offset;
-            const cv::v_float32x4 v = cv::v_select(r[k] < saturated, linear, cv::v_max(linear, core));
+            // std::max(linear, core) as the scalar score takes it (linear unless linear < core).
+            const cv::v_float32x4 larger = cv::v_select(linear < core, core, linear);
+            const cv::v_float32x4 v = cv::v_select(r[k] < saturated, linear, larger);
             cv::v_store(out + x + 4 * k, v);
         }
     }

@@ -1,0 +1,254 @@
+// The lattice detector's run-time kernel choice (lattice_simd.h): the AVX2
+// kernels give the same bits as the baseline ones, kernel by kernel and for
+// the detector's whole answer; ACTIVELIGHT_LATTICE_SIMD values are parsed.
+#include "activelight/vision/detector.h"
+#include "activelight/vision/lattice.h"
+#include "lattice_simd.h"
+#include "synthetic_scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+namespace activelight::vision {
+namespace {
+
+// Selects a kernel set for one scope.
+class SimdScope {
+public:
+    explicit SimdScope(LatticeSimd simd) : before_(setLatticeSimd(simd)) {}
+    ~SimdScope() { setLatticeSimd(before_); }
+    SimdScope(const SimdScope&) = delete;
+    SimdScope& operator=(const SimdScope&) = delete;
+
+private:
+    LatticeSimd before_;
+};
+
+bool sameBits(float a, float b)
+{
+    return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+std::vector<float> scoredRow(LatticeSimd simd, const SpotScorer& scorer, const std::uint8_t* pixels, int count)
+{
+    const SimdScope scope(simd);
+    std::vector<float> row(static_cast<size_t>(count) + 1, -1234.5F);
+    scoreRow(scorer, pixels, count, row.data());
+    return row;
+}
+
+TEST(LatticeSimd, SelectsWhatTheCpuRuns)
+{
+    {
+        const SimdScope scope(LatticeSimd::kAvx2);
+        EXPECT_EQ(latticeSimd(), latticeAvx2Available() ? LatticeSimd::kAvx2 : LatticeSimd::kBaseline);
+    }
+    const SimdScope scope(LatticeSimd::kBaseline);
+    EXPECT_EQ(latticeSimd(), LatticeSimd::kBaseline);
+}
+
+TEST(LatticeSimd, EnvironmentValuesAreParsed)
+{
+    LatticeSimd simd = LatticeSimd::kAvx2;
+    ASSERT_TRUE(parseLatticeSimd("baseline", true, simd));
+    EXPECT_EQ(simd, LatticeSimd::kBaseline);
+    ASSERT_TRUE(parseLatticeSimd("avx2", true, simd));
+    EXPECT_EQ(simd, LatticeSimd::kAvx2);
+    ASSERT_TRUE(parseLatticeSimd("avx2", false, simd));
+    EXPECT_EQ(simd, LatticeSimd::kBaseline);  // asked for, not available
+    ASSERT_TRUE(parseLatticeSimd("auto", true, simd));
+    EXPECT_EQ(simd, LatticeSimd::kAvx2);
+    ASSERT_TRUE(parseLatticeSimd("", false, simd));
+    EXPECT_EQ(simd, LatticeSimd::kBaseline);
+    simd = LatticeSimd::kAvx2;
+    EXPECT_FALSE(parseLatticeSimd("sse9", true, simd));
+    EXPECT_FALSE(parseLatticeSimd("Baseline", true, simd));
+    EXPECT_EQ(simd, LatticeSimd::kAvx2);  // left alone
+}
+
+// Every length (SIMD blocks, the overlapping last block, scalar rows), any
+// start within a pixel row, scorers of any sign (also zero and negative
+// zero weights), red clipped at random and at 250 exactly: the kernels'
+// scores have the scalar score's bits and nothing is written past the row.
+TEST(LatticeSimd, ScoreRowKernelsGiveTheScalarBits)
+{
+    const std::vector<SpotScorer> scorers{defaultSpotScorer(),
+                                          SpotScorer{cv::Vec3f(0.013F, -0.0071F, 0.0093F), -0.77F},
+                                          SpotScorer{cv::Vec3f(-0.004F, 0.021F, 0.0052F), 0.31F},
+                                          SpotScorer{cv::Vec3f(0.0F, -0.0F, 0.02F), -0.0F},
+                                          SpotScorer{cv::Vec3f(-0.5F, -0.5F, 1.0F), -3.0F}};
+    std::mt19937 rng(41);
+    std::uniform_int_distribution<int> byte(0, 255);
+    std::uniform_int_distribution<int> high(245, 255);
+    constexpr int kMax = 90;
+    std::vector<std::uint8_t> pixels(3 * (kMax + 7));
+    for (size_t i = 0; i < pixels.size(); ++i) {
+        const bool red = i % 3 == 2;
+        pixels[i] = static_cast<std::uint8_t>(red && i % 4 == 1 ? high(rng) : byte(rng));
+    }
+    pixels[3 * 20 + 2] = 250;
+    for (const SpotScorer& scorer : scorers) {
+        for (int start = 0; start < 7; start += 3) {
+            const std::uint8_t* row = pixels.data() + 3 * start;
+            for (int count = 0; count <= kMax; ++count) {
+                const std::vector<float> base = scoredRow(LatticeSimd::kBaseline, scorer, row, count);
+                const std::vector<float> avx2 = scoredRow(LatticeSimd::kAvx2, scorer, row, count);
+                for (int x = 0; x < count; ++x) {
+                    const float scalar = scorer.score(row + 3 * x);
+                    const auto ux = static_cast<size_t>(x);
+                    ASSERT_TRUE(sameBits(base[ux], scalar)) << "baseline, count " << count << " x " << x;
+                    ASSERT_TRUE(sameBits(avx2[ux], scalar)) << "avx2, count " << count << " x " << x;
+                }
+                EXPECT_EQ(base[static_cast<size_t>(count)], -1234.5F);
+                EXPECT_EQ(avx2[static_cast<size_t>(count)], -1234.5F);
+            }
+        }
+    }
+}
+
+// The AVX2 centroid sums over whole blocks plus the scalar rest of the row
+// equal the pixel-by-pixel sums, for each sampling step and grid origin.
+TEST(LatticeSimd, CentroidRowEqualsPixelByPixelSums)
+{
+    if (!latticeAvx2Available()) {
+        GTEST_SKIP() << "the CPU has no AVX2";
+    }
+    std::mt19937 rng(43);
+    std::uniform_real_distribution<float> score(-0.5F, 2.0F);
+    std::vector<float> scores(200);
+    for (float& s : scores) {
+        s = score(rng);
+    }
+    constexpr float kFloor = 0.35F;
+    for (const int step : {1, 2, 4}) {
+        for (int x0 = 0; x0 < 9; ++x0) {
+            for (int x1 = x0; x1 <= 200; x1 += 13) {
+                const int y = 17 + x1;
+                double sums[3] = {0.0, 0.0, 0.0};
+                int x = avx2::centroidRow(scores.data(), x0, x1, y, step, kFloor, sums);
+                ASSERT_EQ((x - x0) % 8, 0);
+                ASSERT_LE(x1 - x, 7);
+                for (; x < x1; x += step) {
+                    const float v = scores[static_cast<size_t>(x)] - kFloor;
+                    if (v > 0.0F) {
+                        sums[0] += v;
+                        sums[1] += v * x;
+                        sums[2] += v * y;
+                    }
+                }
+                double expected[3] = {0.0, 0.0, 0.0};
+                for (int k = x0; k < x1; k += step) {
+                    const float v = scores[static_cast<size_t>(k)] - kFloor;
+                    if (v > 0.0F) {
+                        expected[0] += v;
+                        expected[1] += v * k;
+                        expected[2] += v * y;
+                    }
+                }
+                for (int i = 0; i < 3; ++i) {
+                    ASSERT_EQ(sums[i], expected[i]) << "step " << step << " x0 " << x0 << " x1 " << x1 << " sum " << i;
+                }
+            }
+        }
+    }
+}
+
+struct Answers {
+    std::vector<Detection> detections;
+};
+
+// Calibrates and runs the detector with one kernel set on frames like the
+// benchmark's (JPEG, shaken, rough ground, boxes, one with saturated spots).
+Answers runDetector(LatticeSimd simd, int width)
+{
+    const SimdScope scope(simd);
+    const RigCalibration rig = test::makeRig(width, width * 3 / 4);
+    auto created = createDetector("lattice");
+    EXPECT_TRUE(created.hasValue());
+    auto detector = std::move(*created);
+    EXPECT_TRUE(detector->setRigCalibration(rig).isOk());
+    std::vector<cv::Mat> calibration;
+    for (int i = 0; i < 8; ++i) {
+        test::RenderOptions o;
+        o.seed = 500U + static_cast<unsigned>(i);
+        o.jpegQuality = 70;
+        calibration.push_back(test::renderScene(rig, test::flatGround(), o));
+    }
+    const Status status = detector->calibrate(calibration);
+    EXPECT_TRUE(status.isOk()) << status.message();
+    Answers out;
+    for (int i = 0; i < 6; ++i) {
+        test::RenderOptions o;
+        o.seed = 600U + static_cast<unsigned>(i);
+        o.jpegQuality = 70;
+        o.spotGain = i == 4 ? 3.0 : 1.0;
+        o.shift = cv::Point2f(3.0F * std::sin(0.9F * static_cast<float>(i)), 3.0F * std::cos(1.7F * static_cast<float>(i)));
+        auto field = test::withRoughness(test::flatGround(), 0.01, static_cast<unsigned>(i));
+        if (i % 3 == 2) {
+            field = test::withBox(field, 2.5, 2.8, -0.2, 0.1, 0.15);
+        }
+        out.detections.push_back(detector->detect(test::renderScene(rig, field, o)));
+    }
+    return out;
+}
+
+void expectSameBits(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b, const char* what)
+{
+    ASSERT_EQ(a.size(), b.size()) << what;
+    for (size_t i = 0; i < a.size(); ++i) {
+        ASSERT_TRUE(sameBits(a[i].x, b[i].x) && sameBits(a[i].y, b[i].y)) << what << " " << i;
+    }
+}
+
+TEST(LatticeSimd, DetectorAnswersAreTheSameOnBothKernelSets)
+{
+    if (!latticeAvx2Available()) {
+        GTEST_SKIP() << "the CPU has no AVX2";
+    }
+    for (const int width : {320, 640}) {
+        const Answers base = runDetector(LatticeSimd::kBaseline, width);
+        const Answers avx2 = runDetector(LatticeSimd::kAvx2, width);
+        ASSERT_EQ(base.detections.size(), avx2.detections.size());
+        int obstacles = 0;
+        for (size_t f = 0; f < base.detections.size(); ++f) {
+            SCOPED_TRACE(testing::Message() << "width " << width << " frame " << f);
+            const Detection& a = base.detections[f];
+            const Detection& b = avx2.detections[f];
+            ASSERT_TRUE(a.ready);
+            EXPECT_EQ(a.obstacle, b.obstacle);
+            obstacles += a.obstacle ? 1 : 0;
+            EXPECT_EQ(a.kind, b.kind);
+            EXPECT_TRUE(sameBits(a.confidence, b.confidence));
+            ASSERT_EQ(a.distanceM.has_value(), b.distanceM.has_value());
+            if (a.distanceM) {
+                EXPECT_TRUE(sameBits(*a.distanceM, *b.distanceM));
+            }
+            EXPECT_EQ(a.side, b.side);
+            ASSERT_EQ(a.regions.size(), b.regions.size());
+            for (size_t r = 0; r < a.regions.size(); ++r) {
+                EXPECT_TRUE(sameBits(a.regions[r].x, b.regions[r].x) && sameBits(a.regions[r].y, b.regions[r].y) &&
+                            sameBits(a.regions[r].width, b.regions[r].width) &&
+                            sameBits(a.regions[r].height, b.regions[r].height));
+            }
+            EXPECT_TRUE(sameBits(a.pose.shift.x, b.pose.shift.x) && sameBits(a.pose.shift.y, b.pose.shift.y));
+            EXPECT_TRUE(sameBits(a.pose.center.x, b.pose.center.x) && sameBits(a.pose.center.y, b.pose.center.y));
+            ASSERT_EQ(a.dots.height.size(), 400U);
+            ASSERT_EQ(a.dots.height.size(), b.dots.height.size());
+            for (size_t i = 0; i < a.dots.height.size(); ++i) {
+                ASSERT_TRUE(sameBits(a.dots.height[i], b.dots.height[i])) << "dot " << i;
+            }
+            EXPECT_EQ(a.dots.state, b.dots.state);
+            EXPECT_EQ(a.dots.hazard, b.dots.hazard);
+            expectSameBits(a.dots.reference, b.dots.reference, "reference");
+            expectSameBits(a.dots.measured, b.dots.measured, "measured");
+        }
+        EXPECT_GE(obstacles, 1) << "the boxes are part of the comparison";
+    }
+}
+
+}  // namespace
+}  // namespace activelight::vision
