@@ -157,6 +157,61 @@ TEST(LatticeSimd, CentroidRowEqualsPixelByPixelSums)
     }
 }
 
+// The AVX2 Cauchy weights equal the scalar expression per dot (every count
+// 0-40 for the four-wide blocks and the rest), and robustTranslation gives
+// the same bits on both kernel sets.
+TEST(LatticeSimd, CauchyWeightsAndRobustTranslationAgree)
+{
+    std::mt19937 rng(47);
+    std::normal_distribution<float> offset(0.0F, 2.0F);
+    std::uniform_real_distribution<float> weight(0.1F, 4.0F);
+    if (latticeAvx2Available()) {
+        std::vector<float> dx(40);
+        std::vector<float> dy(40);
+        std::vector<float> wk(40);
+        for (size_t i = 0; i < dx.size(); ++i) {
+            dx[i] = offset(rng);
+            dy[i] = offset(rng);
+            wk[i] = weight(rng);
+        }
+        const float tx = 0.37F;
+        const float ty = -1.21F;
+        const double h2 = 1.3 * 1.3;
+        for (size_t m = 0; m <= dx.size(); ++m) {
+            std::vector<double> w(m + 1, -7.0);
+            avx2::cauchyWeights(dx.data(), dy.data(), wk.data(), m, tx, ty, h2, w.data());
+            for (size_t k = 0; k < m; ++k) {
+                const double rx = dx[k] - tx;
+                const double ry = dy[k] - ty;
+                ASSERT_EQ(w[k], wk[k] / (1.0 + (rx * rx + ry * ry) / h2)) << "m " << m << " k " << k;
+            }
+            EXPECT_EQ(w[m], -7.0);  // nothing written past m
+        }
+    }
+    for (const size_t n : {3U, 7U, 57U, 400U}) {
+        std::vector<cv::Point2f> reference;
+        std::vector<cv::Point2f> measured;
+        std::vector<float> weights;
+        for (size_t i = 0; i < n; ++i) {
+            reference.emplace_back(static_cast<float>(i % 20) * 14.0F, static_cast<float>(i / 20) * 6.0F);
+            const bool outlier = i % 9 == 4;
+            measured.push_back(reference.back() + cv::Point2f(1.7F + 0.05F * offset(rng), -0.8F + 0.05F * offset(rng)) +
+                               (outlier ? cv::Point2f(0.0F, 7.0F) : cv::Point2f(0.0F, 0.0F)));
+            weights.push_back(i % 11 == 5 ? 0.0F : weight(rng));
+        }
+        cv::Point2f results[2];
+        for (const LatticeSimd simd : {LatticeSimd::kBaseline, LatticeSimd::kAvx2}) {
+            const SimdScope scope(simd);
+            const auto t = robustTranslation(reference, measured, weights, 1.0F);
+            ASSERT_TRUE(t.has_value());
+            results[simd == LatticeSimd::kAvx2 ? 1 : 0] = *t;
+        }
+        EXPECT_TRUE(sameBits(results[0].x, results[1].x) && sameBits(results[0].y, results[1].y)) << "n " << n;
+        EXPECT_NEAR(results[0].x, 1.7F, 0.2F);
+        EXPECT_NEAR(results[0].y, -0.8F, 0.2F);
+    }
+}
+
 struct Answers {
     std::vector<Detection> detections;
 };

@@ -1,5 +1,6 @@
 // Run-time choice of the lattice detector's data-parallel kernels (the colour
-// score of a row, the MeanShift centroid sums), as OpenCV dispatches its
+// score of a row, the MeanShift centroid sums, the Cauchy weights of the
+// robust translation), as OpenCV dispatches its
 // own: the baseline build (x86-64: SSE2 through OpenCV's universal
 // intrinsics) everywhere, AVX2 versions where the CPU has AVX2. Both give
 // the same bits: the same products and sums in the same order per pixel, no
@@ -7,6 +8,7 @@
 // -ffp-contract=off), and sums reordered only where they are exact.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 namespace activelight::vision {
@@ -43,6 +45,12 @@ void scoreRow(const float weights[3], float offset, const std::uint8_t* bgr, int
 // and returns the x after the last block (the caller finishes the row).
 // Exact only where every partial sum is (centroidSums' condition).
 int centroidRow(const float* scores, int x0, int x1, int y, int step, float floor, double sums[3]);
+
+// The Cauchy weights of robustTranslation: w[k] = wk[k] / (1 + (rx^2 + ry^2)
+// / h2) with rx = dx[k] - tx, ry = dy[k] - ty (float differences, then
+// double), k < m; each as the scalar expression, four at a time.
+void cauchyWeights(const float* dx, const float* dy, const float* wk, std::size_t m, float tx, float ty, double h2,
+                   double* w);
 
 }  // namespace avx2
 

@@ -128,4 +128,26 @@ int centroidRow(const float* scores, int x0, int x1, int y, int step, float floo
     return x;
 }
 
+void cauchyWeights(const float* dx, const float* dy, const float* wk, std::size_t m, float tx, float ty, double h2,
+                   double* w)
+{
+    const __m128 txv = _mm_set1_ps(tx);
+    const __m128 tyv = _mm_set1_ps(ty);
+    const __m256d one = _mm256_set1_pd(1.0);
+    const __m256d h2v = _mm256_set1_pd(h2);
+    std::size_t k = 0;
+    for (; k + 4 <= m; k += 4) {
+        const __m256d rx = _mm256_cvtps_pd(_mm_sub_ps(_mm_loadu_ps(dx + k), txv));
+        const __m256d ry = _mm256_cvtps_pd(_mm_sub_ps(_mm_loadu_ps(dy + k), tyv));
+        const __m256d r2 = _mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry));
+        const __m256d d = _mm256_add_pd(one, _mm256_div_pd(r2, h2v));
+        _mm256_storeu_pd(w + k, _mm256_div_pd(_mm256_cvtps_pd(_mm_loadu_ps(wk + k)), d));
+    }
+    for (; k < m; ++k) {
+        const double rx = dx[k] - tx;
+        const double ry = dy[k] - ty;
+        w[k] = wk[k] / (1.0 + (rx * rx + ry * ry) / h2);
+    }
+}
+
 }  // namespace activelight::vision::avx2

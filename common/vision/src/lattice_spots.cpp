@@ -415,18 +415,35 @@ std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> refere
     const float h = std::max(scalePx, 1e-3F);
     const double h2 = static_cast<double>(h) * h;
     const size_t m = dx.size();
+    // With AVX2 the weights (two divisions each) are computed four at a
+    // time, the same expression per dot, and summed in the same order.
+    thread_local std::vector<double> weight;
+    const bool useAvx2 = latticeSimd() == LatticeSimd::kAvx2;
+    if (useAvx2) {
+        weight.resize(m);
+    }
     for (int iteration = 0; iteration < 6; ++iteration) {
         double sw = 0.0;
         double sx = 0.0;
         double sy = 0.0;
-        for (size_t k = 0; k < m; ++k) {
-            const double rx = dx[k] - t.x;
-            const double ry = dy[k] - t.y;
-            // Cauchy weights: a dot several scales off (an obstacle) barely pulls.
-            const double w = wk[k] / (1.0 + (rx * rx + ry * ry) / h2);
-            sw += w;
-            sx += w * dx[k];
-            sy += w * dy[k];
+        if (useAvx2) {
+            avx2::cauchyWeights(dx.data(), dy.data(), wk.data(), m, t.x, t.y, h2, weight.data());
+            for (size_t k = 0; k < m; ++k) {
+                const double w = weight[k];
+                sw += w;
+                sx += w * dx[k];
+                sy += w * dy[k];
+            }
+        } else {
+            for (size_t k = 0; k < m; ++k) {
+                const double rx = dx[k] - t.x;
+                const double ry = dy[k] - t.y;
+                // Cauchy weights: a dot several scales off (an obstacle) barely pulls.
+                const double w = wk[k] / (1.0 + (rx * rx + ry * ry) / h2);
+                sw += w;
+                sx += w * dx[k];
+                sy += w * dy[k];
+            }
         }
         if (sw <= 0.0) {
             break;
