@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -146,30 +147,41 @@ TEST(LatticeScorePlane, LatticeEvidenceEqualsEachDotsScoreSummed)
             scores.at<float>(y, x) = model.scorer.score(frame.ptr<std::uint8_t>(y) + 3 * x);
         }
     }
-    const cv::Matx22f deform(0.01F, -0.02F, 0.015F, 0.005F);
-    for (const cv::Point2f motion : {cv::Point2f(0.0F, 0.0F), cv::Point2f(1.3F, -0.6F), cv::Point2f(-2.5F, 3.5F)}) {
-        float expected = 0.0F;
-        for (size_t i = 0; i < model.dots.size(); ++i) {
-            const DotModel& dot = model.dots[i];
-            if (!dot.valid) {
-                continue;
+    // A deformation, and none (the zero terms are not added).
+    for (const cv::Matx22f deform : {cv::Matx22f(0.01F, -0.02F, 0.015F, 0.005F), cv::Matx22f::zeros()}) {
+        for (const cv::Point2f motion : {cv::Point2f(0.0F, 0.0F), cv::Point2f(1.3F, -0.6F), cv::Point2f(-2.5F, 3.5F)}) {
+            float expected = 0.0F;
+            for (size_t i = 0; i < model.dots.size(); ++i) {
+                const DotModel& dot = model.dots[i];
+                if (!dot.valid) {
+                    continue;
+                }
+                const cv::Point2f p = expectedPosition(model, i, motion, deform);
+                const int x = cvRound(p.x);
+                const int y = cvRound(p.y);
+                float term = -0.5F;
+                if (x >= 1 && y >= 1 && x + 1 < frame.cols && y + 1 < frame.rows) {
+                    const float best = std::max({scores.at<float>(y, x), scores.at<float>(y, x + 1), scores.at<float>(y, x - 1),
+                                                 scores.at<float>(y + 1, x), scores.at<float>(y - 1, x)});
+                    term = std::clamp(best / dot.peak, -0.5F, 1.0F);
+                }
+                expected += term;
             }
-            const cv::Point2f p = expectedPosition(model, i, motion, deform);
-            const int x = cvRound(p.x);
-            const int y = cvRound(p.y);
-            float term = -0.5F;
-            if (x >= 1 && y >= 1 && x + 1 < frame.cols && y + 1 < frame.rows) {
-                const float best = std::max({scores.at<float>(y, x), scores.at<float>(y, x + 1), scores.at<float>(y, x - 1),
-                                             scores.at<float>(y + 1, x), scores.at<float>(y - 1, x)});
-                term = std::clamp(best / dot.peak, -0.5F, 1.0F);
+            EXPECT_EQ(latticeEvidence(frame, model, motion, deform), expected);
+            ScorePlane plane(frame, model.scorer);
+            plane.cover(cv::Rect(30, 20, 40, 30));
+            (void)plane.row(70, 100, 110);
+            EXPECT_EQ(latticeEvidence(plane, model, motion, deform), expected);
+            // Compared with a bar: the same answer, and the same value where it can pass.
+            for (const float offset : {-30.0F, -1.0F, -0.01F, 0.0F, 0.01F, 1.0F, 30.0F}) {
+                const float bar = expected + offset;
+                const float above = latticeEvidenceAbove(plane, model, motion, deform, bar);
+                EXPECT_EQ(above > bar, expected > bar) << "offset " << offset;
+                if (std::isfinite(above)) {
+                    EXPECT_EQ(above, expected) << "offset " << offset;
+                }
             }
-            expected += term;
         }
-        EXPECT_EQ(latticeEvidence(frame, model, motion, deform), expected);
-        ScorePlane plane(frame, model.scorer);
-        plane.cover(cv::Rect(30, 20, 40, 30));
-        (void)plane.row(70, 100, 110);
-        EXPECT_EQ(latticeEvidence(plane, model, motion, deform), expected);
     }
 }
 
@@ -215,34 +227,37 @@ TEST(LatticeScorePlane, AliasChoiceEqualsFullEvidenceOfEveryPlacement)
         for (const cv::Point2f off : {cv::Point2f(0.0F, 0.0F), model.colStep, -model.rowStep, model.colStep + model.rowStep,
                                       cv::Point2f(0.6F, -0.4F)}) {
             for (const float margin : {0.0F, 1.0F, 3.0F, 40.0F}) {
-                const cv::Point2f motion = truth + off;
-                ScorePlane plane(frame, model.scorer);
-                const cv::Point2f chosen = resolveAlias(plane, model, motion, margin);
-                float best = latticeEvidence(frame, model, motion) + margin;
-                cv::Point2f expected = motion;
-                for (int dr = -1; dr <= 1; ++dr) {
-                    for (int dc = -1; dc <= 1; ++dc) {
-                        if (dr == 0 && dc == 0) {
-                            continue;
-                        }
-                        const cv::Point2f candidate =
-                            motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
-                        const float e = latticeEvidence(frame, model, candidate);
-                        if (e > best) {
-                            best = e;
-                            expected = candidate;
+                // No deformation (its zero terms are not added), and a small one.
+                for (const cv::Matx22f deform : {cv::Matx22f::zeros(), cv::Matx22f(0.004F, -0.003F, 0.002F, 0.005F)}) {
+                    const cv::Point2f motion = truth + off;
+                    ScorePlane plane(frame, model.scorer);
+                    const cv::Point2f chosen = resolveAlias(plane, model, motion, margin, deform);
+                    float best = latticeEvidence(frame, model, motion, deform) + margin;
+                    cv::Point2f expected = motion;
+                    for (int dr = -1; dr <= 1; ++dr) {
+                        for (int dc = -1; dc <= 1; ++dc) {
+                            if (dr == 0 && dc == 0) {
+                                continue;
+                            }
+                            const cv::Point2f candidate =
+                                motion + static_cast<float>(dc) * model.colStep + static_cast<float>(dr) * model.rowStep;
+                            const float e = latticeEvidence(frame, model, candidate, deform);
+                            if (e > best) {
+                                best = e;
+                                expected = candidate;
+                            }
                         }
                     }
+                    EXPECT_EQ(chosen.x, expected.x) << "seed " << seed << " margin " << margin;
+                    EXPECT_EQ(chosen.y, expected.y) << "seed " << seed << " margin " << margin;
+                    aliasesChosen += chosen != motion ? 1 : 0;
                 }
-                EXPECT_EQ(chosen.x, expected.x) << "seed " << seed << " margin " << margin;
-                EXPECT_EQ(chosen.y, expected.y) << "seed " << seed << " margin " << margin;
-                aliasesChosen += chosen != motion ? 1 : 0;
             }
         }
     }
     // The frames exercise both answers: aliases that win and that lose.
-    EXPECT_GT(aliasesChosen, 10);
-    EXPECT_LT(aliasesChosen, 6 * 5 * 4 - 10);
+    EXPECT_GT(aliasesChosen, 20);
+    EXPECT_LT(aliasesChosen, 2 * 6 * 5 * 4 - 20);
 }
 
 }  // namespace

@@ -223,10 +223,10 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     if (settings_.previousCheck && settings_.method != "previous" && settings_.refine &&
         apartByAQuarterStep(motion, lastMotion_)) {
         const float margin = 0.25F * static_cast<float>(std::min(model_.rows, model_.cols));
-        const float here = latticeEvidence(plane_, model_, motion, match_.deform);
-        if (latticeEvidence(plane_, model_, lastMotion_, match_.deform) > here + margin) {
+        const float bar = latticeEvidence(plane_, model_, motion, match_.deform) + margin;
+        if (latticeEvidenceAbove(plane_, model_, lastMotion_, match_.deform, bar) > bar) {
             const cv::Point2f again = matchWithMotion(plane_, model_, settings_, lastMotion_, retryMatch_, true);
-            if (latticeEvidence(plane_, model_, again, retryMatch_.deform) > here + margin) {
+            if (latticeEvidenceAbove(plane_, model_, again, retryMatch_.deform, bar) > bar) {
                 std::swap(match_, retryMatch_);
                 motion = again;
             }

@@ -802,9 +802,15 @@ float scoredCrossMax(const ScorePlane& plane, int x, int y)
 }
 
 // latticeEvidence with each valid dot's deformation term deform * (ref -
-// origin) given (the same for every candidate motion of resolveAlias).
+// origin) given (the same for every candidate motion of resolveAlias);
+// nullptr for a zero deformation, whose terms are zeros: adding them
+// changes no position. Minus infinity once the terms read plus the largest
+// possible term (1) for each dot not read yet cannot pass `bar`, with room
+// for the rounding of the float sum (as packedEvidenceAbove); the sum in
+// dot order where it can.
 float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
-                              const std::vector<cv::Point2f>& deformed)
+                              const std::vector<cv::Point2f>* deformed,
+                              float bar = -std::numeric_limits<float>::infinity())
 {
     // The rounded positions first; the neighbourhoods inside the frame's
     // interior are scored as one box (whole rows, SIMD) and read directly:
@@ -815,11 +821,16 @@ float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::
     int y0 = plane.rows();
     int x1 = -1;
     int y1 = -1;
+    size_t valid = 0;
     for (size_t i = 0; i < model.dots.size(); ++i) {
         if (!model.dots[i].valid) {
             continue;
         }
-        const cv::Point2f p = model.dots[i].ref + motion + deformed[i];
+        ++valid;
+        cv::Point2f p = model.dots[i].ref + motion;
+        if (deformed != nullptr) {
+            p += (*deformed)[i];
+        }
         at[i] = cv::Point(cvRound(p.x), cvRound(p.y));
         if (at[i].x >= 1 && at[i].y >= 1 && at[i].x + 1 < plane.cols() && at[i].y + 1 < plane.rows()) {
             x0 = std::min(x0, at[i].x - 1);
@@ -831,6 +842,10 @@ float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::
     if (x0 <= x1) {
         plane.cover(cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1));
     }
+    const auto count = static_cast<double>(valid);
+    // (terms read) + (dots not read) - count, against bar - slack - count.
+    const double limit = static_cast<double>(bar) - (count * count * 0x1p-23 + 1e-3) - count;
+    double reach = 0.0;
     float sum = 0.0F;
     for (size_t i = 0; i < model.dots.size(); ++i) {
         const DotModel& dot = model.dots[i];
@@ -844,12 +859,17 @@ float evidenceWithDeformation(ScorePlane& plane, const LatticeModel& model, cv::
             best = std::clamp(scoredCrossMax(plane, x, y) / dot.peak, -0.5F, 1.0F);
         }
         sum += best;
+        reach += static_cast<double>(best) - 1.0;
+        if (reach <= limit) {
+            return -std::numeric_limits<float>::infinity();
+        }
     }
     return sum;
 }
 
 // The valid dots of latticeEvidence packed for resolveAlias's nine
-// placements: reference, deformation term and calibration peak, in dot order.
+// placements: reference, deformation term (none: zero deformation) and
+// calibration peak, in dot order.
 struct PackedEvidenceDots {
     std::vector<float> refX;
     std::vector<float> refY;
@@ -876,14 +896,21 @@ public:
           cx0_(covered.x + 1),
           cx1_(covered.x + covered.width - 1),
           cy0_(covered.y + 1),
-          cy1_(covered.y + covered.height - 1)
+          cy1_(covered.y + covered.height - 1),
+          deformed_(!dots.defX.empty())
     {
     }
 
     float operator()(size_t i, cv::Point2f motion) const
     {
-        const int x = cvRound(dots_.refX[i] + motion.x + dots_.defX[i]);
-        const int y = cvRound(dots_.refY[i] + motion.y + dots_.defY[i]);
+        float px = dots_.refX[i] + motion.x;
+        float py = dots_.refY[i] + motion.y;
+        if (deformed_) {
+            px += dots_.defX[i];
+            py += dots_.defY[i];
+        }
+        const int x = cvRound(px);
+        const int y = cvRound(py);
         if (x >= cx0_ && x < cx1_ && y >= cy0_ && y < cy1_) {
             return std::clamp(scoredCrossMax(plane_, x, y) / dots_.peak[i], -0.5F, 1.0F);
         }
@@ -902,6 +929,7 @@ private:
     int cx1_;
     int cy0_;
     int cy1_;
+    bool deformed_;
 };
 
 // evidenceWithDeformation over the packed dots: the terms summed in dot order.
@@ -948,14 +976,18 @@ float packedEvidenceAbove(ScorePlane& plane, PackedEvidenceDots& dots, cv::Point
     return sum;
 }
 
-const std::vector<cv::Point2f>& deformationTerms(const LatticeModel& model, const cv::Matx22f& deform)
+// Each dot's deformation term, or nullptr for a zero deformation.
+const std::vector<cv::Point2f>* deformationTerms(const LatticeModel& model, const cv::Matx22f& deform)
 {
+    if (deform == cv::Matx22f::zeros()) {
+        return nullptr;
+    }
     thread_local std::vector<cv::Point2f> deformed;
     deformed.resize(model.dots.size());
     for (size_t i = 0; i < model.dots.size(); ++i) {
         deformed[i] = deform * (model.dots[i].ref - model.deformOrigin);
     }
-    return deformed;
+    return &deformed;
 }
 
 }  // namespace
@@ -972,6 +1004,12 @@ float latticeEvidence(ScorePlane& plane, const LatticeModel& model, cv::Point2f 
     return evidenceWithDeformation(plane, model, motion, deformationTerms(model, deform));
 }
 
+float latticeEvidenceAbove(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
+                           const cv::Matx22f& deform, float bar)
+{
+    return evidenceWithDeformation(plane, model, motion, deformationTerms(model, deform), bar);
+}
+
 std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
                                          std::span<const cv::Point2f> measured,
                                          std::span<const float> weights, cv::Point2f origin,
@@ -983,6 +1021,9 @@ std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
     }
     RigMotion motion;
     motion.shift = *seed;
+    if (priorPx <= 0.0F) {
+        return motion;
+    }
     const size_t n = std::min({reference.size(), measured.size(), weights.size()});
     double sw = 0.0;
     double sr = 0.0;
@@ -993,7 +1034,7 @@ std::optional<RigMotion> robustRigMotion(std::span<const cv::Point2f> reference,
             sr += weights[i] * static_cast<double>(u.dot(u));
         }
     }
-    if (priorPx <= 0.0F || sw <= 0.0 || sr <= 0.0) {
+    if (sw <= 0.0 || sr <= 0.0) {
         return motion;
     }
     const double h = std::max(scalePx, 1e-3F);
@@ -1049,7 +1090,7 @@ cv::Point2f resolveAlias(const cv::Mat& frameBgr, const LatticeModel& model, cv:
 cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion, float margin,
                          const cv::Matx22f& deform)
 {
-    const std::vector<cv::Point2f>& deformed = deformationTerms(model, deform);
+    const std::vector<cv::Point2f>* deformed = deformationTerms(model, deform);
     thread_local PackedEvidenceDots dots;
     dots.refX.clear();
     dots.refY.clear();
@@ -1060,17 +1101,24 @@ cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point
     thread_local std::vector<int> ring;
     ring.clear();
     int rings = 0;
+    int r = 0;
+    int c = 0;
     for (size_t i = 0; i < model.dots.size(); ++i) {
         if (model.dots[i].valid) {
             dots.refX.push_back(model.dots[i].ref.x);
             dots.refY.push_back(model.dots[i].ref.y);
-            dots.defX.push_back(deformed[i].x);
-            dots.defY.push_back(deformed[i].y);
+            if (deformed != nullptr) {
+                dots.defX.push_back((*deformed)[i].x);
+                dots.defY.push_back((*deformed)[i].y);
+            }
             dots.peak.push_back(model.dots[i].peak);
-            const int r = static_cast<int>(i) / model.cols;
-            const int c = static_cast<int>(i) % model.cols;
             ring.push_back(std::min({r, model.rows - 1 - r, c, model.cols - 1 - c}));
             rings = std::max(rings, ring.back() + 1);
+        }
+        // (r, c) = (i / cols, i % cols) of the next dot.
+        if (++c == model.cols) {
+            c = 0;
+            ++r;
         }
     }
     thread_local std::vector<std::uint32_t> ringStart;
@@ -1094,10 +1142,12 @@ cv::Point2f resolveAlias(ScorePlane& plane, const LatticeModel& model, cv::Point
     float maxX = -minX;
     float maxY = -minX;
     for (size_t i = 0; i < dots.peak.size(); ++i) {
-        minX = std::min(minX, dots.refX[i] + dots.defX[i]);
-        maxX = std::max(maxX, dots.refX[i] + dots.defX[i]);
-        minY = std::min(minY, dots.refY[i] + dots.defY[i]);
-        maxY = std::max(maxY, dots.refY[i] + dots.defY[i]);
+        const float x = deformed != nullptr ? dots.refX[i] + dots.defX[i] : dots.refX[i];
+        const float y = deformed != nullptr ? dots.refY[i] + dots.defY[i] : dots.refY[i];
+        minX = std::min(minX, x);
+        maxX = std::max(maxX, x);
+        minY = std::min(minY, y);
+        maxY = std::max(maxY, y);
     }
     cv::Rect covered;
     const float reachX = std::abs(model.colStep.x) + std::abs(model.rowStep.x);

@@ -271,6 +271,11 @@ float latticeEvidence(ScorePlane& plane, const LatticeModel& model, cv::Point2f 
                       const cv::Matx22f& deform = cv::Matx22f::zeros());
 float latticeEvidence(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                       const cv::Matx22f& deform = cv::Matx22f::zeros());
+// latticeEvidence where it can exceed `bar`, else minus infinity: the
+// comparison latticeEvidence(...) > bar, without reading the rest of the
+// dots once the ones read decide it.
+float latticeEvidenceAbove(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
+                           const cv::Matx22f& deform, float bar);
 
 // `motion` or the alias one lattice step away (rows and/or columns) that the
 // image supports better; `margin` is the evidence gain an alias must show.

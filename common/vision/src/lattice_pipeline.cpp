@@ -209,8 +209,8 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
         // more laser, it was the truth.
         if (recheckAlias) {
             const cv::Point2f back = motion - (resolved - replaced);
-            if (latticeEvidence(plane, model, back, match.deform) >
-                latticeEvidence(plane, model, motion, match.deform) + margin) {
+            const float bar = latticeEvidence(plane, model, motion, match.deform) + margin;
+            if (latticeEvidenceAbove(plane, model, back, match.deform, bar) > bar) {
                 motion = back;
                 matchFrame(plane, model, motion, settings.match, match, match.deform);
                 refineWithMatch(plane, model, settings, motion, match);
