@@ -1,13 +1,16 @@
 // The calibration's check of the reference lattice against the rig's
 // projected beams (checkReferencesAgainstRig): blocks of columns indexed a
 // row off move onto the rig's field, lone outliers and a consistent lattice
-// stay.
+// stay. And the beams' shift -> height and range tables: the lookup from
+// the flat-ground entry equals a plain interpolation.
 #include "lattice_model.h"
 #include "synthetic_scene.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 namespace activelight::vision {
@@ -101,6 +104,55 @@ TEST(LatticeReferences, AConsistentLatticeIsLeftAlone)
     EXPECT_EQ(checkReferencesAgainstRig(l.model, rig, cv::Size(320, 240)), 0);
     for (std::size_t i = 0; i < l.truth.size(); ++i) {
         EXPECT_LT(pixelDistance(l.model.dots[i].ref, l.truth[i]), 1e-3F) << i;
+    }
+}
+
+// Linear interpolation as a sort-and-search would do it: the first entry
+// above `x` by std::upper_bound over the whole table.
+float interpolatedByUpperBound(const std::vector<float>& xs, const std::vector<float>& ys, float x)
+{
+    if (x <= xs.front()) {
+        return ys.front();
+    }
+    if (x >= xs.back()) {
+        return ys.back();
+    }
+    const auto k = static_cast<std::size_t>(std::upper_bound(xs.begin(), xs.end(), x) - xs.begin());
+    const float f = (x - xs[k - 1]) / std::max(xs[k] - xs[k - 1], 1e-6F);
+    return ys[k - 1] + f * (ys[k] - ys[k - 1]);
+}
+
+TEST(LatticeBeamTables, HeightAndRangeEqualAPlainInterpolationFromAnyStart)
+{
+    // A beam's table: unevenly spaced shifts (perspective), 0 at the flat ground.
+    DotModel dot;
+    const int ground = 60;
+    for (int k = 0; k < 150; ++k) {
+        const float t = static_cast<float>(k - ground);
+        dot.shiftTable.push_back(0.08F * t + 0.0007F * t * std::abs(t));
+        dot.heightTable.push_back(0.01F * t);
+        dot.rangeTable.push_back(3.0F - 0.004F * t + 0.00002F * t * t);
+    }
+    std::vector<float> shifts;
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> any(dot.shiftTable.front() - 2.0F, dot.shiftTable.back() + 2.0F);
+    std::uniform_real_distribution<float> near(-1.0F, 1.0F);
+    for (int k = 0; k < 400; ++k) {
+        shifts.push_back(any(rng));
+        shifts.push_back(near(rng));
+    }
+    // On the entries and just beside them, at both ends too.
+    for (const float e : dot.shiftTable) {
+        shifts.insert(shifts.end(), {e, std::nextafter(e, -1e9F), std::nextafter(e, 1e9F)});
+    }
+    for (const std::size_t start : {std::size_t{0}, std::size_t{17}, std::size_t{ground}, std::size_t{149}, std::size_t{500}}) {
+        dot.groundIndex = start;
+        for (const float s : shifts) {
+            ASSERT_EQ(heightFromShift(dot, s, true), interpolatedByUpperBound(dot.shiftTable, dot.heightTable, s))
+                << "start " << start << " shift " << s;
+            ASSERT_EQ(rangeFromShift(dot, s), interpolatedByUpperBound(dot.shiftTable, dot.rangeTable, s))
+                << "start " << start << " shift " << s;
+        }
     }
 }
 

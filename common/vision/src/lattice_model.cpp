@@ -34,18 +34,45 @@ float medianOf(std::vector<float> v, float fallback)
     return v[mid];
 }
 
-float interpolate(const std::vector<float>& xs, const std::vector<float>& ys, float x)
+// ys at x, linear between the entries of the ascending xs; the search for
+// x's interval starts at entry `hint` (any value: where x usually lies).
+float interpolate(const std::vector<float>& xs, const std::vector<float>& ys, float x, size_t hint)
 {
     if (xs.empty()) {
         return 0.0F;
     }
-    if (x <= xs.front()) {
+    if (!(x > xs.front())) {
         return ys.front();
     }
     if (x >= xs.back()) {
         return ys.back();
     }
-    const auto it = std::upper_bound(xs.begin(), xs.end(), x);
+    // The first entry above x (std::upper_bound's): bracketed by doubling
+    // steps from the hint, xs[lo] <= x < xs[hi], then searched in between.
+    const size_t n = xs.size();
+    size_t lo = 0;
+    size_t hi = n - 1;
+    const size_t h = std::min(hint, n - 1);
+    if (xs[h] > x) {
+        hi = h;
+        for (size_t step = 1; hi > step; step *= 2) {
+            if (!(xs[hi - step] > x)) {
+                lo = hi - step;
+                break;
+            }
+            hi -= step;
+        }
+    } else {
+        lo = h;
+        for (size_t step = 1; lo + step < n - 1; step *= 2) {
+            if (xs[lo + step] > x) {
+                hi = lo + step;
+                break;
+            }
+            lo += step;
+        }
+    }
+    const auto it = std::upper_bound(xs.begin() + static_cast<long>(lo) + 1, xs.begin() + static_cast<long>(hi), x);
     const auto k = static_cast<size_t>(it - xs.begin());
     const float f = (x - xs[k - 1]) / std::max(xs[k] - xs[k - 1], 1e-6F);
     return ys[k - 1] + f * (ys[k] - ys[k - 1]);
@@ -118,6 +145,7 @@ bool beamTables(const RigCalibration& rig, const cv::Vec3d& direction, DotModel&
         x.push_back(static_cast<float>(pointAt(height)[0]));
     }
     dot.raised = e;
+    dot.groundIndex = downS.size();
     dot.shiftTable = std::move(s);
     dot.heightTable = std::move(h);
     dot.rangeTable = std::move(x);
@@ -561,7 +589,7 @@ float heightFromShift(const DotModel& dot, float shift, bool metric)
     if (!metric || dot.shiftTable.empty()) {
         return shift / std::max(dot.rowSpacing, 0.1F);
     }
-    return interpolate(dot.shiftTable, dot.heightTable, shift);
+    return interpolate(dot.shiftTable, dot.heightTable, shift, dot.groundIndex);
 }
 
 float rangeFromShift(const DotModel& dot, float shift)
@@ -569,7 +597,7 @@ float rangeFromShift(const DotModel& dot, float shift)
     if (dot.shiftTable.empty()) {
         return std::numeric_limits<float>::quiet_NaN();
     }
-    return interpolate(dot.shiftTable, dot.rangeTable, shift);
+    return interpolate(dot.shiftTable, dot.rangeTable, shift, dot.groundIndex);
 }
 
 void buildColumnPaths(LatticeModel& model, float marginPx)

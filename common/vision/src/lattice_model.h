@@ -83,6 +83,7 @@ struct DotModel {
     std::vector<float> shiftTable;
     std::vector<float> heightTable;
     std::vector<float> rangeTable;
+    size_t groundIndex = 0;           // entry of shiftTable where the search starts: the flat ground's (shift 0)
     float groundX = 0.0F;             // plane-fit coordinates: rover-frame metres, or column index
     float groundY = 0.0F;             // rover-frame metres, or row index
 };

@@ -257,6 +257,8 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
     grid.outlierRate = model.outlierRate;
     // Dots this far off their epipolar line were matched to the wrong spot.
     const float offLine = std::max(1.5F, 0.45F * model.colSpacing);
+    // A zero deformation's terms are zeros: adding them changes no position.
+    const bool deformed = !(match.deform == cv::Matx22f::zeros());
     for (size_t i = 0; i < n; ++i) {
         const DotModel& dot = model.dots[i];
         // A dot the calibration frames missed now and then is not evidence
@@ -270,7 +272,8 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
         if (!match.found[i] || !dot.valid) {
             continue;
         }
-        const cv::Point2f r = match.measured[i] - expectedPosition(model, i, motion, match.deform);
+        const cv::Point2f expected = deformed ? expectedPosition(model, i, motion, match.deform) : dot.ref + motion;
+        const cv::Point2f r = match.measured[i] - expected;
         const float along = r.dot(dot.raised);
         const float across = r.x * -dot.raised.y + r.y * dot.raised.x;
         if (std::abs(across) > offLine) {
