@@ -485,7 +485,9 @@ bool assignPathPeaks(const LatticeModel& model, const ColumnPath& path, int colu
     thread_local std::vector<RowOption> option;
     option.resize(m);
     size_t certifiedFrom = m;
-    if (!params.followRuns && !params.exhaustiveAssignment) {
+    // (The bound needs every cost term non-negative.)
+    if (!params.followRuns && !params.exhaustiveAssignment && params.skipCost >= 0.0F && params.shiftCost >= 0.0F &&
+        params.displacedCost >= 0.0F) {
         int next = std::numeric_limits<int>::max();
         size_t firstMatched = m;
         for (size_t r = m; r-- > 0;) {
