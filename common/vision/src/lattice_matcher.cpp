@@ -17,6 +17,12 @@ namespace activelight::vision {
 
 namespace {
 
+struct Peak {
+    float t = 0.0F;       // arc position along the path
+    cv::Point2f center;   // sub-pixel image position
+    float strength = 0.0F;
+};
+
 std::vector<float>& pathProfile()
 {
     thread_local std::vector<float> profile;
@@ -97,7 +103,7 @@ int firstMaxAt(const float* row, int x0, int x1, float best)
 // reference point p lies at p + motion + deform * (p - origin) in the image.
 void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPath& path,
                    int column, cv::Point2f motion, const cv::Matx22f& deform, const MatchParams& params,
-                   const cv::Rect& covered, std::vector<PathPeak>& peaks)
+                   const cv::Rect& covered, std::vector<Peak>& peaks)
 {
     const int band = static_cast<int>(std::ceil(model.bandHalf));
     const cv::Point2f o = model.deformOrigin;
@@ -274,7 +280,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
         const float ySub = static_cast<float>(y) + offset;
         // One spot whose top is split by noise gives two maxima closer than
         // any two dots of the column: keep the stronger.
-        const PathPeak peak{yRef + offset / yScale, cv::Point2f(xSub, ySub), strength};
+        const Peak peak{yRef + offset / yScale, cv::Point2f(xSub, ySub), strength};
         if (!peaks.empty() && peak.t - peaks.back().t < 0.4F * path.rowGap[row]) {
             if (peak.strength > peaks.back().strength) {
                 peaks.back() = peak;
@@ -298,112 +304,23 @@ inline size_t lowerBoundFrom(const std::vector<float>& v, size_t at, float key)
     return at;
 }
 
-// A row's cheapest option (the peak, -1: skip) and a lower bound of how
-// much more its second-cheapest costs.
-struct RowOption {
-    int peak = -1;
-    double gap = 0.0;
-};
-
-// The options of row r: its skip cost, or for a match to peak p the DP's
-// match cost (the same float operations) minus p's skip cost (p is then no
-// longer left over). A peak at least 3x the dot's scatter away (z^2 >= 1)
-// costs the full displacement term, and no peak's skip cost exceeds
-// skipCost: its option is at least displacedCost - skipCost, which bounds
-// the row's second option without evaluating those peaks.
-RowOption cheapestOption(const ColumnPath& path, const std::vector<PathPeak>& peaks, const MatchParams& params,
-                         float skip, float noise3, const std::vector<float>& skipPeak, size_t r, size_t runStart,
-                         size_t runEnd)
-{
-    const float rowT = path.rowT[r];
-    const float rowGap = path.rowGap[r];
-    const auto term = [&](size_t p) {
-        const float shiftPx = peaks[p].t - rowT;
-        const float shift = std::abs(shiftPx) / rowGap;
-        if (!(shift <= params.maxShiftRows)) {
-            return std::numeric_limits<double>::infinity();
-        }
-        const float z = shiftPx / noise3;
-        return static_cast<double>(params.shiftCost * shift) +
-               static_cast<double>(params.displacedCost * std::min(1.0F, z * z)) - static_cast<double>(skipPeak[p]);
-    };
-    double best = static_cast<double>(skip);
-    double second = std::numeric_limits<double>::infinity();
-    int choice = -1;
-    const auto consider = [&](double v, size_t p) {
-        if (v < best) {
-            second = best;
-            best = v;
-            choice = static_cast<int>(p);
-        } else if (v < second) {
-            second = v;
-        }
-    };
-    bool far = false;
-    for (size_t p = runStart; p < runEnd; ++p) {
-        if (std::abs(peaks[p].t - rowT) >= noise3) {
-            far = true;
-        } else {
-            consider(term(p), p);
-        }
-    }
-    const double farBound = far ? static_cast<double>(params.displacedCost) - static_cast<double>(params.skipCost)
-                                : std::numeric_limits<double>::infinity();
-    if (farBound <= best) {
-        // A far peak may be the row's cheapest: every option exactly.
-        best = static_cast<double>(skip);
-        second = std::numeric_limits<double>::infinity();
-        choice = -1;
-        for (size_t p = runStart; p < runEnd; ++p) {
-            consider(term(p), p);
-        }
-        return {choice, second - best};
-    }
-    return {choice, std::min(second, farBound) - best};
-}
-
-}  // namespace
-
 // Ordered assignment of peaks to the path's rows: every row may be skipped
 // (missing dot), every peak left over (stray light), and a match costs a
 // little per row spacing of shift. The small shift cost lets a whole run of
 // dots shifted by more than a row keep its identities.
-//
-// The DP's rows are filled in path order; where the rows after some row b
-// provably take their own cheapest options, the DP stops after the rows
-// before b and its traceback starts where those options begin. Every
-// ordered assignment costs the sum of all peaks' skip costs plus one term
-// per row: its skip cost, or for a match to peak p the match cost minus p's
-// skip cost. Rows b.. (the longest run at the near end whose cheapest
-// matches take increasing peaks; row b matched, to peak P) then reach their
-// lower bound, each row's cheapest term, together: the DP's path through
-// cell (b, P) followed by those matches costs cost[b][P] + (skip costs of
-// the peaks from P on) + (their terms). Any other path leaves the DP's row b
-// at some cell (b, j) (from there row b can only skip or match peak j): with
-// j = P some row from b on takes another option and pays at least its gap
-// (cheapest to second-cheapest) more; with j != P row b does, and the path
-// costs at least cost[b][j] + (skip costs of the peaks from j on) + (their
-// terms) + row b's gap. The DP's cell values are float sums of the same
-// terms along its paths (all terms >= 0; rounding is monotone, so a cell
-// holds the smallest float sum of the paths into it), and the rows after b
-// add at most 2m + k more rounded additions, each within 2^-24 of a partial
-// sum below the all-skip cost T on any path that can win. Where every one
-// of those excesses is more than twice (2m + k) 2^-24 T (four times here,
-// and a little more for the double sums), rounding cannot reverse it: the
-// full DP's path has the cheapest options from row b on and, before them,
-// the DP's own traceback from (b, P). Otherwise the DP goes on from row b,
-// so the check costs only the near rows' options. At 320x240 the far rows'
-// spots lie 2.5-3 px apart along a column and often give fewer peaks than
-// dots (two rows' cheapest match is one peak): that end stays with the DP.
-bool assignPathPeaks(const LatticeModel& model, const ColumnPath& path, int column,
-                     const std::vector<PathPeak>& peaks, const MatchParams& params, FrameMatch& out)
+void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
+                 const std::vector<Peak>& peaks, const MatchParams& params, FrameMatch& out)
 {
     const size_t m = path.rows.size();
     const size_t k = peaks.size();
     if (m == 0) {
-        return false;
+        return;
     }
     const size_t w = k + 1;
+    thread_local std::vector<float> cost;
+    thread_local std::vector<std::uint8_t> move;  // 0 skip row, 1 skip peak, 2 match
+    cost.resize((m + 1) * w);
+    move.resize((m + 1) * w);
     float refPeak = 0.0F;
     for (int r : path.rows) {
         refPeak += model.dots[static_cast<size_t>(r * model.cols + column)].peak;
@@ -427,20 +344,28 @@ bool assignPathPeaks(const LatticeModel& model, const ColumnPath& path, int colu
         skipPeak[j] = params.skipCost * std::min(1.0F, peaks[j].strength / refPeak);
         peakT[j] = peaks[j].t;
     }
-    // Peaks come in path order, so the peaks a row may match are one run of
-    // them, found from the row's position: [runStart, runEnd) per row.
+    // Each cell takes the cheapest of: row i-1 matched to peak j-1, row i-1
+    // skipped, peak j-1 left over; on a tie the first in that order. Peaks
+    // come in path order, so the peaks a row may match are one run of them,
+    // found from the row's position.
     const bool sortedPeaks = std::is_sorted(peakT.begin(), peakT.end());
-    thread_local std::vector<std::uint32_t> runStart;
-    thread_local std::vector<std::uint32_t> runEnd;
-    runStart.resize(m);
-    runEnd.resize(m);
+    cost[0] = 0.0F;
+    for (size_t j = 1; j <= k; ++j) {
+        cost[j] = cost[j - 1] + skipPeak[j - 1];
+        move[j] = 1;
+    }
     size_t runBegin = 0;
     size_t runMiddle = 0;
     size_t runFirst = 0;
     size_t runLast = 0;
-    for (size_t r = 0; r < m; ++r) {
+    for (size_t i = 1; i <= m; ++i) {
+        const size_t r = i - 1;
+        const float* up = cost.data() + r * w;
+        float* row = cost.data() + i * w;
+        std::uint8_t* moveRow = move.data() + i * w;
         const float rowT = path.rowT[r];
         const float rowGap = path.rowGap[r];
+        const float skip = skipRow[r];
         size_t first = 0;
         size_t last = k;
         if (sortedPeaks) {
@@ -475,133 +400,32 @@ bool assignPathPeaks(const LatticeModel& model, const ColumnPath& path, int colu
             first = runFirst;
             last = runLast;
         }
-        // Peaks outside the run cannot match row r.
-        const size_t start = std::min(first, k);
-        runStart[r] = static_cast<std::uint32_t>(start);
-        runEnd[r] = static_cast<std::uint32_t>(std::max(start, std::min(last, k)));
-    }
-    // The near rows' own cheapest options, from the near end while their
-    // matches take decreasing peaks: rows `certifiedFrom`.. (m: none).
-    thread_local std::vector<RowOption> option;
-    option.resize(m);
-    size_t certifiedFrom = m;
-    // (The bound needs every cost term non-negative.)
-    if (!params.followRuns && !params.exhaustiveAssignment && params.skipCost >= 0.0F && params.shiftCost >= 0.0F &&
-        params.displacedCost >= 0.0F) {
-        int next = std::numeric_limits<int>::max();
-        size_t firstMatched = m;
-        for (size_t r = m; r-- > 0;) {
-            option[r] = cheapestOption(path, peaks, params, skipRow[r], noise3[r], skipPeak, r, runStart[r], runEnd[r]);
-            if (option[r].peak >= 0) {
-                if (option[r].peak >= next) {
-                    break;
-                }
-                next = option[r].peak;
-                firstMatched = r;
-            }
-        }
-        certifiedFrom = firstMatched;
-    }
-    thread_local std::vector<float> cost;
-    thread_local std::vector<std::uint8_t> move;  // 0 skip row, 1 skip peak, 2 match
-    cost.resize((m + 1) * w);
-    move.resize((m + 1) * w);
-    // Whether the DP's path provably leaves its row b (>= certifiedFrom, a
-    // row with a cheapest match) at that match and then takes every row's
-    // cheapest option (see above). Rows just after the far rows' merged
-    // spots fail it (their DP, allowed one more peak, moves a run of rows
-    // one spot nearer and saves a skip, which row b's gap alone does not
-    // outweigh): it is tried again at the following rows.
-    double rounding = 0.0;
-    thread_local std::vector<double> gapFrom;  // smallest gap of rows r.. (r >= certifiedFrom)
-    if (certifiedFrom < m) {
-        double total = 0.0;
-        for (size_t r = 0; r < m; ++r) {
-            total += static_cast<double>(skipRow[r]);
-        }
-        for (size_t p = 0; p < k; ++p) {
-            total += static_cast<double>(skipPeak[p]);
-        }
-        rounding = 4.0 * static_cast<double>(2 * m + k) * 0x1p-24 * total + 1e-6;
-        gapFrom.resize(m + 1);
-        gapFrom[m] = std::numeric_limits<double>::infinity();
-        for (size_t r = m; r-- > certifiedFrom;) {
-            gapFrom[r] = std::min(gapFrom[r + 1], option[r].gap);
-        }
-    }
-    int tries = 100;
-    const auto certified = [&](size_t b) {
-        if (b < certifiedFrom || option[b].peak < 0 || tries == 0 || !(gapFrom[b] > rounding)) {
-            return false;
-        }
-        --tries;
-        // cost[b][j] plus the skip costs of the peaks from j on, for every j.
-        const auto p0 = static_cast<size_t>(option[b].peak);
-        const float* exit = cost.data() + b * w;
-        double tail = 0.0;
-        double atP = 0.0;
-        double elsewhere = std::numeric_limits<double>::infinity();
-        for (size_t at = k + 1; at-- > 0;) {
-            if (at < k) {
-                tail += static_cast<double>(skipPeak[at]);
-            }
-            const double v = static_cast<double>(exit[at]) + tail;
-            if (at == p0) {
-                atP = v;
-            } else {
-                elsewhere = std::min(elsewhere, v);
-            }
-        }
-        return elsewhere - atP + option[b].gap > rounding;
-    };
-    // Each cell takes the cheapest of: row i-1 matched to peak j-1, row i-1
-    // skipped, peak j-1 left over; on a tie the first in that order.
-    cost[0] = 0.0F;
-    for (size_t j = 1; j <= k; ++j) {
-        cost[j] = cost[j - 1] + skipPeak[j - 1];
-        move[j] = 1;
-    }
-    size_t i = m;
-    size_t j = k;
-    for (size_t row = 1; row <= m; ++row) {
-        if (certified(row - 1)) {
-            i = row - 1;
-            j = static_cast<size_t>(option[i].peak);
-            break;
-        }
-        const size_t r = row - 1;
-        const float* up = cost.data() + r * w;
-        float* cells = cost.data() + row * w;
-        std::uint8_t* moveRow = move.data() + row * w;
-        const float rowT = path.rowT[r];
-        const float rowGap = path.rowGap[r];
-        const float skip = skipRow[r];
-        cells[0] = up[0] + skip;
+        row[0] = up[0] + skip;
         moveRow[0] = 0;
         // Then the cell takes the cheaper of that and leaving peak j-1 over.
-        // (`left` carries cells[j - 1] from cell to cell.)
-        float left = cells[0];
-        auto settle = [&](size_t at, float best, std::uint8_t how) {
-            const float c = left + skipPeak[at - 1];
+        // (`left` carries row[j - 1] from cell to cell.)
+        float left = row[0];
+        auto settle = [&](size_t j, float best, std::uint8_t how) {
+            const float c = left + skipPeak[j - 1];
             if (c < best) {
                 best = c;
                 how = 1;
             }
-            cells[at] = best;
-            moveRow[at] = how;
+            row[j] = best;
+            moveRow[j] = how;
             left = best;
         };
         // Peaks outside the run cannot match row r: the cell starts from
         // skipping the row (finite costs, so it beats the unset maximum).
-        const size_t runFrom = runStart[r];
-        const size_t runTo = runEnd[r];
-        for (size_t at = 1; at <= runFrom; ++at) {
-            settle(at, up[at] + skip, 0);
+        const size_t runStart = std::min(first, k);
+        const size_t runEnd = std::max(runStart, std::min(last, k));
+        for (size_t j = 1; j <= runStart; ++j) {
+            settle(j, up[j] + skip, 0);
         }
-        for (size_t at = runFrom + 1; at <= runTo; ++at) {
+        for (size_t j = runStart + 1; j <= runEnd; ++j) {
             float best = std::numeric_limits<float>::max();
             std::uint8_t how = 0;
-            const size_t p = at - 1;
+            const size_t p = j - 1;
             const float shiftPx = peakT[p] - rowT;
             const float shift = std::abs(shiftPx) / rowGap;
             if (shift <= params.maxShiftRows) {
@@ -616,29 +440,19 @@ bool assignPathPeaks(const LatticeModel& model, const ColumnPath& path, int colu
                 best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
                 how = 2;
             }
-            const float c = up[at] + skip;
+            const float c = up[j] + skip;
             if (c < best) {
                 best = c;
                 how = 0;
             }
-            settle(at, best, how);
+            settle(j, best, how);
         }
-        for (size_t at = runTo + 1; at <= k; ++at) {
-            settle(at, up[at] + skip, 0);
-        }
-    }
-    const bool full = i == m;
-    if (!full) {
-        for (size_t r = i; r < m; ++r) {
-            if (option[r].peak >= 0) {
-                const auto d = static_cast<size_t>(path.rows[r] * model.cols + column);
-                const PathPeak& peak = peaks[static_cast<size_t>(option[r].peak)];
-                out.measured[d] = peak.center;
-                out.found[d] = 1;
-                out.peak[d] = peak.strength;
-            }
+        for (size_t j = runEnd + 1; j <= k; ++j) {
+            settle(j, up[j] + skip, 0);
         }
     }
+    size_t i = m;
+    size_t j = k;
     while (i > 0 || j > 0) {
         const std::uint8_t mv = move[i * w + j];
         if (mv == 2) {
@@ -654,10 +468,7 @@ bool assignPathPeaks(const LatticeModel& model, const ColumnPath& path, int colu
             --i;
         }
     }
-    return full;
 }
-
-namespace {
 
 // Unmatched dots: is the profile around the expected position still bright?
 void markLit(const LatticeModel& model, const ColumnPath& path, int column, const MatchParams& params,
@@ -709,14 +520,14 @@ void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion
     const cv::Rect covered =
         cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2) & cv::Rect(0, 0, plane.cols(), plane.rows());
     plane.cover(covered);
-    thread_local std::vector<PathPeak> peaks;
+    thread_local std::vector<Peak> peaks;
     for (int c = 0; c < model.cols; ++c) {
         const ColumnPath& path = model.columns[static_cast<size_t>(c)];
         if (path.rows.empty()) {
             continue;
         }
         findPathPeaks(plane, model, path, c, motion, deform, params, covered, peaks);
-        assignPathPeaks(model, path, c, peaks, params, out);
+        assignPeaks(model, path, c, peaks, params, out);
         markLit(model, path, c, params, out);
     }
 }

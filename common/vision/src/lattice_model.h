@@ -170,10 +170,6 @@ struct MatchParams {
     // Keeps the edge dots of low relief right but lets flat-ground runs slip
     // onto stray peaks more easily, so it is off by default.
     bool followRuns = false;
-    // Every column through the full assignment DP, also where the rows'
-    // cheapest options provably give its result (see assignPathPeaks; for
-    // tests: both give the same match).
-    bool exhaustiveAssignment = false;
 };
 
 struct FrameMatch {
@@ -187,27 +183,6 @@ struct FrameMatch {
     // (about LatticeModel::deformOrigin; zero = a translation).
     cv::Matx22f deform = cv::Matx22f::zeros();
 };
-
-// A local maximum of a column path's band profile: a candidate spot for the
-// column's dots.
-struct PathPeak {
-    float t = 0.0F;       // position along the path (motion-compensated image y)
-    cv::Point2f center;   // sub-pixel image position
-    float strength = 0.0F;
-};
-
-// Ordered assignment of a column's peaks (in path order) to its dots by
-// dynamic programming: every dot may be skipped (cost skipCost x its
-// calibration detection rate), every peak left over (its strength relative
-// to the column's dots'), a match costs shiftCost per row spacing of shift
-// plus up to displacedCost beyond 3x the dot's calibration scatter. Writes
-// the matched dots into `out` (measured, found, peak). Where each dot's own
-// cheapest option (its skip or a match) takes distinct peaks in path order
-// and beats its second cheapest by more than the DP's float sums can round
-// (and followRuns is off), that is the DP's assignment and is taken without
-// filling the DP's cells; returns whether the full DP ran.
-bool assignPathPeaks(const LatticeModel& model, const ColumnPath& path, int column,
-                     const std::vector<PathPeak>& peaks, const MatchParams& params, FrameMatch& out);
 
 // Epipolar directions and row spacings from the lattice itself (column
 // directions): exact when the laser sits above or below the camera in the
