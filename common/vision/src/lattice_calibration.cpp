@@ -405,20 +405,20 @@ float weakContrastAt(const cv::Mat& z, cv::Point2f p)
     return std::isnan(v) ? v : std::clamp(v, -4.0F, 8.0F);
 }
 
-// The group of weak.group x weak.group dots whose deviations `d` (one per
-// dot, NaN = out of view; a group needs all of its dots) sum lowest, in
-// units of the sum's spread.
-float worstWeakGroup(const std::vector<float>& d, int rows, int cols, int group, int& atRow, int& atCol)
+// The group of `side` x `side` neighbouring dots whose deviations `d` (one
+// per dot, NaN = out of view; a group needs all of its dots) sum lowest, in
+// units of the sum's spread (the square root of the group's dots).
+float worstWeakGroup(const std::vector<float>& d, int rows, int cols, int side, int& atRow, int& atCol)
 {
     float worst = std::numeric_limits<float>::max();
     atRow = -1;
     atCol = -1;
-    for (int r = 0; r + group <= rows; ++r) {
-        for (int c = 0; c + group <= cols; ++c) {
+    for (int r = 0; r + side <= rows; ++r) {
+        for (int c = 0; c + side <= cols; ++c) {
             float sum = 0.0F;
             bool complete = true;
-            for (int i = 0; i < group && complete; ++i) {
-                for (int j = 0; j < group; ++j) {
+            for (int i = 0; i < side && complete; ++i) {
+                for (int j = 0; j < side; ++j) {
                     const float v = d[static_cast<size_t>((r + i) * cols + c + j)];
                     if (std::isnan(v)) {
                         complete = false;
@@ -427,7 +427,7 @@ float worstWeakGroup(const std::vector<float>& d, int rows, int cols, int group,
                     sum += v;
                 }
             }
-            const float z = sum / static_cast<float>(group);
+            const float z = sum / static_cast<float>(side);
             if (complete && z < worst) {
                 worst = z;
                 atRow = r;
@@ -436,6 +436,65 @@ float worstWeakGroup(const std::vector<float>& d, int rows, int cols, int group,
         }
     }
     return atRow < 0 ? 0.0F : worst;
+}
+
+// The frame's common deviation (the median over the dots in view: the
+// camera's gain, the laser's power, the light on the ground under the whole
+// pattern) taken out of every dot's: only light lost from some dots and not
+// from the others is evidence.
+void removeCommonDeviation(std::vector<float>& d)
+{
+    std::vector<float> seen;
+    for (float v : d) {
+        if (!std::isnan(v)) {
+            seen.push_back(v);
+        }
+    }
+    if (seen.empty()) {
+        return;
+    }
+    const float common = medianOf(std::move(seen));
+    for (float& v : d) {
+        v -= common;
+    }
+}
+
+// Blocks of 3x3 dots (an obstacle hiding about three beams by three) and of
+// 6x6 (one spanning more of the pattern: a trench, a drop-off or a wall
+// gathers twice the evidence there).
+std::vector<WeakGroup> weakGroupSizes(int rows, int cols)
+{
+    std::vector<WeakGroup> groups;
+    for (int side : {3, 6}) {
+        if (side <= rows && side <= cols) {
+            groups.push_back({side, -1.0F});
+        }
+    }
+    return groups;
+}
+
+// The group deviating furthest relative to its size's threshold, after the
+// frame's common deviation is taken out of `d`.
+WeakFrame worstWeakFrame(std::vector<float> d, int rows, int cols, const std::vector<WeakGroup>& groups)
+{
+    WeakFrame out;
+    removeCommonDeviation(d);
+    float worstRatio = 0.0F;
+    for (const WeakGroup& g : groups) {
+        int r = -1;
+        int c = -1;
+        const float deficit = worstWeakGroup(d, rows, cols, g.side, r, c);
+        const float ratio = deficit / g.threshold;
+        if (r >= 0 && (out.row < 0 || ratio > worstRatio)) {
+            worstRatio = ratio;
+            out.deficit = deficit;
+            out.threshold = g.threshold;
+            out.row = r;
+            out.col = c;
+            out.side = g.side;
+        }
+    }
+    return out;
 }
 
 // The pattern of dots visible only in the mean of the calibration frames:
@@ -493,7 +552,8 @@ WeakPattern weakPattern(std::span<const cv::Mat> frames, const RigPatternFit& fi
         variances.push_back(static_cast<float>(std::max(0.0, sq / static_cast<double>(seen) - mean * mean)));
     }
     weak.spread = std::max(std::sqrt(medianOf(variances)), 1e-3F);
-    std::vector<float> worst;
+    weak.groups = weakGroupSizes(rows, cols);
+    std::vector<std::vector<float>> worst(weak.groups.size());
     for (size_t f = 0; f < nf; ++f) {
         std::vector<float> d(n, std::numeric_limits<float>::quiet_NaN());
         for (size_t b = 0; b < n; ++b) {
@@ -513,11 +573,16 @@ WeakPattern weakPattern(std::span<const cv::Mat> frames, const RigPatternFit& fi
                 d[b] = static_cast<float>((z[f][b] - others / m) / (weak.spread * std::sqrt(1.0 + 1.0 / m)));
             }
         }
-        int r = 0;
-        int c = 0;
-        worst.push_back(worstWeakGroup(d, rows, cols, weak.group, r, c));
+        removeCommonDeviation(d);
+        for (size_t g = 0; g < weak.groups.size(); ++g) {
+            int r = 0;
+            int c = 0;
+            worst[g].push_back(worstWeakGroup(d, rows, cols, weak.groups[g].side, r, c));
+        }
     }
-    weak.threshold = std::min(2.0F * medianOf(worst), -1.0F);
+    for (size_t g = 0; g < weak.groups.size(); ++g) {
+        weak.groups[g].threshold = std::min(2.0F * medianOf(worst[g]), -1.0F);
+    }
     weak.reach = std::max(1, static_cast<int>(0.5F * fit.rowSpacing()));
     return weak;
 }
@@ -1018,7 +1083,9 @@ WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model)
             d[b] = (v - weak.meanZ[b]) / weak.spread;
         }
     }
-    out.deficit = worstWeakGroup(d, model.rows, model.cols, weak.group, out.row, out.col);
+    const cv::Point2f motion = out.motion;
+    out = worstWeakFrame(std::move(d), model.rows, model.cols, weak.groups);
+    out.motion = motion;
     return out;
 }
 

@@ -28,6 +28,11 @@ using Clock = std::chrono::steady_clock;
 // calibration frame showed is matched again from the previous motion.
 constexpr float kRetryFraction = 0.75F;
 
+// A weak-pattern frame whose group deficit reaches this multiple of its
+// threshold alarms at once; weaker evidence must persist one frame (as the
+// hazard rules' strong evidence on matched frames).
+constexpr float kStrongWeakEvidence = 1.5F;
+
 double msSince(Clock::time_point start)
 {
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -278,7 +283,6 @@ Detection LatticeDetector::detectWeak(const cv::Mat& frameBgr, Clock::time_point
     const auto stageStart = Clock::now();
     const WeakFrame frame = judgeWeakFrame(frameBgr, model_);
     out.stages.push_back({"weak", msSince(stageStart)});
-    const WeakPattern& weak = *model_.weak;
     const size_t n = model_.dots.size();
     DotGrid& dots = out.dots;
     dots.rows = model_.rows;
@@ -292,15 +296,23 @@ Detection LatticeDetector::detectWeak(const cv::Mat& frameBgr, Clock::time_point
         dots.measured.push_back(model_.dots[i].ref + frame.motion);
     }
     out.pose.shift = frame.motion;
-    out.obstacle = frame.row >= 0 && frame.deficit < weak.threshold;
+    out.obstacle = frame.row >= 0 && frame.deficit < frame.threshold;
+    // As on a matched frame: evidence short of 1.5x its threshold must
+    // persist one frame.
+    const bool evidence = out.obstacle;
+    if (out.obstacle && frame.deficit > kStrongWeakEvidence * frame.threshold && settings_.confirmWeak &&
+        !previousEvidence_) {
+        out.obstacle = false;
+    }
+    previousEvidence_ = evidence;
     if (out.obstacle) {
         // Light gone from the dots' places: hidden by a raised face or
         // lost in a hole; not told apart at this resolution.
         out.kind = ObstacleKind::Negative;
-        out.confidence = std::clamp(0.4F + 0.3F * (frame.deficit / weak.threshold - 1.0F), 0.0F, 1.0F);
+        out.confidence = std::clamp(0.4F + 0.3F * (frame.deficit / frame.threshold - 1.0F), 0.0F, 1.0F);
         cv::Rect region;
-        for (int r = frame.row; r < frame.row + weak.group; ++r) {
-            for (int c = frame.col; c < frame.col + weak.group; ++c) {
+        for (int r = frame.row; r < frame.row + frame.side; ++r) {
+            for (int c = frame.col; c < frame.col + frame.side; ++c) {
                 const auto i = static_cast<size_t>(r * model_.cols + c);
                 dots.hazard[i] = 1;
                 const cv::Point2f p = dots.measured[i];

@@ -107,15 +107,24 @@ struct ColumnPath {
 // spot can be matched, so the pattern is judged by groups of neighbouring
 // dots, their summed contrast against the calibration mean's (section "Road
 // daylight" of docs/lattice.md).
+// One size of group: `side` x `side` neighbouring dots, and the group
+// deficit (summed deviation over the square root of its dots, in spreads)
+// that is evidence for it, measured on the calibration frames.
+struct WeakGroup {
+    int side = 3;
+    float threshold = -1.0F;
+};
+
 struct WeakPattern {
     std::vector<cv::Point2f> refs;  // the rig's beams at the reference frame's placement
     std::vector<float> meanZ;       // per dot: mean contrast over the calibration frames (robust sigma), NaN = out of view
     std::vector<float> weight;      // per dot: weight of its contrast in the motion search (meanZ, at least 0)
     float spread = 1.0F;            // per-dot spread of that contrast over the frames (median of the dots)
-    float threshold = -1.0F;        // group deficit (in spreads) that is evidence
     int groundSize = 5;             // spot contrast ground window, pixels
     int reach = 3;                  // motion search, pixels either way of the calibration pose
-    int group = 3;                  // dots per side of a group
+    // The group sizes judged (blocks of 3x3 dots and of 6x6), each with its
+    // own threshold.
+    std::vector<WeakGroup> groups;
 };
 
 struct LatticeModel {

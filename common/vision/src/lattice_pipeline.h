@@ -37,12 +37,16 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input);
 // A frame judged on a weak pattern (LatticeModel::weak): the common motion
 // that puts the most calibration-weighted contrast under the dots, and the
 // group of dots whose summed contrast fell furthest below the calibration
-// mean's (in spreads; row/col of its first dot, -1 when no group is in view).
+// mean's relative to its size's threshold (deficit in spreads, the frame's
+// common deviation taken out; row/col of its first dot, -1 when no group is
+// in view; its side and threshold).
 struct WeakFrame {
     cv::Point2f motion{0.0F, 0.0F};
     float deficit = 0.0F;
+    float threshold = -1.0F;
     int row = -1;
     int col = -1;
+    int side = 0;
 };
 WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model);
 

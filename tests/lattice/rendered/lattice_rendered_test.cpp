@@ -190,5 +190,16 @@ TEST(LatticeRendered, FlagsTheBoxOnARoadInDaylightByTheLightItsDotsLose)
     expectFlaggedRun("box_road_daylight", 14, 0);
 }
 
+// A trench across the pattern on grass in daylight (3.6 mW laser, camera
+// 0.48 m above it): the dots stand out only in the mean of the calibration
+// frames. The trench takes light from blocks of dots wider than three by
+// three, none of which fell far enough below its threshold on its own (a
+// miss); blocks of 6x6 dots, with the frame's common deviation taken out,
+// flag it in its fifth frame.
+TEST(LatticeRendered, FlagsATrenchOnGrassInDaylightByTheLightOfLargerGroups)
+{
+    expectFlaggedRun("trench_grass_daylight", 13, 0);
+}
+
 }  // namespace
 }  // namespace activelight::vision
