@@ -106,18 +106,38 @@ TEST(LatticeCalibration, FaintSpotsOnTexturedGroundCalibrateFromTheRig)
 
 TEST(LatticeCalibration, InvisibleSpotsFailWithTheReason)
 {
-    // At a twentieth of the normal brightness the spots are lost in the
+    // At a fortieth of the normal brightness the spots are lost in the
     // ground's texture and noise: no calibration, and the error says why.
     const RigCalibration rig = test::makeRig(320, 240);
     auto detector = detectorWithRig(rig);
-    const Status status = detector->calibrate(calibrationFrames(rig, 0.05));
+    const Status status = detector->calibrate(calibrationFrames(rig, 0.025));
     ASSERT_FALSE(status.isOk());
     EXPECT_NE(status.message().find("not visible"), std::string::npos) << status.message();
-    EXPECT_FALSE(detector->detect(calibrationFrames(rig, 0.05)[0]).obstacle);
+    EXPECT_FALSE(detector->detect(calibrationFrames(rig, 0.025)[0]).obstacle);
     // Nor in the mean of the ten frames (the texture changes between them,
-    // the spots do not): 29 % there.
+    // the spots do not): fewer than a quarter there.
     EXPECT_NE(status.message().find("in the mean of the 10 frames"), std::string::npos) << status.message();
     EXPECT_EQ(status.message().find("too faint"), std::string::npos) << status.message();
+}
+
+TEST(LatticeCalibration, SpotsAQuarterOfWhichStandOutInTheMeanAreJudgedInGroups)
+{
+    // At a twentieth of the normal brightness about 29 % of the spots stand
+    // out in the mean of the ten frames (failed calibration while half were
+    // needed there): judged as a weak pattern, quiet on flat frames.
+    const RigCalibration rig = test::makeRig(320, 240);
+    auto detector = detectorWithRig(rig);
+    const Status status = detector->calibrate(calibrationFrames(rig, 0.05));
+    ASSERT_TRUE(status.isOk()) << status.message();
+    int alarms = 0;
+    for (unsigned s = 0; s < 10; ++s) {
+        RenderOptions o = weakLight(0.05, 500U + s);
+        o.shift = cv::Point2f(0.8F * std::cos(0.9F * static_cast<float>(s)), 0.8F * std::sin(1.3F * static_cast<float>(s)));
+        const Detection d = detector->detect(test::renderScene(rig, test::flatGround(), o));
+        EXPECT_TRUE(d.ready);
+        alarms += d.obstacle ? 1 : 0;
+    }
+    EXPECT_EQ(alarms, 0);
 }
 
 TEST(LatticeCalibration, SpotsOnlyTheMeanOfTheFramesShowAreJudgedInGroups)

@@ -359,6 +359,18 @@ private:
 // 0-0.18, the ground's chance peaks.
 constexpr float kMinVisibleDots = 0.5F;
 
+// Fraction of the dots that must stand out in the mean of the calibration
+// frames (each at its own placement) for the pattern to be judged as a weak
+// one, by groups of dots. It only has to tell that the pattern is in the
+// mean at all: by chance at most about 5 % of the places midway between the
+// dots stand out on the textured grounds measured (section "Calibration
+// where the spot indexing fails"), a quarter is five times that. The weak
+// pattern's false alarms are held by its own thresholds, measured on the
+// calibration frames: at bars of 0.45, 0.35 and 0.25 the runs it newly
+// took (clear ones too) alarmed on no more frames (docs/lattice.md, "Other
+// mountings: misses and daylight calibration").
+constexpr float kMinVisibleDotsInMean = 0.25F;
+
 std::string percent(float fraction)
 {
     return std::to_string(static_cast<int>(std::lround(100.0F * fraction)));
@@ -645,8 +657,9 @@ Expected<LatticeModel> rigInitialModel(std::span<const cv::Mat> frames, const Ri
         std::string reason = "lattice: the laser dots are not visible in the reference frames (at the rig's dot positions " +
                              percent(best.visible) + " % of the dots stand out of the ground between them, at least " +
                              percent(kMinVisibleDots) + " % needed; in the mean of the " + std::to_string(frames.size()) +
-                             " frames " + percent(averaged) + " %";
-        if (averaged < kMinVisibleDots) {
+                             " frames " + percent(averaged) + " %, at least " + percent(kMinVisibleDotsInMean) +
+                             " % needed there";
+        if (averaged < kMinVisibleDotsInMean) {
             return Status::error(reason + ")");
         }
         // The dots are there but too faint to match one frame at a time:
