@@ -207,5 +207,55 @@ TEST(LatticeAlias, ManyOutliersInTheFrameItselfNeedLargerFindings)
     EXPECT_TRUE(evaluateHazards(g, p).obstacle);
 }
 
+// Dots matched to a peak beside their epipolar line (HazardGrid::offLine)
+// are no evidence, but mismatches of the frame: where they read beyond
+// their threshold they count among its outliers, so a small cluster among
+// a dozen of them needs more support; reading ground they do not; and next
+// to the finding they do not raise its bar (relief splits the spots at its
+// edges).
+TEST(LatticeAlias, MatchesBesideTheLineCountAmongTheFrameOutliers)
+{
+    HazardParams p;
+    p.heightThreshold = 0.065F;
+    p.stepThreshold = 0.065F;
+    const auto besideTheLine = [](HazardGrid& g, const std::vector<int>& dots, float height) {
+        g.offLine.assign(400, 0);
+        for (const int i : dots) {
+            const auto k = static_cast<size_t>(i);
+            g.offLine[k] = 1;
+            g.valid[k] = 0;
+            g.state[k] = DotState::Missing;
+            g.height[k] = height;
+        }
+    };
+    std::vector<int> scattered;
+    for (const int r : {2, 5, 16, 18}) {
+        for (const int c : {1, 10, 15}) {
+            scattered.push_back(r * 20 + c);
+        }
+    }
+    HazardGrid g = gridWithSmallCluster();
+    besideTheLine(g, scattered, -0.3F);
+    EXPECT_FALSE(evaluateHazards(g, p).obstacle);
+    p.frameOutlierRate = false;
+    EXPECT_TRUE(evaluateHazards(g, p).obstacle);
+    p.frameOutlierRate = true;
+    besideTheLine(g, scattered, 0.01F);
+    EXPECT_TRUE(evaluateHazards(g, p).obstacle);
+    // The same number of them around the cluster (rows 9-12, columns 7-10).
+    std::vector<int> around;
+    for (int r = 9; r <= 12; ++r) {
+        for (int c = 7; c <= 10; ++c) {
+            const int i = r * 20 + c;
+            if (i != 10 * 20 + 8 && i != 10 * 20 + 9 && i != 11 * 20 + 9) {
+                around.push_back(i);
+            }
+        }
+    }
+    HazardGrid h = gridWithSmallCluster();
+    besideTheLine(h, around, -0.3F);
+    EXPECT_TRUE(evaluateHazards(h, p).obstacle);
+}
+
 }  // namespace
 }  // namespace activelight::vision

@@ -137,6 +137,70 @@ TEST(LatticeDetector, TrenchDistanceIsItsNearEdge)
     }
 }
 
+// Far-row dots whose own spots are gone from a frame (too faint there),
+// with spot-like light two rows beyond the pattern's far end and 3 px beside
+// their column lines (a copy of a real spot: a lit stone, a tile edge). The
+// matching takes that light for the dots, which then read far below ground
+// side by side in a row: the far-row false alarms of other mountings
+// (docs/lattice.md, "Other mountings: far-row false alarms"). A spot a
+// surface displaces stays on its epipolar line, so such matches are no
+// evidence; with lattice.beside_line off they alarm as a hole, and so does
+// the same light on the lines (beams landing on a floor 25 cm down).
+TEST(LatticeDetector, MatchesBesideTheLineBeyondTheFarRowAreNoEvidence)
+{
+    struct Case {
+        bool besideLine;
+        float besidePx;
+    };
+    // The same light on the lines (spots on a floor 25 cm below) is a hole either way.
+    for (const Case k : {Case{true, 2.0F}, Case{false, 2.0F}, Case{true, 0.0F}}) {
+        const bool besideLine = k.besideLine;
+        Rig rig = calibratedRig(320, true);
+        ASSERT_TRUE(rig.detector->setParams({{"lattice.beside_line", besideLine}}).empty());
+        const cv::Mat clear = test::renderScene(rig.rig, test::flatGround(), RenderOptions{.seed = 11});
+        const Detection before = rig.detector->detect(clear);
+        ASSERT_EQ(before.dots.reference.size(), 400U);
+        EXPECT_FALSE(before.obstacle);
+        const cv::Mat dark =
+            test::renderScene(rig.rig, test::flatGround(), RenderOptions{.seed = 11, .dimFromRow = 19, .dimGain = 0.0});
+        cv::Mat frame = clear.clone();
+        const auto at = [&](int r, int c) {
+            const auto i = static_cast<size_t>(r * 20 + c);
+            return before.dots.reference[i] + before.pose.shift;
+        };
+        const auto patch = [](cv::Point2f p, int half) {
+            return cv::Rect(cvRound(p.x) - half, cvRound(p.y) - half, 2 * half + 1, 2 * half + 1);
+        };
+        // Where beam (19, c) lands on a floor `depth` below the ground: on its epipolar line.
+        const auto below = [&](int c, double depth) {
+            const cv::Vec3d& dir = rig.rig.beamDirections[static_cast<size_t>(19 * 20 + c)];
+            const cv::Vec3d point = rig.rig.laserOrigin + dir * ((-depth - rig.rig.laserOrigin[2]) / dir[2]);
+            cv::Point2d pixel;
+            EXPECT_TRUE(projectToImage(rig.rig, point, pixel));
+            return cv::Point2f(pixel);
+        };
+        for (const int c : {5, 6, 7}) {
+            const cv::Point2f far = at(19, c);
+            dark(patch(far, 2)).copyTo(frame(patch(far, 2)));
+            const cv::Point2f line = below(c, 0.25) - below(c, 0.0);
+            const cv::Point2f beside = cv::Point2f(-line.y, line.x) * (k.besidePx / std::hypot(line.x, line.y));
+            const cv::Point2f stray = far + line + beside;
+            const cv::Point offset(cvRound(stray.x - far.x), cvRound(stray.y - far.y));
+            clear(patch(far, 1)).copyTo(frame(patch(far, 1) + offset));
+        }
+        const Detection d = rig.detector->detect(frame);
+        if (besideLine && k.besidePx > 0.0F) {
+            EXPECT_FALSE(d.obstacle);
+            for (const int c : {5, 6, 7}) {
+                EXPECT_NE(d.dots.state[static_cast<size_t>(19 * 20 + c)], DotState::Found) << c;
+            }
+        } else {
+            EXPECT_TRUE(d.obstacle) << besideLine << " " << k.besidePx;
+            EXPECT_EQ(d.kind, ObstacleKind::Negative) << besideLine << " " << k.besidePx;
+        }
+    }
+}
+
 TEST(LatticeDetector, FlagsPrecipiceAsNegative)
 {
     for (bool metric : {false, true}) {
@@ -310,8 +374,8 @@ TEST(LatticeDetector, ReferenceLatticeIsSmoothUnderWeakJpegSpots)
 // (docs/lattice.md, known problems): a 15 cm box 0.3 m deep at 2.2, 2.4 and
 // 2.6 m in five frames each, and 20 clear frames of the same scenes. The
 // flickering far dots have a high calibration noise, so the far box is not
-// found in every frame. Measured: 3+3 of 10 frames at 2.2 m, 2+1 at 2.4 m,
-// 1+0 at 2.6 m (10 of 30), one alarm in the 20 clear frames; the floors sit
+// found in every frame. Measured: 3+3 of 10 frames at 2.2 m, 0+1 at 2.4 m,
+// 1+0 at 2.6 m (8 of 30), one alarm in the 20 clear frames; the floors sit
 // at or just below, so a change that trades sensitivity for quietness fails
 // here instead of passing silently. Traded so far (docs/lattice.md, "False
 // alarms: the frame's own noise, columns displaced together"): 18 -> 15 of
@@ -320,7 +384,10 @@ TEST(LatticeDetector, ReferenceLatticeIsSmoothUnderWeakJpegSpots)
 // far rows, so two-dot findings there are what chance gives), 15 -> 11
 // when a finding needed two neighbouring columns displaced the same way
 // (the box's weak edges were partly columns displaced opposite ways),
-// 11 -> 10 when the two sides of the plane of a finding were judged apart.
+// 11 -> 10 when the two sides of the plane of a finding were judged apart,
+// 10 -> 8 (2.4 m: 2+1 -> 0+1) when dots matched beside their epipolar line
+// became no evidence and counted among the frame's outliers (its weak far
+// rows hold many such mismatches, so the box's findings need more dots).
 TEST(LatticeDetector, WeakSpotSensitivityAndQuietness)
 {
     struct Floor {
@@ -337,7 +404,7 @@ TEST(LatticeDetector, WeakSpotSensitivityAndQuietness)
             o.seed = 300U + k;
             clearAlarms += detectScene(rig, test::flatGround(), o).obstacle ? 1 : 0;
         }
-        for (const Floor floor : {Floor{2.2, 3}, Floor{2.4, 1}, Floor{2.6, 0}}) {
+        for (const Floor floor : {Floor{2.2, 3}, Floor{2.4, 0}, Floor{2.6, 0}}) {
             int found = 0;
             for (unsigned k = 0; k < 5; ++k) {
                 RenderOptions o = weak;
@@ -352,7 +419,7 @@ TEST(LatticeDetector, WeakSpotSensitivityAndQuietness)
         }
     }
     std::printf("box found in %d of 30 frames, %d alarms in 20 clear frames\n", boxFound, clearAlarms);
-    EXPECT_GE(boxFound, 10);
+    EXPECT_GE(boxFound, 8);
     EXPECT_LE(clearAlarms, 2);
 }
 

@@ -893,13 +893,20 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
         }
         const cv::Point2f centre = used > 0 ? sum * (1.0F / static_cast<float>(used)) : median;
         double sq = 0.0;
+        double sxx = 0.0;
+        double sxy = 0.0;
         for (const auto& q : p) {
             if (std::hypot(q.x - median.x, q.y - median.y) <= gate) {
                 sq += static_cast<double>((q.y - centre.y) * (q.y - centre.y));
+                sxx += static_cast<double>((q.x - centre.x) * (q.x - centre.x));
+                sxy += static_cast<double>((q.x - centre.x) * (q.y - centre.y));
             }
         }
         // Floor: a few frames of a steady dot say little about its scatter.
-        dot.positionNoise = std::max(0.25F, static_cast<float>(std::sqrt(sq / std::max(1, used - 1))));
+        const double dof = std::max(1, used - 1);
+        dot.positionNoise = std::max(0.25F, static_cast<float>(std::sqrt(sq / dof)));
+        dot.positionCov = cv::Vec3f(static_cast<float>(sxx / dof), static_cast<float>(sxy / dof),
+                                    static_cast<float>(sq / dof));
         dot.ref = centre + meanMotion;
         dot.detectRate = static_cast<float>(used) / frames;
         dot.valid = dot.valid && dot.detectRate >= 0.5F;
@@ -990,7 +997,7 @@ Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, Lattice
         motion = meanShiftMotion(plane, model, motion);
         motion = matchWithMotion(plane, model, input.settings, motion, match);
         std::vector<float> shifts(n, std::numeric_limits<float>::quiet_NaN());
-        const HazardGrid grid = heightGrid(model, match, motion);
+        const HazardGrid grid = heightGrid(model, match, motion, input.settings.besideLineNoEvidence);
         for (size_t i = 0; i < n; ++i) {
             if (grid.state[i] == DotState::Found) {
                 shifts[i] = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(model.dots[i].raised);

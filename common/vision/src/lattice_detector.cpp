@@ -241,7 +241,7 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     out.stages.push_back({"match", msSince(stageStart)});
 
     stageStart = Clock::now();
-    HazardGrid grid = heightGrid(model_, match_, motion);
+    HazardGrid grid = heightGrid(model_, match_, motion, settings_.besideLineNoEvidence);
     // A heavily block-coded frame (the calibration frames' block-mean
     // quantiser, checked on this frame) is judged by its cells' light.
     const bool blockCoded = model_.blockStep > 0.0F &&

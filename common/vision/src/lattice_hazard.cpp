@@ -279,19 +279,39 @@ struct FrameOutliers {
     std::vector<std::uint8_t> outlier;
     std::vector<std::uint8_t> foundValid;
     std::vector<float> heightThreshold;
+    // Of the dots matched beside their line (HazardGrid::offLine), those
+    // whose height would lie beyond their threshold; 0 when there are none.
+    int besideOutliers = 0;
+    std::vector<std::uint8_t> besideOutlier;
 };
 
-void frameOutliers(const HazardGrid& g, const HazardParams& p, const std::vector<float>& residual, FrameOutliers& f)
+void frameOutliers(const HazardGrid& g, const HazardParams& p, const HazardResult& plane, FrameOutliers& f)
 {
     const size_t n = g.state.size();
+    const std::vector<float>& residual = plane.residual;
     f.found = 0;
     f.outliers = 0;
+    f.besideOutliers = 0;
     f.outlier.assign(n, 0);
+    f.besideOutlier.assign(n, 0);
     f.foundValid.resize(n);
     f.heightThreshold.resize(n);
+    const bool beside = g.offLine.size() == n;
     for (size_t i = 0; i < n; ++i) {
         f.heightThreshold[i] = dotThreshold(g, p, p.heightThreshold, i);
         f.foundValid[i] = g.valid[i] && g.state[i] == DotState::Found ? 1 : 0;
+        if (beside && g.offLine[i] != 0) {
+            // Matched beside its line: a found dot of the frame, an outlier
+            // where its height (not evidence) is beyond its threshold.
+            ++f.found;
+            const float r = g.height[i] - (plane.planeA + plane.planeB * g.u[i] + plane.planeC * g.v[i]);
+            if (std::abs(r) > f.heightThreshold[i]) {
+                f.besideOutlier[i] = 1;
+                ++f.besideOutliers;
+                ++f.outliers;
+            }
+            continue;
+        }
         if (!f.foundValid[i]) {
             continue;
         }
@@ -308,7 +328,9 @@ void frameOutliers(const HazardGrid& g, const HazardParams& p, const std::vector
 // larger of the calibration frames' and this frame's own outside the
 // finding: a live frame can be noisier than the ten calibration frames
 // (weaker contrast, more stray light), and its other dots tell by how much.
-// The finding's own dots are left out, so relief does not raise its own bar.
+// The finding's own dots are left out, so relief does not raise its own bar,
+// and so are the dots matched beside their line in and next to it (spots on
+// relief are split by its edges and smeared on its faces).
 int supportNeeded(const HazardGrid& g, const HazardParams& p, const FrameOutliers& frame, const std::vector<int>& comp)
 {
     float rate = g.outlierRate;
@@ -316,6 +338,21 @@ int supportNeeded(const HazardGrid& g, const HazardParams& p, const FrameOutlier
         int own = 0;
         for (int i : comp) {
             own += frame.outlier[static_cast<size_t>(i)];
+        }
+        if (frame.besideOutliers > 0) {
+            thread_local std::vector<std::uint8_t> beside;
+            beside.assign(g.offLine.size(), 0);
+            for (int i : comp) {
+                const int r = i / g.cols;
+                const int c = i % g.cols;
+                for (int rr = std::max(0, r - 1); rr <= std::min(g.rows - 1, r + 1); ++rr) {
+                    for (int cc = std::max(0, c - 1); cc <= std::min(g.cols - 1, c + 1); ++cc) {
+                        const auto j = static_cast<size_t>(rr * g.cols + cc);
+                        own += frame.besideOutlier[j] != 0 && beside[j] == 0 ? 1 : 0;
+                        beside[j] = 1;
+                    }
+                }
+            }
         }
         rate = std::max(rate, static_cast<float>(frame.outliers - own) / static_cast<float>(frame.found));
     }
@@ -748,7 +785,7 @@ HazardResult evaluateHazards(const HazardGrid& g, const HazardParams& p)
     out.hazard.assign(n, 0);
     fitPlane(g, p, out);
     thread_local FrameOutliers frame;
-    frameOutliers(g, p, out.residual, frame);
+    frameOutliers(g, p, out, frame);
     Evidence ev;
     missingRules(g, p, out, ev);
     heightAndStepRules(g, p, frame, out, ev);

@@ -157,6 +157,17 @@ bool beamTables(const RigCalibration& rig, const cv::Vec3d& direction, DotModel&
 
 }  // namespace
 
+void updateAcrossNoise(LatticeModel& model)
+{
+    std::vector<float> noise;
+    for (const DotModel& dot : model.dots) {
+        if (dot.valid) {
+            noise.push_back(acrossNoise(dot));
+        }
+    }
+    model.acrossNoise = medianOf(noise, 0.25F);
+}
+
 void estimateEpipolarFromLattice(LatticeModel& model, bool raisedTowardNear)
 {
     const int rows = model.rows;
@@ -221,6 +232,7 @@ void estimateEpipolarFromLattice(LatticeModel& model, bool raisedTowardNear)
     model.colStep = cv::Point2f(medianOf(cx, model.colSpacing), medianOf(cy, 0.0F));
     model.rowStep = cv::Point2f(medianOf(rx, 0.0F), medianOf(ry, -model.colSpacing));
     model.metric = false;
+    updateAcrossNoise(model);
 }
 
 namespace {
@@ -581,6 +593,7 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, 
         }
     }
     model.metric = true;
+    updateAcrossNoise(model);
     return Status::ok();
 }
 

@@ -9,6 +9,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -74,6 +75,8 @@ struct DotModel {
     float detectRate = 0.0F;          // fraction of calibration frames the dot was found in
     float noise = 0.0F;               // height noise during calibration (height units)
     float positionNoise = 0.5F;       // RMS scatter of its calibration positions, pixels
+    // Covariance (xx, xy, yy, pixels^2) of those positions (acrossNoise).
+    cv::Vec3f positionCov{0.0F, 0.0F, 0.0F};
     // Laser light of the dot's cell (cellLight at its flat-ground position)
     // over the calibration frames: mean and standard deviation.
     float cellMean = 0.0F;
@@ -87,6 +90,18 @@ struct DotModel {
     float groundX = 0.0F;             // plane-fit coordinates: rover-frame metres, or column index
     float groundY = 0.0F;             // rover-frame metres, or row index
 };
+
+// RMS scatter of the dot's calibration positions across its epipolar line
+// (perpendicular to `raised`), pixels, at least 0.25 (the floor of
+// positionNoise: ten frames of a steady dot say little about its scatter).
+inline float acrossNoise(const DotModel& dot)
+{
+    const float nx = -dot.raised.y;
+    const float ny = dot.raised.x;
+    const cv::Vec3f& c = dot.positionCov;
+    const float variance = nx * nx * c[0] + 2.0F * nx * ny * c[1] + ny * ny * c[2];
+    return std::max(0.25F, std::sqrt(std::max(0.0F, variance)));
+}
 
 // A column's search path: for every image row the column spans (extended at
 // both ends by the largest shift), the x position of the polyline through the
@@ -157,6 +172,9 @@ struct LatticeModel {
     // Fraction of the calibration frames' found dots beyond their height
     // threshold (HazardGrid::outlierRate).
     float outlierRate = 0.0F;
+    // How far off its epipolar line a dot's own spot is seen on flat ground:
+    // the median acrossNoise of the valid dots, pixels (updateAcrossNoise).
+    float acrossNoise = 0.25F;
     // Quantisation step (grey levels) of the calibration frames' 8x8 block
     // means when they are heavily block-coded (blockCodedStep), else 0.
     float blockStep = 0.0F;
@@ -197,6 +215,11 @@ struct FrameMatch {
 // directions): exact when the laser sits above or below the camera in the
 // driving plane, as on the thesis rig.
 void estimateEpipolarFromLattice(LatticeModel& model, bool raisedTowardNear);
+
+// LatticeModel::acrossNoise from the valid dots' scatter and their current
+// epipolar directions (estimateEpipolarFromLattice and applyRigCalibration
+// call it).
+void updateAcrossNoise(LatticeModel& model);
 
 // Epipolar directions and metric tables from the rig; dots are matched to
 // beams by the offset that best fits the projected flat-ground pattern.

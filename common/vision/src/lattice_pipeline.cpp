@@ -240,7 +240,7 @@ void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const Lattice
     }
 }
 
-HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion)
+HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, bool besideLineNoEvidence)
 {
     HazardGrid grid;
     grid.rows = model.rows;
@@ -254,9 +254,27 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
     grid.noise.resize(n);
     grid.lit = match.lit;
     grid.reliable.resize(n);
+    grid.offLine.assign(n, 0);
     grid.outlierRate = model.outlierRate;
     // Dots this far off their epipolar line were matched to the wrong spot.
     const float offLine = std::max(1.5F, 0.45F * model.colSpacing);
+    // A spot displaced by relief moves along its epipolar line and stays on
+    // it to within the scatter spots show across it on flat ground. A match
+    // more than half a row spacing along the line from the dot's place
+    // rests its identity on the match alone; when it also lies further
+    // beside the line, it is something else the band around the column path
+    // caught (ground texture, a stone, a JPEG block) where the dot's own
+    // spot was too faint in this frame: no evidence of the dot's beam,
+    // neither a height nor a missing dot, but a mismatch of the frame
+    // (HazardGrid::offLine). Nearer its place such a match reads ground or
+    // small relief either way (spots split by the edges of relief lie there
+    // beside their lines too). Section "Other mountings: far-row false
+    // alarms" of docs/lattice.md: the clusters read 0.1-1 m below ground at
+    // the far rows were mostly peaks one to four rows beyond the pattern's
+    // far end and 2-4 px beside the line; spots on a trench floor lie within
+    // about 1 px of it.
+    const float besideLine = besideLineNoEvidence ? kBesideLineSigmas * model.acrossNoise
+                                                  : std::numeric_limits<float>::infinity();
     // A zero deformation's terms are zeros: adding them changes no position.
     const bool deformed = !(match.deform == cv::Matx22f::zeros());
     for (size_t i = 0; i < n; ++i) {
@@ -277,6 +295,12 @@ HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Po
         const float along = r.dot(dot.raised);
         const float across = r.x * -dot.raised.y + r.y * dot.raised.x;
         if (std::abs(across) > offLine) {
+            continue;
+        }
+        if (std::abs(across) > besideLine && std::abs(along) > 0.5F * dot.rowSpacing) {
+            grid.valid[i] = 0;
+            grid.offLine[i] = 1;
+            grid.height[i] = heightFromShift(dot, along, model.metric);
             continue;
         }
         grid.state[i] = DotState::Found;

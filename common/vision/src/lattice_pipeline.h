@@ -70,8 +70,19 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
 void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                      cv::Point2f& motion, FrameMatch& match);
 
-// Heights of the matched dots; dots off their epipolar line count as missing.
-HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion);
+// Matches further off their epipolar line than this many times the
+// flat-ground scatter across it (LatticeModel::acrossNoise) are another
+// spot than the dot's own (heightGrid).
+inline constexpr float kBesideLineSigmas = 3.0F;
+
+// Heights of the matched dots; dots far off their epipolar line (beyond
+// max(1.5 px, 0.45 column spacings)) count as missing. With
+// `besideLineNoEvidence`, dots matched nearer the line than that but
+// beside it by more than kBesideLineSigmas x LatticeModel::acrossNoise,
+// and more than half a row spacing along it from their place, are no
+// evidence (not valid) and marked in HazardGrid::offLine.
+HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion,
+                      bool besideLineNoEvidence = true);
 
 // Mean score over the dot's cell centred on `p`: a quarter of the column
 // spacing to either side, a quarter of the dot's row spacing above and

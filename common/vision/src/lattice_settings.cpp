@@ -58,6 +58,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         flag("lattice.follow_runs", L, "Follow displaced runs", false, "Matching: a dot displaced like its neighbour on the column is cheap (right heights on extended relief, more false alarms on textured ground)"),
         flag("lattice.frame_outlier_rate", L, "Frame's own outlier rate", true, "Height, step and max-min findings need as many connected dots as chance clusters of the frame's own outliers (outside the finding) make unlikely, when those are more than the calibration frames showed"),
         flag("lattice.relief_across_columns", L, "Relief across columns", true, "Height, step and max-min findings need two dots in neighbouring columns displaced the same way (relief displaces neighbouring beams together; a column slid onto stray light does not)"),
+        flag("lattice.beside_line", L, "Matches beside the line are no evidence", true, "A dot matched to a peak further off its epipolar line than three times the scatter flat-ground spots show across it, and more than half a row spacing along it from its place (ground texture, a stone or a block beside the line, taken where the dot's own spot was too faint), is neither a height nor a missing dot; it counts among the frame's outliers"),
         flag("lattice.references_from_rig", L, "Check references against the rig", true, "With a rig calibration, reference dots off the smooth field of the projected beams by a row spacing or so (blocks of columns indexed a row off) take the fitted projection as candidate for the next reference pass (next calibration)"),
         flag("lattice.fit_plane", L, "Fit ground plane", true, "Judge heights against a robust ground plane (slopes and rig pitch do not alarm)"),
         flag("lattice.confirm_weak", L, "Confirm weak evidence", true, "Evidence just above threshold must persist for two frames; strong evidence alarms at once"),
@@ -84,6 +85,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.refine = asBool(v.at("vibration.refine"));
     s.previousCheck = asBool(v.at("vibration.previous_check"));
     s.referencesFromRig = asBool(v.at("lattice.references_from_rig"));
+    s.besideLineNoEvidence = asBool(v.at("lattice.beside_line"));
     s.robustScalePx = d("vibration.robust_scale_px");
     s.deformPx = d("vibration.deform_px");
     s.method = asString(v.at("vibration.method"));

@@ -29,6 +29,10 @@ struct LatticeSettings {
     // projected beams by about a row spacing (blocks of columns indexed a
     // row off) are moved onto it between the reference passes.
     bool referencesFromRig = true;
+    // A dot matched to a peak beside its epipolar line (further off it than
+    // kBesideLineSigmas x the flat-ground scatter across it) and more than
+    // half a row spacing along it from its place is no evidence (heightGrid).
+    bool besideLineNoEvidence = true;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     std::string method = "meanshift";

@@ -63,6 +63,16 @@ struct HazardGrid {
     // a cluster of missing dots alarms only where two of its rows hold two
     // or more of them (the shadow of relief spans neighbouring beams).
     bool blockCoded = false;
+    // 1 where the dot was matched to a peak beside its epipolar line and
+    // more than half a row spacing along it from its place (another spot
+    // than its own: ground texture, a stone, a JPEG block), may be empty.
+    // Such dots are no evidence (their `valid` is 0; `height` holds what
+    // the match would read), but they are mismatches of the frame all the
+    // same: they count among its found dots, and among its outliers where
+    // that height is beyond their threshold (HazardParams::frameOutlierRate),
+    // except those in or beside a finding (relief splits and smears spots
+    // at its edges).
+    std::vector<std::uint8_t> offLine;
 };
 
 // Smallest cluster size (at least `minDots`) whose expected number of
