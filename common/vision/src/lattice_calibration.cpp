@@ -835,6 +835,8 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
     std::vector<float> peak(n, 0.0F);
     motions.clear();
     FrameMatch match;
+    // The frames' mean deformation (zero without a deformation fit).
+    cv::Matx22f meanDeform = cv::Matx22f::zeros();
     // Calibration frames show flat ground by definition: any displacement
     // beyond the scatter is a wrong match, so it costs as much as leaving a
     // stray peak unmatched.
@@ -845,10 +847,18 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
     // spots (rig-grown beams start at their projections): an end row
     // matched off them is no sign of an alias here, only a missing one.
     flat.displacedEndRows = false;
+    // On flat ground every smooth displacement of the pattern is rig
+    // motion: the deformation (pitch stretching the rows' spacing, roll
+    // turning them) is fitted in every calibration frame, and what it moves
+    // is compensated like the translation.
+    if (flat.deformPx <= 0.0F && model.deforms) {
+        flat.deformPx = flat.deformTrialPx;
+    }
     for (const cv::Mat& frame : input.frames) {
         motion = meanShiftMotion(frame, model, motion);
         motion = matchWithMotion(frame, model, flat, motion, match);
         motions.push_back(motion);
+        meanDeform += match.deform * (1.0F / static_cast<float>(input.frames.size()));
         for (size_t i = 0; i < n; ++i) {
             if (match.found[i]) {
                 // Motion-compensated: the deformation is removed as well.
@@ -907,7 +917,11 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
         dot.positionNoise = std::max(0.25F, static_cast<float>(std::sqrt(sq / dof)));
         dot.positionCov = cv::Vec3f(static_cast<float>(sxx / dof), static_cast<float>(sxy / dof),
                                     static_cast<float>(sq / dof));
-        dot.ref = centre + meanMotion;
+        // The mean pose includes the frames' mean deformation: the
+        // compensated positions are in the pose of the references they were
+        // matched against, which a live frame's deformation would otherwise
+        // have to carry on average.
+        dot.ref = centre + meanMotion + meanDeform * (centre - model.deformOrigin);
         dot.detectRate = static_cast<float>(used) / frames;
         dot.valid = dot.valid && dot.detectRate >= 0.5F;
         dot.peak = std::max(peak[i] / static_cast<float>(p.size()), 1e-3F);
@@ -926,7 +940,7 @@ namespace {
 // shifts from an initial model indexed on frame `chosen`. With
 // `visibleRate` (per rig beam), dots that stood out of the ground in fewer
 // than half the frames are no evidence.
-Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, LatticeModel model, size_t chosen,
+Expected<CalibrationResult> calibrateOnce(const CalibrationInput& input, LatticeModel model, size_t chosen,
                                           const std::vector<float>* visibleRate)
 {
     const cv::Mat& first = input.frames[chosen];
@@ -1026,6 +1040,47 @@ Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, Lattice
     model.blockStep = blockCodedStep(input.frames, model.patternBox);
     result.model = std::move(model);
     return result;
+}
+
+// Valid dots a calibration frame showed on average (their summed detection rates).
+float expectedDots(const LatticeModel& model)
+{
+    float sum = 0.0F;
+    for (const DotModel& dot : model.dots) {
+        sum += dot.valid ? dot.detectRate : 0.0F;
+    }
+    return sum;
+}
+
+// Calibrated with the translation alone and, with a deformation prior
+// (`deformTrialPx`), once more with the deformation fitted in every
+// calibration frame (pitch stretching the rows' spacing, roll turning the
+// rows, on a mounting where the vibration does so). Those frames show flat
+// ground, so a smooth field that puts clearly more dots on their spots
+// (at least half a row more per frame on average) is rig motion, and that
+// calibration is kept and marks the model as deforming; where the
+// translation explains the frames about as well, a deformation would only
+// fit noise and mismatches (the thesis rig: the translation leaves 2 mm
+// height RMS), and the translation is kept.
+Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, LatticeModel model, size_t chosen,
+                                          const std::vector<float>* visibleRate)
+{
+    if (input.settings.deformTrialPx <= 0.0F || input.settings.deformPx > 0.0F) {
+        return calibrateOnce(input, std::move(model), chosen, visibleRate);
+    }
+    LatticeModel deforming = model;
+    deforming.deforms = true;
+    model.deforms = false;
+    auto translation = calibrateOnce(input, std::move(model), chosen, visibleRate);
+    auto deformed = calibrateOnce(input, std::move(deforming), chosen, visibleRate);
+    if (!deformed) {
+        return translation;
+    }
+    const float need = 0.5F * static_cast<float>(deformed->model.cols);
+    if (!translation || expectedDots(deformed->model) >= expectedDots(translation->model) + need) {
+        return deformed;
+    }
+    return translation;
 }
 
 }  // namespace

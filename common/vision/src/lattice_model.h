@@ -164,6 +164,11 @@ struct LatticeModel {
     // Centre of the common motion's linear deformation (RigMotion origin):
     // the centroid of the dots weighted as in the motion fit.
     cv::Point2f deformOrigin{0.0F, 0.0F};
+    // The calibration frames showed the pattern deforming (their matches
+    // with a deformation fit found clearly more dots than with the
+    // translation alone): live frames may try a deformation too
+    // (LatticeSettings::deformTrialPx).
+    bool deforms = false;
     float maxMotionStep = 6.0F;       // largest MeanShift change per frame, pixels
     cv::Rect phaseBox;                // reference score patch for phase correlation
     cv::Mat phaseRef;                 // CV_32F

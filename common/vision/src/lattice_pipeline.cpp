@@ -174,6 +174,57 @@ void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSe
     }
 }
 
+// A strongly vibrating rig does more than translate the pattern: pitch
+// changes the row spacing, roll turns the rows, and on a mounting with the
+// camera well above the laser, yawed or rolled, with lens distortion, the
+// far rows move by several pixels more than the near ones. A translation
+// then leaves whole stretches of dots off their spots (missing, or matched
+// more than half a row from where it puts them). A linear deformation of
+// the common motion is therefore tried when the translation leaves at
+// least half a row of the reliable dots off their spots: fitted to the
+// translation's matches (near rows weighted as in the translation fit, a
+// ridge prior of `deformTrialPx` at the pattern's RMS radius), the frame
+// matched again with it, and that match kept only when it puts at least
+// half a row more reliable dots on their spots and finds no fewer. Rig
+// motion moves every dot by one smooth field, so where it is the cause the
+// deformation recovers the lost dots; relief displaces the dots it lies
+// under by amounts no linear field follows, and a deformation that only
+// trades one stretch of dots for another (the far row pulled between its
+// spots to put a raised patch on the ground) gains nothing.
+void tryDeformation(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                    cv::Point2f& motion, FrameMatch& match)
+{
+    // Only where the calibration frames showed the pattern deforming
+    // (LatticeModel::deforms); their reference passes fit it throughout.
+    if (!model.deforms || settings.deformTrialPx <= 0.0F || settings.deformPx > 0.0F || !settings.refine ||
+        !(match.deform == cv::Matx22f::zeros())) {
+        return;
+    }
+    const ReliableCount before = reliableOnSpot(model, match, motion, -1);
+    const int need = (model.cols + 1) / 2;
+    if (before.reliable - before.found < need) {
+        return;
+    }
+    LatticeSettings deformed = settings;
+    deformed.deformPx = settings.deformTrialPx;
+    cv::Point2f candidate = motion;
+    thread_local FrameMatch trial;
+    trial = match;
+    refineWithMatch(plane, model, deformed, candidate, trial);
+    if (trial.deform == cv::Matx22f::zeros()) {
+        return;
+    }
+    // The refinement may stop with the positions of the match before its
+    // last fit: matched once more with the deformation it settled on.
+    matchFrame(plane, model, candidate, settings.match, trial, trial.deform);
+    const ReliableCount after = reliableOnSpot(model, trial, candidate, -1);
+    if (after.found - before.found >= need &&
+        reliableFound(model, trial, -1).found >= reliableFound(model, match, -1).found) {
+        std::swap(match, trial);
+        motion = candidate;
+    }
+}
+
 }  // namespace
 
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
@@ -218,6 +269,7 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
         }
     }
     checkRowAlias(plane, model, settings, motion, match);
+    tryDeformation(plane, model, settings, motion, match);
     return motion;
 }
 

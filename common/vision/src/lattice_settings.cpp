@@ -68,6 +68,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         flag("vibration.previous_check", V, "Check against the previous motion", true, "A frame whose placement puts clearly less laser under the dots than the previous frame's motion is matched again from that motion (a coarse motion about half a column off finds most dots at the edges of the path bands)"),
         number("vibration.robust_scale_px", V, "Robust scale", 0.2, 10.0, 0.1, "px", 1.0, "Residual at which a dot's pull on the common shift is halved"),
         number("vibration.deform_px", V, "Deformation prior", 0.0, 10.0, 0.1, "px", 0.0, "Prior size of the pitch/roll deformation of the pattern (displacement at the pattern's RMS radius) in the robust fit; 0 = translation only"),
+        number("vibration.deform_trial_px", V, "Deformation trial", 0.0, 10.0, 0.1, "px", 0.0, "With a translation-only fit (deform_px 0): prior size of a pitch/roll deformation that the calibration fits in its frames and keeps when that finds at least half a row more dots per frame; live frames of such a calibration then try it where the translation leaves reliable dots off their spots, kept only where it puts at least half a row more of them on their spots and loses none; 0 = translation only (next calibration)"),
     };
 }
 
@@ -88,6 +89,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.besideLineNoEvidence = asBool(v.at("lattice.beside_line"));
     s.robustScalePx = d("vibration.robust_scale_px");
     s.deformPx = d("vibration.deform_px");
+    s.deformTrialPx = d("vibration.deform_trial_px");
     s.method = asString(v.at("vibration.method"));
     s.match.spotThreshold = d("lattice.spot_threshold");
     s.match.maxShiftRows = d("lattice.max_shift_rows");

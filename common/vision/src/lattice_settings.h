@@ -35,6 +35,12 @@ struct LatticeSettings {
     bool besideLineNoEvidence = true;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
+    // Prior size of a deformation the calibration fits in its frames and
+    // keeps where that finds clearly more dots; live frames of such a
+    // calibration try it where the translation leaves reliable dots off
+    // their spots, kept only where it puts clearly more of them on their
+    // spots (0 = translation only).
+    float deformTrialPx = 0.0F;
     std::string method = "meanshift";
     MatchParams match;
     HazardParams metric;  // thresholds in metres (calibrated rig)
