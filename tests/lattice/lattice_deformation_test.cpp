@@ -48,15 +48,6 @@ std::vector<cv::Mat> shakenFrames(const RigCalibration& rig, double pitchDeg, do
     return frames;
 }
 
-float expectedDots(const LatticeModel& model)
-{
-    float sum = 0.0F;
-    for (const DotModel& dot : model.dots) {
-        sum += dot.valid ? dot.detectRate : 0.0F;
-    }
-    return sum;
-}
-
 TEST(LatticeDeformation, CalibrationKeepsTheDeformationOnlyWhereItFindsClearlyMoreDots)
 {
     const RigCalibration rig = test::makeRig(320, 240);

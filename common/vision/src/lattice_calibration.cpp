@@ -1042,16 +1042,6 @@ Expected<CalibrationResult> calibrateOnce(const CalibrationInput& input, Lattice
     return result;
 }
 
-// Valid dots a calibration frame showed on average (their summed detection rates).
-float expectedDots(const LatticeModel& model)
-{
-    float sum = 0.0F;
-    for (const DotModel& dot : model.dots) {
-        sum += dot.valid ? dot.detectRate : 0.0F;
-    }
-    return sum;
-}
-
 // Calibrated with the translation alone and, with a deformation prior
 // (`deformTrialPx`), once more with the deformation fitted in every
 // calibration frame (pitch stretching the rows' spacing, roll turning the

@@ -60,10 +60,7 @@ public:
         calibrationShifts_ = std::move(result->shifts);
         frameSize_ = referenceFrames.front().size();
         updateNoise();
-        expectedFound_ = 0.0F;
-        for (const DotModel& dot : model_.dots) {
-            expectedFound_ += dot.valid ? dot.detectRate : 0.0F;
-        }
+        expectedFound_ = expectedDots(model_);
         calibrated_ = true;
         lastMotion_ = cv::Point2f(0.0F, 0.0F);
         previousEvidence_ = false;

@@ -597,6 +597,15 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, 
     return Status::ok();
 }
 
+float expectedDots(const LatticeModel& model)
+{
+    float sum = 0.0F;
+    for (const DotModel& dot : model.dots) {
+        sum += dot.valid ? dot.detectRate : 0.0F;
+    }
+    return sum;
+}
+
 float heightFromShift(const DotModel& dot, float shift, bool metric)
 {
     if (!metric || dot.shiftTable.empty()) {

@@ -254,6 +254,10 @@ int checkReferencesAgainstRig(LatticeModel& model, const RigCalibration& rig, cv
 // without a ground point or behind the camera are far off the image.
 Expected<std::vector<cv::Point2f>> rigGroundPoints(const RigCalibration& rig, cv::Size frameSize);
 
+// Valid dots a calibration frame showed on average: the valid dots' summed
+// detection rates, in dot order.
+float expectedDots(const LatticeModel& model);
+
 // Height (metres or row spacings) and forward distance for a shift along `raised`.
 float heightFromShift(const DotModel& dot, float shift, bool metric);
 float rangeFromShift(const DotModel& dot, float shift);
