@@ -54,6 +54,21 @@ std::vector<cv::Mat> calibrationFrames(const RigCalibration& rig, double gain)
     return frames;
 }
 
+// Ten flat frames at `gain`, each moved by a small vibration shift: how many
+// alarm; every answer must be ready.
+int flatFrameAlarms(Detector& detector, const RigCalibration& rig, double gain)
+{
+    int alarms = 0;
+    for (unsigned s = 0; s < 10; ++s) {
+        RenderOptions o = weakLight(gain, 500U + s);
+        o.shift = cv::Point2f(0.8F * std::cos(0.9F * static_cast<float>(s)), 0.8F * std::sin(1.3F * static_cast<float>(s)));
+        const Detection d = detector.detect(test::renderScene(rig, test::flatGround(), o));
+        EXPECT_TRUE(d.ready);
+        alarms += d.obstacle ? 1 : 0;
+    }
+    return alarms;
+}
+
 std::unique_ptr<Detector> detectorWithRig(const RigCalibration& rig)
 {
     auto detector = createDetector("lattice").value();
@@ -129,15 +144,7 @@ TEST(LatticeCalibration, SpotsAQuarterOfWhichStandOutInTheMeanAreJudgedInGroups)
     auto detector = detectorWithRig(rig);
     const Status status = detector->calibrate(calibrationFrames(rig, 0.05));
     ASSERT_TRUE(status.isOk()) << status.message();
-    int alarms = 0;
-    for (unsigned s = 0; s < 10; ++s) {
-        RenderOptions o = weakLight(0.05, 500U + s);
-        o.shift = cv::Point2f(0.8F * std::cos(0.9F * static_cast<float>(s)), 0.8F * std::sin(1.3F * static_cast<float>(s)));
-        const Detection d = detector->detect(test::renderScene(rig, test::flatGround(), o));
-        EXPECT_TRUE(d.ready);
-        alarms += d.obstacle ? 1 : 0;
-    }
-    EXPECT_EQ(alarms, 0);
+    EXPECT_EQ(flatFrameAlarms(*detector, rig, 0.05), 0);
 }
 
 TEST(LatticeCalibration, SpotsOnlyTheMeanOfTheFramesShowAreJudgedInGroups)
@@ -152,13 +159,7 @@ TEST(LatticeCalibration, SpotsOnlyTheMeanOfTheFramesShowAreJudgedInGroups)
     auto detector = detectorWithRig(rig);
     const Status status = detector->calibrate(calibrationFrames(rig, 0.1));
     ASSERT_TRUE(status.isOk()) << status.message();
-    int alarms = 0;
-    for (unsigned s = 0; s < 10; ++s) {
-        RenderOptions o = weakLight(0.1, 500U + s);
-        o.shift = cv::Point2f(0.8F * std::cos(0.9F * static_cast<float>(s)), 0.8F * std::sin(1.3F * static_cast<float>(s)));
-        alarms += detector->detect(test::renderScene(rig, test::flatGround(), o)).obstacle ? 1 : 0;
-    }
-    EXPECT_EQ(alarms, 0);
+    EXPECT_EQ(flatFrameAlarms(*detector, rig, 0.1), 0);
     const auto box = test::withBox(test::flatGround(), 2.4, 2.9, -0.2, 0.2, 0.3);
     int boxFrames = 0;
     for (unsigned s = 0; s < 5; ++s) {
