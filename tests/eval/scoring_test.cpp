@@ -280,6 +280,44 @@ TEST(Scoring, HeightErrorsOnClearFramesBeforeTheObstacleWithinTheBand)
     EXPECT_FALSE(heightErrors(truth, 2, flags("..."), HeightBand{}).hasValue());
 }
 
+TEST(Scoring, KeepScoredDotsKeepsExactlyWhatTheHeightErrorsRead)
+{
+    const std::vector<media::LabelRow> truth = labels("......ppp.");
+    std::vector<FrameOutcome> frames = flags("xx.x..xxxx");
+    addDots(frames, 10.0);
+    frames[3].dotHeights = DotHeights::Normalised;  // its dots are not metric: none kept
+    const HeightBand band{2.0, 3.0};
+    auto before = heightErrors(truth, 2, frames, band);
+    ASSERT_TRUE(before.hasValue());
+    ASSERT_TRUE(keepScoredDots(truth, 2, frames, band));
+    // Calibration, the grace frame, the obstacle and what follows it hold
+    // no dots any more; frames 2 and 4 the three inside the band.
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+        const std::size_t expected = i == 2 || i == 4 ? 3U : 0U;
+        EXPECT_EQ(frames[i].foundDots.size(), expected) << i;
+        for (const DotHeight& dot : frames[i].foundDots) {
+            EXPECT_GE(dot.aheadM, 2.0F);
+            EXPECT_LE(dot.aheadM, 3.0F);
+        }
+    }
+    auto after = heightErrors(truth, 2, frames, band);
+    ASSERT_TRUE(after.hasValue());
+    EXPECT_EQ(after->heights, before->heights);
+    EXPECT_EQ(after->frames, before->frames);
+    EXPECT_EQ(after->errorsM, before->errorsM);
+    // Nothing else of the frames changes.
+    EXPECT_TRUE(frames[6].obstacle);
+    EXPECT_FALSE(frames[2].obstacle);
+    // An obstacle right after calibration leaves no frame to keep.
+    std::vector<FrameOutcome> early = flags("..xx");
+    addDots(early, 1.0);
+    ASSERT_TRUE(keepScoredDots(labels("..pp"), 2, early, band));
+    for (const FrameOutcome& frame : early) {
+        EXPECT_TRUE(frame.foundDots.empty());
+    }
+    EXPECT_FALSE(keepScoredDots(truth, 2, early, band));  // counts differ
+}
+
 TEST(Scoring, HeightsThatAreNotMetricGiveNoErrors)
 {
     std::vector<FrameOutcome> frames = flags("......");

@@ -148,7 +148,8 @@ void keepDotHeights(const vision::Detection& detection, const vision::RigCalibra
         return;  // no geometry to place the dots ahead of the rover
     }
     const std::vector<float> ahead = dotsAhead(dots, *rig, frameSize);
-    // Kept for every frame of every clip until the report: no spare capacity.
+    // Kept until the clip ends (runClip then keeps the ones the height
+    // figures count): no spare capacity.
     outcome.foundDots.reserve(static_cast<std::size_t>(
         std::count(dots.state.begin(), dots.state.end(), vision::DotState::Found)));
     for (std::size_t i = 0; i < n; ++i) {
@@ -261,6 +262,10 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
     run.meta = reader.meta();
     run.labels = *reader.labels();
     for (MethodState& state : *states) {
+        if (Status kept = eval::keepScoredDots(run.labels, run.meta.calibrationFrames, state.frames, options.heightBand);
+            !kept) {
+            return Status::error(reader.dir() + ": " + kept.message());
+        }
         run.outcomes.push_back(std::move(state.frames));
         run.calibrationErrors.push_back(std::move(state.calibrationError));
     }

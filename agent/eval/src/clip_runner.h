@@ -28,6 +28,9 @@ struct RunOptions {
     // Rig for every clip (--rig); without it CLIP/rig.json or CLIP/rig.yaml is
     // used when present.
     std::optional<vision::RigCalibration> rig;
+    // The dots the height figures count (--height-band): the runner keeps only
+    // those found dots once a clip is done.
+    eval::HeightBand heightBand;
     int jobs = 1;
     bool progress = true;  // one line per finished clip on stderr
 };

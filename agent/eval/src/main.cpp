@@ -199,6 +199,7 @@ int run(const CliOptions& cli)
     }
     RunOptions options;
     options.methods = *methods;
+    options.heightBand = reportOptions.heightBand;
     options.jobs = cli.jobs;
     options.progress = !cli.quiet;
     if (!cli.rig.empty()) {

@@ -175,24 +175,44 @@ Expected<HeightBand> parseHeightBand(const std::string& text)
     return HeightBand{*nearM, *farM};
 }
 
+namespace {
+
+// The frames heightErrors reads, [begin, end): after calibration, up to the
+// grace frame of the first obstacle.
+struct HeightFrames {
+    int begin = 0;
+    int end = 0;
+};
+
+HeightFrames heightFrames(const std::vector<media::LabelRow>& labels, int calibrationFrames)
+{
+    const int count = static_cast<int>(labels.size());
+    HeightFrames run{std::clamp(calibrationFrames, 0, count), count};
+    for (int i = run.begin; i < count; ++i) {
+        if (labels[static_cast<std::size_t>(i)].obstacle) {
+            run.end = std::max(run.begin, i - 1);
+            break;
+        }
+    }
+    return run;
+}
+
+bool inBand(const DotHeight& dot, const HeightBand& band)
+{
+    return dot.aheadM >= band.nearM && dot.aheadM <= band.farM;
+}
+
+}  // namespace
+
 Expected<HeightSamples> heightErrors(const std::vector<media::LabelRow>& labels, int calibrationFrames,
                                      const std::vector<FrameOutcome>& frames, const HeightBand& band)
 {
     if (Status counts = checkCounts(labels, frames); !counts) {
         return counts;
     }
-    const int count = static_cast<int>(labels.size());
-    const int calibration = std::clamp(calibrationFrames, 0, count);
-    // Up to the grace frame of the first obstacle after calibration.
-    int end = count;
-    for (int i = calibration; i < count; ++i) {
-        if (labels[static_cast<std::size_t>(i)].obstacle) {
-            end = i - 1;
-            break;
-        }
-    }
+    const HeightFrames run = heightFrames(labels, calibrationFrames);
     HeightSamples samples;
-    for (int i = calibration; i < end; ++i) {
+    for (int i = run.begin; i < run.end; ++i) {
         const FrameOutcome& frame = frames[static_cast<std::size_t>(i)];
         samples.heights = std::max(samples.heights, frame.dotHeights);
         if (frame.dotHeights != DotHeights::Metric) {
@@ -200,12 +220,31 @@ Expected<HeightSamples> heightErrors(const std::vector<media::LabelRow>& labels,
         }
         ++samples.frames;
         for (const DotHeight& dot : frame.foundDots) {
-            if (dot.aheadM >= band.nearM && dot.aheadM <= band.farM) {
+            if (inBand(dot, band)) {
                 samples.errorsM.push_back(dot.heightM);  // truth: the ground plane, 0 m
             }
         }
     }
     return samples;
+}
+
+Status keepScoredDots(const std::vector<media::LabelRow>& labels, int calibrationFrames,
+                      std::vector<FrameOutcome>& frames, const HeightBand& band)
+{
+    if (Status counts = checkCounts(labels, frames); !counts) {
+        return counts;
+    }
+    const HeightFrames run = heightFrames(labels, calibrationFrames);
+    for (int i = 0; i < static_cast<int>(frames.size()); ++i) {
+        std::vector<DotHeight>& dots = frames[static_cast<std::size_t>(i)].foundDots;
+        if (i < run.begin || i >= run.end || frames[static_cast<std::size_t>(i)].dotHeights != DotHeights::Metric) {
+            std::vector<DotHeight>().swap(dots);
+            continue;
+        }
+        std::erase_if(dots, [&](const DotHeight& dot) { return !inBand(dot, band); });
+        dots.shrink_to_fit();
+    }
+    return Status::ok();
 }
 
 HeightStats summarizeHeights(const std::vector<const HeightSamples*>& clips)

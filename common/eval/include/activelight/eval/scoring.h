@@ -139,6 +139,14 @@ struct HeightSamples {
 Expected<HeightSamples> heightErrors(const std::vector<media::LabelRow>& labels, int calibrationFrames,
                                      const std::vector<FrameOutcome>& frames, const HeightBand& band);
 
+// Drops every found dot heightErrors(labels, calibrationFrames, frames, band)
+// does not read: the dots of frames outside its clear run and the dots
+// outside the band. The height samples stay the same; a clip's frames then
+// hold a few dots each instead of every found dot, so a long evaluation does
+// not keep them all until its report. Error when the counts differ.
+Status keepScoredDots(const std::vector<media::LabelRow>& labels, int calibrationFrames,
+                      std::vector<FrameOutcome>& frames, const HeightBand& band);
+
 struct HeightStats {
     DotHeights heights = DotHeights::None;
     int frames = 0;
