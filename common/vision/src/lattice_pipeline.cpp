@@ -104,7 +104,8 @@ ReliableCount reliableOnSpot(const LatticeModel& model, const FrameMatch& match,
 // of one end row off their spots - missing, or matched more than half a
 // row spacing away (to ground texture beyond the pattern) - and laser one
 // row step beyond the other end at most of that row's reliable columns
-// (the real row the alias left out). Then the frame is matched again one
+// (the real row the alias left out; at the far end every valid dot, see
+// below). Then the frame is matched again one
 // row step over, towards the far side of the lost end, with the motion
 // refitted, and that match is kept if it finds at least half an end row
 // more reliable dots, or puts that many more on their spots: an alias
@@ -130,21 +131,34 @@ void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSe
             // The real row the alias left out lies one row step beyond the other end.
             const int other = row == 0 ? model.rows - 1 : 0;
             const int inner = row == 0 ? model.rows - 2 : 1;
-            int reliable = 0;
+            // Beyond the far end (the near row lost) every valid dot of the
+            // far row counts, not only the reliable ones: the far row is the
+            // faintest and most tightly packed, and under strong vibration
+            // (pitch stretching the pattern in the calibration frames) it is
+            // often found in fewer than 90 % of them while its spots are lit
+            // in the live frame; requiring reliable dots there left the
+            // check without a far row to test. Relief does not put laser
+            // beyond the far end where it hides the near row (a face displaces
+            // its dots towards the near rows, a drop-off takes them). Beyond
+            // the near end raised near-row dots do lie a row nearer, so that
+            // test keeps the reliable ones; so do the calibration passes,
+            // whose detection rates are still being measured.
+            const bool anyValid = settings.displacedEndRows && row == 0;
+            int spots = 0;
             int lit = 0;
             for (int c = 0; c < model.cols; ++c) {
                 const auto e = static_cast<size_t>(other * model.cols + c);
                 const auto n = static_cast<size_t>(inner * model.cols + c);
                 const DotModel& dot = model.dots[e];
-                if (!dot.valid || dot.detectRate < kReliableRate) {
+                if (!dot.valid || (!anyValid && dot.detectRate < kReliableRate)) {
                     continue;
                 }
-                ++reliable;
+                ++spots;
                 const cv::Point2f beyond = expectedPosition(model, e, motion, match.deform) +
                                            (model.dots[e].ref - model.dots[n].ref);
                 lit += laserAt(plane, beyond, settings.match.spotThreshold * dot.peak) ? 1 : 0;
             }
-            if (reliable < 3 || 2 * lit < reliable) {
+            if (spots < 3 || 2 * lit < spots) {
                 continue;
             }
             cv::Point2f candidate = motion + step;

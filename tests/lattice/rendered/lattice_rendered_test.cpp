@@ -121,6 +121,21 @@ TEST(LatticeRendered, QuietOnRoughGroundAtDuskWhenTheMotionIsTwoRowsShort)
     expectQuietRun("none_mud_rock_dusk_10kmh_s3", 31, 1);
 }
 
+// Rough ground in the dark at 10 km/h on another mounting (camera 0.57 m
+// above the laser, k1 -0.11, vibration 1.41): in frame 13 the pattern lies
+// about 40 px (4.7 row spacings) above the calibration pose and the coarse
+// motion stops two rows short; the near row's predictions fall on bare
+// ground. The far row, faint and stretched by the pitch in the calibration
+// frames, has only 7 of its 18 valid dots found in 90 % of them, and fewer
+// than half of those 7 showed laser one row beyond, so the re-match one row
+// over did not run and the missing near dots alarmed. Beyond the far end
+// every valid dot now counts (11 of 18 lit): matched twice a row over, the
+// frame lies where the pattern is.
+TEST(LatticeRendered, QuietOnRoughGroundWhenTheFarRowIsSeenInFewCalibrationFrames)
+{
+    expectQuietRun("none_mud_rock_dark_10kmh_v6528", 31, 0);
+}
+
 // Rough ground under neon light at 4 km/h (the seed-1 matrix run): the spot
 // indexing of the calibration frames puts blocks of columns onto the beams
 // one row over (chance peaks of the reddish soil between faint dots), and
