@@ -110,15 +110,18 @@ ReliableCount reliableOnSpot(const LatticeModel& model, const FrameMatch& match,
 // refitted, and that match is kept if it finds at least half an end row
 // more reliable dots, or puts that many more on their spots: an alias
 // explains the lost row by the unmatched one, where real relief (a hole, a
-// drop-off, a face) does not gain a row by shifting. Repeated once (a
-// motion two rows off). Without the laser beyond the other end, a far row
-// partly lost in weak light moved a matched frame a row off (sand at dusk);
-// an end row lost without it leaves the other end row to be checked (a
-// pitch jump stretching the pattern displaces the far row as well).
+// drop-off, a face) does not gain a row by shifting. Repeated while a move
+// is kept, up to a quarter of the rows (at least twice): a pitch jump of
+// 18 px on rows 7 px apart leaves the coarse motion three rows short, and
+// each further row needs the same evidence again. Without the laser
+// beyond the other end, a far row partly lost in weak light moved a
+// matched frame a row off (sand at dusk); an end row lost without it
+// leaves the other end row to be checked (a pitch jump stretching the
+// pattern displaces the far row as well).
 void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                    cv::Point2f& motion, FrameMatch& match)
 {
-    for (int attempt = 0; attempt < 2; ++attempt) {
+    for (int attempt = 0; attempt < std::max(2, model.rows / 4); ++attempt) {
         bool moved = false;
         for (const int row : {0, model.rows - 1}) {
             const ReliableCount end = settings.displacedEndRows ? reliableOnSpot(model, match, motion, row)

@@ -136,6 +136,18 @@ TEST(LatticeRendered, QuietOnRoughGroundWhenTheFarRowIsSeenInFewCalibrationFrame
     expectQuietRun("none_mud_rock_dark_10kmh_v6528", 31, 0);
 }
 
+// Rough ground under neon light at 8 km/h on another mounting (vibration
+// 1.98, rows 7 px apart): in frame 23 the pattern jumps up by 18 px in one
+// frame and the coarse motion stops three rows short; the re-match one row
+// over, run twice, left it a row short with the near row's dots missing.
+// Each further move needs the same evidence (the near row lost, laser one
+// row step beyond the far end, half an end row more reliable dots found),
+// so the check runs until it no longer gains, up to a quarter of the rows.
+TEST(LatticeRendered, QuietOnRoughGroundWhenTheMotionIsThreeRowsShort)
+{
+    expectQuietRun("none_mud_rock_neon_8kmh_v6488", 31, 0);
+}
+
 // Rough ground under neon light at 4 km/h (the seed-1 matrix run): the spot
 // indexing of the calibration frames puts blocks of columns onto the beams
 // one row over (chance peaks of the reddish soil between faint dots), and
