@@ -94,6 +94,43 @@ ReliableCount reliableOnSpot(const LatticeModel& model, const FrameMatch& match,
     });
 }
 
+// The valid dots of one row (row >= 0) or of the whole lattice (row < 0),
+// each weighted by its calibration detection rate: how many of them a
+// flat frame shows (`reliable`, summed rates) and how many of those the
+// match put on their spots (`found`). Where a weak laser and sensor noise
+// leave few dots found in 90 % of the calibration frames (an end row with
+// none), the rates still say how much of the row a frame shows.
+struct WeightedCount {
+    float reliable = 0.0F;
+    float found = 0.0F;
+};
+
+WeightedCount weightedOnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, int row,
+                             bool onSpot)
+{
+    WeightedCount count;
+    const int first = row < 0 ? 0 : row;
+    const int last = row < 0 ? model.rows : row + 1;
+    for (int r = first; r < last; ++r) {
+        for (int c = 0; c < model.cols; ++c) {
+            const auto i = static_cast<size_t>(r * model.cols + c);
+            const DotModel& dot = model.dots[i];
+            if (!dot.valid) {
+                continue;
+            }
+            count.reliable += dot.detectRate;
+            if (!match.found[i]) {
+                continue;
+            }
+            const float shift = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(dot.raised);
+            if (!onSpot || std::abs(shift) <= 0.5F * dot.rowSpacing) {
+                count.found += dot.detectRate;
+            }
+        }
+    }
+    return count;
+}
+
 // A common motion a whole row off (a pitch jump of about two row spacings
 // in one frame at speed, or MeanShift pulled by bright ground below the
 // near row) matches every row to its neighbour's spots, which the
@@ -124,9 +161,25 @@ void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSe
     for (int attempt = 0; attempt < std::max(2, model.rows / 4); ++attempt) {
         bool moved = false;
         for (const int row : {0, model.rows - 1}) {
-            const ReliableCount end = settings.displacedEndRows ? reliableOnSpot(model, match, motion, row)
-                                                                : reliableFound(model, match, row);
-            if (end.reliable < 3 || 2 * (end.reliable - end.found) < end.reliable) {
+            // With the near row lost (live frames), every valid dot counts,
+            // weighted by its detection rate, here and in the gain below:
+            // the laser beyond the far end that this branch also needs is
+            // something relief does not make (see below), so the faint near
+            // row of a weak laser, none of whose dots may be found in 90 %
+            // of the calibration frames, can still be taken as lost. The far
+            // row lost needs laser beyond the near end, which raised near
+            // dots make too: that branch, and the calibration passes, whose
+            // rates are still being measured, count the reliable dots.
+            const bool weighted = settings.displacedEndRows && row == 0;
+            WeightedCount end;
+            if (weighted) {
+                end = weightedOnSpot(model, match, motion, row, true);
+            } else {
+                const ReliableCount counted = settings.displacedEndRows ? reliableOnSpot(model, match, motion, row)
+                                                                        : reliableFound(model, match, row);
+                end = {static_cast<float>(counted.reliable), static_cast<float>(counted.found)};
+            }
+            if (end.reliable < 3.0F || 2.0F * (end.reliable - end.found) < end.reliable) {
                 continue;
             }
             // Row 0 is nearest the rover: its dots lost means the pattern lies one row farther.
@@ -168,10 +221,14 @@ void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSe
             thread_local FrameMatch again;
             matchFrame(plane, model, candidate, settings.match, again, match.deform);
             refineWithMatch(plane, model, settings, candidate, again);
-            const float need = 0.5F * static_cast<float>(end.reliable);
-            const auto found = [&](const FrameMatch& m) { return static_cast<float>(reliableFound(model, m, -1).found); };
+            const float need = 0.5F * end.reliable;
+            const auto found = [&](const FrameMatch& m) {
+                return weighted ? weightedOnSpot(model, m, motion, -1, false).found
+                                : static_cast<float>(reliableFound(model, m, -1).found);
+            };
             const auto onSpot = [&](const FrameMatch& m, cv::Point2f at) {
-                return static_cast<float>(reliableOnSpot(model, m, at, -1).found);
+                return weighted ? weightedOnSpot(model, m, at, -1, true).found
+                                : static_cast<float>(reliableOnSpot(model, m, at, -1).found);
             };
             // More on their spots counts only if no reliable dot is lost
             // (a stretched pattern shifted a row puts its far rows on

@@ -148,6 +148,18 @@ TEST(LatticeRendered, QuietOnRoughGroundWhenTheMotionIsThreeRowsShort)
     expectQuietRun("none_mud_rock_neon_8kmh_v6488", 31, 0);
 }
 
+// Rough ground under neon light at 8 km/h with a weak laser (4 mW, sensor
+// noise 1.78): none of the near row's dots is found in 90 % of the
+// calibration frames, so in frame 14, where the motion stops a row short
+// and the near row's predictions fall on bare ground, there was no
+// reliable near dot to miss and the re-match one row over never ran; the
+// four missing near dots alarmed. With the near row lost the row's valid
+// dots count, weighted by their detection rates (and so does the gain).
+TEST(LatticeRendered, QuietOnRoughGroundWhenNoNearDotIsReliable)
+{
+    expectQuietRun("none_mud_rock_neon_8kmh_v9953", 31, 0);
+}
+
 // Rough ground under neon light at 4 km/h (the seed-1 matrix run): the spot
 // indexing of the calibration frames puts blocks of columns onto the beams
 // one row over (chance peaks of the reddish soil between faint dots), and
