@@ -335,6 +335,43 @@ TEST(LatticeDetector, CalibratedBoxHeightMatchesTruth)
     EXPECT_GE(accurate, compared * 9 / 10) << accurate << " of " << compared;
 }
 
+TEST(LatticeDetector, SpotsStackedOnAFaceAreCountedOntoTheirBeams)
+{
+    // The beams striking a vertical face land at its range: their spots
+    // stack along the column closer than the ground rows (camera above the
+    // laser), and a dot-by-dot match takes a farther beam's spot for each
+    // dot, so the face reads as ground up to where the borrowed spots run
+    // out and the distance comes from its top. Counted in order onto their
+    // beams, the face's dots read their heights and the distance its range.
+    for (const bool faces : {true, false}) {
+        Rig rig = calibratedRig(640, true);
+        ASSERT_TRUE(rig.detector->setParams({{"lattice.face_match", faces}}).empty());
+        std::vector<double> truth;
+        const cv::Mat frame = test::renderScene(
+            rig.rig, test::withBox(test::flatGround(), 2.2, 3.5, -0.2, 0.2, 0.6), RenderOptions{.seed = 11}, &truth);
+        const Detection d = rig.detector->detect(frame);
+        int onFace = 0;
+        int right = 0;
+        for (size_t i = 0; i < truth.size(); ++i) {
+            if (std::isfinite(truth[i]) && truth[i] > 0.08) {
+                ++onFace;
+                right += d.dots.state[i] == DotState::Found && std::abs(d.dots.height[i] - truth[i]) <= 0.03 ? 1 : 0;
+            }
+        }
+        ASSERT_GT(onFace, 40);
+        ASSERT_TRUE(d.obstacle) << "faces " << faces;
+        ASSERT_TRUE(d.distanceM.has_value());
+        std::printf("faces %d: %d of %d face dots within 3 cm, distance %.3f m\n", faces ? 1 : 0, right, onFace,
+                    static_cast<double>(*d.distanceM));
+        if (faces) {
+            // 66 of 104 (31 matched dot by dot); the rest are the face's
+            // edge columns and its top rows, whose spots merge.
+            EXPECT_GE(right, onFace / 2) << right << " of " << onFace;
+            EXPECT_NEAR(*d.distanceM, 2.2, 0.05);
+        }
+    }
+}
+
 TEST(LatticeDetector, ReferenceLatticeIsSmoothUnderWeakJpegSpots)
 {
     // Weak spots under JPEG blocking: in some calibration frames dots lock

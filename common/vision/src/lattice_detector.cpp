@@ -234,6 +234,9 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
             }
         }
     }
+    if (settings_.faceMatch) {
+        matchFaces(plane_, model_, motion, settings_.match, match_);
+    }
     lastMotion_ = motion;
     out.stages.push_back({"match", msSince(stageStart)});
 

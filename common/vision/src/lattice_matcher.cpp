@@ -532,6 +532,215 @@ void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion
     }
 }
 
+namespace {
+
+// Shift along the dot's line (pixels) at which its beam reaches forward
+// distance `range`, searched from the flat ground's entry towards raised
+// surfaces; NaN where the beam's table does not reach it.
+float shiftAtRange(const DotModel& dot, float range)
+{
+    const std::vector<float>& s = dot.shiftTable;
+    const std::vector<float>& x = dot.rangeTable;
+    for (size_t i = std::min(dot.groundIndex, s.size()); i + 1 < s.size(); ++i) {
+        const float a = x[i];
+        const float b = x[i + 1];
+        if ((a - range) * (b - range) <= 0.0F && a != b) {
+            return s[i] + (s[i + 1] - s[i]) * (range - a) / (b - a);
+        }
+    }
+    return std::numeric_limits<float>::quiet_NaN();
+}
+
+}  // namespace
+
+int matchFaces(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion, const MatchParams& params,
+               FrameMatch& match)
+{
+    if (!model.metric) {
+        return 0;
+    }
+    const cv::Rect box = model.pathBox + cv::Point(cvRound(motion.x), cvRound(motion.y));
+    const cv::Rect covered =
+        cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2) & cv::Rect(0, 0, plane.cols(), plane.rows());
+    plane.cover(covered);
+    const float acrossTol = std::max(1.0F, 3.0F * model.acrossNoise);
+    thread_local std::vector<Peak> peaks;
+    thread_local std::vector<std::uint8_t> takenBy;  // per peak: a row of the match took it
+    int changed = 0;
+    for (int c = 0; c < model.cols; ++c) {
+        const ColumnPath& path = model.columns[static_cast<size_t>(c)];
+        const auto m = static_cast<int>(path.rows.size());
+        if (m < kFaceBeams) {
+            continue;
+        }
+        findPathPeaks(plane, model, path, c, motion, match.deform, params, covered, peaks);
+        const auto k = static_cast<int>(peaks.size());
+        if (k < kFaceBeams) {
+            continue;
+        }
+        auto dotAt = [&](int i) { return static_cast<size_t>(path.rows[static_cast<size_t>(i)] * model.cols + c); };
+        // Which peaks the match took (its last pass may have placed the path
+        // a fraction of a pixel differently), and the match's strength.
+        takenBy.assign(static_cast<size_t>(k), 0);
+        float foundStrength = 0.0F;
+        int taken = 0;
+        for (int i = 0; i < m; ++i) {
+            const size_t d = dotAt(i);
+            if (!match.found[d]) {
+                continue;
+            }
+            foundStrength += match.peak[d];
+            for (int j = 0; j < k; ++j) {
+                const cv::Point2f v = match.measured[d] - peaks[static_cast<size_t>(j)].center;
+                if (v.dot(v) < 1.0F && !takenBy[static_cast<size_t>(j)]) {
+                    takenBy[static_cast<size_t>(j)] = 1;
+                    ++taken;
+                    break;
+                }
+            }
+        }
+        if (taken >= k) {
+            continue;  // every peak is some row's already
+        }
+        // Rows outside a run over path rows [rowLo, rowHi] whose peaks span
+        // image rows [yLo, yHi] keep their match where it lies beyond the run
+        // in the same order.
+        auto keeps = [&](int i, int rowLo, float yLo, float yHi) {
+            const size_t d = dotAt(i);
+            return match.found[d] && (i < rowLo ? match.measured[d].y < yLo : match.measured[d].y > yHi);
+        };
+        // Spot strength the rows explain with a run there.
+        auto explained = [&](int rowLo, int rowHi, int peakLo, int peakHi) {
+            float sum = 0.0F;
+            float yLo = std::numeric_limits<float>::max();
+            float yHi = -yLo;
+            for (int j = peakLo; j <= peakHi; ++j) {
+                sum += peaks[static_cast<size_t>(j)].strength;
+                yLo = std::min(yLo, peaks[static_cast<size_t>(j)].center.y);
+                yHi = std::max(yHi, peaks[static_cast<size_t>(j)].center.y);
+            }
+            for (int i = 0; i < m; ++i) {
+                if ((i < rowLo || i > rowHi) && keeps(i, rowLo, yLo, yHi)) {
+                    sum += match.peak[dotAt(i)];
+                }
+            }
+            return sum;
+        };
+        // Farther beams lie the other way along the path than `raised`.
+        const int step = model.dots[dotAt(m / 2)].raised.y > 0.0F ? -1 : 1;
+        // Residuals of peak p on path row i: along the row's line from
+        // its place, and across it.
+        auto offsets = [&](int i, int p) {
+            const size_t d = dotAt(i);
+            const DotModel& dot = model.dots[d];
+            const cv::Point2f v = peaks[static_cast<size_t>(p)].center - expectedPosition(model, d, motion, match.deform);
+            return std::pair<float, float>(v.dot(dot.raised), v.x * -dot.raised.y + v.y * dot.raised.x);
+        };
+        int bestBase = -1;
+        int bestPeak = -1;
+        int bestLength = 0;
+        float bestGain = 0.0F;
+        for (int i0 = 0; i0 < m; ++i0) {
+            const DotModel& base = model.dots[dotAt(i0)];
+            if (base.shiftTable.empty()) {
+                continue;
+            }
+            for (int j0 = 0; j0 < k; ++j0) {
+                const auto [along, across] = offsets(i0, j0);
+                if (!(along > kFaceTolerancePx) || along > base.shiftTable.back() || std::abs(across) > acrossTol) {
+                    continue;
+                }
+                const float baseRange = rangeFromShift(base, along);
+                // The face stands beyond the nearer row's ground point (within
+                // the tolerance: that beam may meet its foot): the nearer
+                // beams land on the ground before it.
+                const int nearer = i0 - step;
+                if (nearer >= 0 && nearer < m) {
+                    const DotModel& front = model.dots[dotAt(nearer)];
+                    if (front.shiftTable.empty() || !(rangeFromShift(front, kFaceTolerancePx) < baseRange)) {
+                        continue;
+                    }
+                }
+                float rangeSum = baseRange;
+                float range = baseRange;
+                int length = 1;
+                for (int i = i0 + step, j = j0 + step; i >= 0 && i < m && j >= 0 && j < k; i += step, j += step) {
+                    const DotModel& dot = model.dots[dotAt(i)];
+                    const float predicted = shiftAtRange(dot, range);
+                    if (!std::isfinite(predicted)) {
+                        break;
+                    }
+                    const auto [a, x] = offsets(i, j);
+                    if (std::abs(a - predicted) > kFaceTolerancePx || std::abs(x) > acrossTol) {
+                        break;
+                    }
+                    // A vertical face keeps one range; the mean of the run's
+                    // follows a curved or leaning one without drifting a pixel a row.
+                    rangeSum += rangeFromShift(dot, a);
+                    ++length;
+                    range = rangeSum / static_cast<float>(length);
+                }
+                if (length < kFaceBeams) {
+                    continue;
+                }
+                const int i1 = i0 + step * (length - 1);
+                const int j1 = j0 + step * (length - 1);
+                bool leaves = false;  // a peak of the run the match left over
+                for (int j = std::min(j0, j1); j <= std::max(j0, j1); ++j) {
+                    leaves = leaves || !takenBy[static_cast<size_t>(j)];
+                }
+                const float gain =
+                    explained(std::min(i0, i1), std::max(i0, i1), std::min(j0, j1), std::max(j0, j1)) - foundStrength;
+                if (leaves && gain > bestGain) {
+                    bestBase = i0;
+                    bestPeak = j0;
+                    bestLength = length;
+                    bestGain = gain;
+                }
+            }
+        }
+        if (bestBase < 0) {
+            continue;
+        }
+        // The run's rows take its peaks (the column then explains more of
+        // its peaks as beams); rows outside it matched to one of them, or
+        // beyond it in the other order, give theirs up.
+        const int lastRow = bestBase + step * (bestLength - 1);
+        const int lastPeak = bestPeak + step * (bestLength - 1);
+        const int peakLo = std::min(bestPeak, lastPeak);
+        const int peakHi = std::max(bestPeak, lastPeak);
+        const int rowLo = std::min(bestBase, lastRow);
+        const int rowHi = std::max(bestBase, lastRow);
+        float yLo = std::numeric_limits<float>::max();
+        float yHi = -yLo;
+        for (int j = peakLo; j <= peakHi; ++j) {
+            yLo = std::min(yLo, peaks[static_cast<size_t>(j)].center.y);
+            yHi = std::max(yHi, peaks[static_cast<size_t>(j)].center.y);
+        }
+        for (int i = 0; i < m; ++i) {
+            const size_t d = dotAt(i);
+            if (i >= rowLo && i <= rowHi) {
+                const int p = bestPeak + (i - bestBase);
+                match.measured[d] = peaks[static_cast<size_t>(p)].center;
+                match.found[d] = 1;
+                match.peak[d] = peaks[static_cast<size_t>(p)].strength;
+                match.lit[d] = 0;
+                continue;
+            }
+            if (!match.found[d]) {
+                continue;
+            }
+            if (!keeps(i, rowLo, yLo, yHi)) {
+                match.found[d] = 0;
+                match.lit[d] = 1;
+                match.measured[d] = expectedPosition(model, d, motion, match.deform);
+            }
+        }
+        ++changed;
+    }
+    return changed;
+}
+
 std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeModel& model, cv::Rect box)
 {
     ScorePlane plane(frameBgr, model.scorer);

@@ -299,6 +299,25 @@ void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                 const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform = cv::Matx22f::zeros());
 
+// Metric mode, after the frame's final match: the beams that strike a
+// vertical face land at the face's range, so their spots stack along the
+// column closer than the ground rows and the ordered match, which prefers
+// each dot near its own place, takes every second or third of them (each
+// dot a farther beam's spot) and leaves the rest over. Per column, a run of
+// at least kFaceBeams consecutive rows is counted onto as many consecutive
+// peaks (no peak left out between them) where each peak lies within
+// kFaceTolerancePx of where its row's beam meets the face at the range the previous
+// peak gave (the rig's range table), starting from a displaced peak; a run
+// that explains a peak the match left over replaces the match of its rows
+// (rows beyond it matched to its peaks become unmatched, lit). Returns the
+// columns changed.
+inline constexpr int kFaceBeams = 4;
+// How far (pixels, along the line) a peak may lie from where its beam meets
+// the face: three times the precision of a spot's three-point fit.
+inline constexpr float kFaceTolerancePx = 1.0F;
+int matchFaces(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion, const MatchParams& params,
+               FrameMatch& match);
+
 // Coarse common motion of the pattern against the reference.
 std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box);
 std::optional<cv::Point2f> scoreCentroid(const cv::Mat& frameBgr, const LatticeModel& model, cv::Rect box);

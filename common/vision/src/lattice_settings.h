@@ -33,6 +33,9 @@ struct LatticeSettings {
     // kBesideLineSigmas x the flat-ground scatter across it) and more than
     // half a row spacing along it from its place is no evidence (heightGrid).
     bool besideLineNoEvidence = true;
+    // Metric mode: runs of spots stacked on a vertical face are counted
+    // onto consecutive rows after the final match (matchFaces).
+    bool faceMatch = true;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     // Prior size of a deformation the calibration fits in its frames and
