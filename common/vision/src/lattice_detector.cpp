@@ -235,7 +235,7 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
         }
     }
     if (settings_.faceMatch) {
-        matchFaces(plane_, model_, motion, settings_.match, match_);
+        matchFaces(model_, motion, match_);
     }
     lastMotion_ = motion;
     out.stages.push_back({"match", msSince(stageStart)});

@@ -309,7 +309,7 @@ inline size_t lowerBoundFrom(const std::vector<float>& v, size_t at, float key)
 // little per row spacing of shift. The small shift cost lets a whole run of
 // dots shifted by more than a row keep its identities.
 void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
-                 const std::vector<Peak>& peaks, const MatchParams& params, FrameMatch& out)
+                 const std::vector<Peak>& peaks, const MatchParams& params, FrameMatch& out, size_t firstPeak)
 {
     const size_t m = path.rows.size();
     const size_t k = peaks.size();
@@ -460,6 +460,7 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
             out.measured[d] = peaks[j - 1].center;
             out.found[d] = 1;
             out.peak[d] = peaks[j - 1].strength;
+            out.peakTaken[firstPeak + j - 1] = 1;
             --i;
             --j;
         } else if (mv == 1) {
@@ -521,15 +522,27 @@ void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion
         cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2) & cv::Rect(0, 0, plane.cols(), plane.rows());
     plane.cover(covered);
     thread_local std::vector<Peak> peaks;
+    out.peakCenter.clear();
+    out.peakStrength.clear();
+    out.peakTaken.clear();
+    out.columnPeaks.assign(static_cast<size_t>(model.cols) + 1, 0);
     for (int c = 0; c < model.cols; ++c) {
         const ColumnPath& path = model.columns[static_cast<size_t>(c)];
+        const size_t first = out.peakCenter.size();
+        out.columnPeaks[static_cast<size_t>(c)] = static_cast<int>(first);
         if (path.rows.empty()) {
             continue;
         }
         findPathPeaks(plane, model, path, c, motion, deform, params, covered, peaks);
-        assignPeaks(model, path, c, peaks, params, out);
+        for (const Peak& p : peaks) {
+            out.peakCenter.push_back(p.center);
+            out.peakStrength.push_back(p.strength);
+        }
+        out.peakTaken.resize(out.peakCenter.size(), 0);
+        assignPeaks(model, path, c, peaks, params, out, first);
         markLit(model, path, c, params, out);
     }
+    out.columnPeaks[static_cast<size_t>(model.cols)] = static_cast<int>(out.peakCenter.size());
 }
 
 namespace {
@@ -539,68 +552,55 @@ namespace {
 // surfaces; NaN where the beam's table does not reach it.
 float shiftAtRange(const DotModel& dot, float range)
 {
+    // Upwards from the ground a beam's points come nearer the rover: the
+    // ranges fall, so the entry is found by bisection.
     const std::vector<float>& s = dot.shiftTable;
     const std::vector<float>& x = dot.rangeTable;
-    for (size_t i = std::min(dot.groundIndex, s.size()); i + 1 < s.size(); ++i) {
-        const float a = x[i];
-        const float b = x[i + 1];
-        if ((a - range) * (b - range) <= 0.0F && a != b) {
-            return s[i] + (s[i + 1] - s[i]) * (range - a) / (b - a);
-        }
+    size_t lo = dot.groundIndex;
+    size_t hi = s.size() - 1;
+    if (lo >= hi || !(x[lo] >= range) || !(x[hi] <= range)) {
+        return std::numeric_limits<float>::quiet_NaN();
     }
-    return std::numeric_limits<float>::quiet_NaN();
+    while (hi - lo > 1) {
+        const size_t mid = (lo + hi) / 2;
+        (x[mid] >= range ? lo : hi) = mid;
+    }
+    const float a = x[lo];
+    const float b = x[hi];
+    return a != b ? s[lo] + (s[hi] - s[lo]) * (range - a) / (b - a) : s[lo];
 }
 
 }  // namespace
 
-int matchFaces(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion, const MatchParams& params,
-               FrameMatch& match)
+int matchFaces(const LatticeModel& model, cv::Point2f motion, FrameMatch& match)
 {
-    if (!model.metric) {
+    if (!model.metric || match.columnPeaks.size() != static_cast<size_t>(model.cols) + 1) {
         return 0;
     }
-    const cv::Rect box = model.pathBox + cv::Point(cvRound(motion.x), cvRound(motion.y));
-    const cv::Rect covered =
-        cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2) & cv::Rect(0, 0, plane.cols(), plane.rows());
-    plane.cover(covered);
     const float acrossTol = std::max(1.0F, 3.0F * model.acrossNoise);
-    thread_local std::vector<Peak> peaks;
-    thread_local std::vector<std::uint8_t> takenBy;  // per peak: a row of the match took it
     int changed = 0;
     for (int c = 0; c < model.cols; ++c) {
         const ColumnPath& path = model.columns[static_cast<size_t>(c)];
         const auto m = static_cast<int>(path.rows.size());
-        if (m < kFaceBeams) {
+        const auto first = static_cast<size_t>(match.columnPeaks[static_cast<size_t>(c)]);
+        const int k = match.columnPeaks[static_cast<size_t>(c) + 1] - static_cast<int>(first);
+        if (m < kFaceBeams || k < kFaceBeams) {
             continue;
         }
-        findPathPeaks(plane, model, path, c, motion, match.deform, params, covered, peaks);
-        const auto k = static_cast<int>(peaks.size());
-        if (k < kFaceBeams) {
-            continue;
-        }
-        auto dotAt = [&](int i) { return static_cast<size_t>(path.rows[static_cast<size_t>(i)] * model.cols + c); };
-        // Which peaks the match took (its last pass may have placed the path
-        // a fraction of a pixel differently), and the match's strength.
-        takenBy.assign(static_cast<size_t>(k), 0);
-        float foundStrength = 0.0F;
+        const cv::Point2f* center = match.peakCenter.data() + first;
+        const float* strength = match.peakStrength.data() + first;
+        const std::uint8_t* takenBy = match.peakTaken.data() + first;
         int taken = 0;
-        for (int i = 0; i < m; ++i) {
-            const size_t d = dotAt(i);
-            if (!match.found[d]) {
-                continue;
-            }
-            foundStrength += match.peak[d];
-            for (int j = 0; j < k; ++j) {
-                const cv::Point2f v = match.measured[d] - peaks[static_cast<size_t>(j)].center;
-                if (v.dot(v) < 1.0F && !takenBy[static_cast<size_t>(j)]) {
-                    takenBy[static_cast<size_t>(j)] = 1;
-                    ++taken;
-                    break;
-                }
-            }
+        for (int j = 0; j < k; ++j) {
+            taken += takenBy[j] ? 1 : 0;
         }
         if (taken >= k) {
             continue;  // every peak is some row's already
+        }
+        auto dotAt = [&](int i) { return static_cast<size_t>(path.rows[static_cast<size_t>(i)] * model.cols + c); };
+        float foundStrength = 0.0F;
+        for (int i = 0; i < m; ++i) {
+            foundStrength += match.found[dotAt(i)] ? match.peak[dotAt(i)] : 0.0F;
         }
         // Rows outside a run over path rows [rowLo, rowHi] whose peaks span
         // image rows [yLo, yHi] keep their match where it lies beyond the run
@@ -615,9 +615,9 @@ int matchFaces(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
             float yLo = std::numeric_limits<float>::max();
             float yHi = -yLo;
             for (int j = peakLo; j <= peakHi; ++j) {
-                sum += peaks[static_cast<size_t>(j)].strength;
-                yLo = std::min(yLo, peaks[static_cast<size_t>(j)].center.y);
-                yHi = std::max(yHi, peaks[static_cast<size_t>(j)].center.y);
+                sum += strength[j];
+                yLo = std::min(yLo, center[j].y);
+                yHi = std::max(yHi, center[j].y);
             }
             for (int i = 0; i < m; ++i) {
                 if ((i < rowLo || i > rowHi) && keeps(i, rowLo, yLo, yHi)) {
@@ -633,31 +633,71 @@ int matchFaces(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
         auto offsets = [&](int i, int p) {
             const size_t d = dotAt(i);
             const DotModel& dot = model.dots[d];
-            const cv::Point2f v = peaks[static_cast<size_t>(p)].center - expectedPosition(model, d, motion, match.deform);
+            const cv::Point2f v = center[p] - expectedPosition(model, d, motion, match.deform);
             return std::pair<float, float>(v.dot(dot.raised), v.x * -dot.raised.y + v.y * dot.raised.x);
         };
+        // A run takes consecutive peaks from its base on, and must take one
+        // the match left over: the last such peak in the run's direction
+        // bounds where a base can lie.
+        int lastLeft = -1;
+        for (int j = 0; j < k; ++j) {
+            if (!takenBy[j] && (lastLeft < 0 || (step < 0 ? j < lastLeft : j > lastLeft))) {
+                lastLeft = j;
+            }
+        }
         int bestBase = -1;
         int bestPeak = -1;
         int bestLength = 0;
         float bestGain = 0.0F;
-        for (int i0 = 0; i0 < m; ++i0) {
-            const DotModel& base = model.dots[dotAt(i0)];
-            if (base.shiftTable.empty()) {
+        // Rows and peaks both come in image-y order along the path. A base
+        // lies within a row of its place, between it and the nearer row's
+        // place (a face beyond the nearer row's ground point puts the base's
+        // spot short of that row's place, where the face's foot would be):
+        // for each peak the rows whose places are next to it.
+        thread_local std::vector<cv::Point2f> places;
+        thread_local std::vector<float> frontRanges;
+        places.resize(static_cast<size_t>(m));
+        frontRanges.assign(static_cast<size_t>(m), std::numeric_limits<float>::quiet_NaN());
+        for (int i = 0; i < m; ++i) {
+            places[static_cast<size_t>(i)] = expectedPosition(model, dotAt(i), motion, match.deform);
+        }
+        int next = 0;  // first row whose place lies below the peak in the image
+        for (int j0 = 0; j0 < k; ++j0) {
+            while (next < m && places[static_cast<size_t>(next)].y <= center[j0].y) {
+                ++next;
+            }
+            if (step < 0 ? j0 < lastLeft : j0 > lastLeft) {
                 continue;
             }
-            for (int j0 = 0; j0 < k; ++j0) {
-                const auto [along, across] = offsets(i0, j0);
-                if (!(along > kFaceTolerancePx) || along > base.shiftTable.back() || std::abs(across) > acrossTol) {
+            for (int i0 = std::max(0, next - 2); i0 <= std::min(m - 1, next + 1); ++i0) {
+                const DotModel& base = model.dots[dotAt(i0)];
+                const int nearer = i0 - step;
+                const bool hasFront = nearer >= 0 && nearer < m;
+                if (base.shiftTable.empty() || (hasFront && model.dots[dotAt(nearer)].shiftTable.empty())) {
+                    continue;
+                }
+                const cv::Point2f place = places[static_cast<size_t>(i0)];
+                const float maxAlong =
+                    hasFront ? (places[static_cast<size_t>(nearer)] - place).dot(base.raised) + kFaceTolerancePx
+                             : base.shiftTable.back();
+                const float along = (center[j0] - place).dot(base.raised);
+                if (!(along > kFaceTolerancePx) || along > maxAlong) {
+                    continue;
+                }
+                const float across = offsets(i0, j0).second;
+                if (std::abs(across) > acrossTol) {
                     continue;
                 }
                 const float baseRange = rangeFromShift(base, along);
                 // The face stands beyond the nearer row's ground point (within
                 // the tolerance: that beam may meet its foot): the nearer
                 // beams land on the ground before it.
-                const int nearer = i0 - step;
-                if (nearer >= 0 && nearer < m) {
-                    const DotModel& front = model.dots[dotAt(nearer)];
-                    if (front.shiftTable.empty() || !(rangeFromShift(front, kFaceTolerancePx) < baseRange)) {
+                if (hasFront) {
+                    float& frontRange = frontRanges[static_cast<size_t>(i0)];
+                    if (std::isnan(frontRange)) {
+                        frontRange = rangeFromShift(model.dots[dotAt(nearer)], kFaceTolerancePx);
+                    }
+                    if (!(frontRange < baseRange)) {
                         continue;
                     }
                 }
@@ -687,7 +727,7 @@ int matchFaces(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
                 const int j1 = j0 + step * (length - 1);
                 bool leaves = false;  // a peak of the run the match left over
                 for (int j = std::min(j0, j1); j <= std::max(j0, j1); ++j) {
-                    leaves = leaves || !takenBy[static_cast<size_t>(j)];
+                    leaves = leaves || !takenBy[j];
                 }
                 const float gain =
                     explained(std::min(i0, i1), std::max(i0, i1), std::min(j0, j1), std::max(j0, j1)) - foundStrength;
@@ -714,16 +754,16 @@ int matchFaces(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
         float yLo = std::numeric_limits<float>::max();
         float yHi = -yLo;
         for (int j = peakLo; j <= peakHi; ++j) {
-            yLo = std::min(yLo, peaks[static_cast<size_t>(j)].center.y);
-            yHi = std::max(yHi, peaks[static_cast<size_t>(j)].center.y);
+            yLo = std::min(yLo, center[j].y);
+            yHi = std::max(yHi, center[j].y);
         }
         for (int i = 0; i < m; ++i) {
             const size_t d = dotAt(i);
             if (i >= rowLo && i <= rowHi) {
                 const int p = bestPeak + (i - bestBase);
-                match.measured[d] = peaks[static_cast<size_t>(p)].center;
+                match.measured[d] = center[p];
                 match.found[d] = 1;
-                match.peak[d] = peaks[static_cast<size_t>(p)].strength;
+                match.peak[d] = strength[p];
                 match.lit[d] = 0;
                 continue;
             }

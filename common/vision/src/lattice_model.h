@@ -214,6 +214,13 @@ struct FrameMatch {
     // Linear deformation of the common motion this match was made with
     // (about LatticeModel::deformOrigin; zero = a translation).
     cv::Matx22f deform = cv::Matx22f::zeros();
+    // The peaks found along every column's path, in path order (image
+    // positions and strengths; column c's from columnPeaks[c] to
+    // columnPeaks[c + 1]), and whether the match took each.
+    std::vector<cv::Point2f> peakCenter;
+    std::vector<float> peakStrength;
+    std::vector<std::uint8_t> peakTaken;
+    std::vector<int> columnPeaks;
 };
 
 // Epipolar directions and row spacings from the lattice itself (column
@@ -299,7 +306,8 @@ void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                 const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform = cv::Matx22f::zeros());
 
-// Metric mode, after the frame's final match: the beams that strike a
+// Metric mode, after the frame's final match (`motion` the one the heights
+// are taken with; the peaks are the match's): the beams that strike a
 // vertical face land at the face's range, so their spots stack along the
 // column closer than the ground rows and the ordered match, which prefers
 // each dot near its own place, takes every second or third of them (each
@@ -315,8 +323,7 @@ inline constexpr int kFaceBeams = 4;
 // How far (pixels, along the line) a peak may lie from where its beam meets
 // the face: three times the precision of a spot's three-point fit.
 inline constexpr float kFaceTolerancePx = 1.0F;
-int matchFaces(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion, const MatchParams& params,
-               FrameMatch& match);
+int matchFaces(const LatticeModel& model, cv::Point2f motion, FrameMatch& match);
 
 // Coarse common motion of the pattern against the reference.
 std::optional<cv::Point2f> scoreCentroid(ScorePlane& plane, cv::Rect box);
