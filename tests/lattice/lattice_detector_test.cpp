@@ -364,7 +364,7 @@ TEST(LatticeDetector, SpotsStackedOnAFaceAreCountedOntoTheirBeams)
         std::printf("faces %d: %d of %d face dots within 3 cm, distance %.3f m\n", faces ? 1 : 0, right, onFace,
                     static_cast<double>(*d.distanceM));
         if (faces) {
-            // 66 of 104 (31 matched dot by dot); the rest are the face's
+            // 65 of 104 (31 matched dot by dot); the rest are the face's
             // edge columns and its top rows, whose spots merge.
             EXPECT_GE(right, onFace / 2) << right << " of " << onFace;
             EXPECT_NEAR(*d.distanceM, 2.2, 0.05);

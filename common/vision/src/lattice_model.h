@@ -319,7 +319,7 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
 // that explains a peak the match left over replaces the match of its rows
 // (rows beyond it matched to its peaks become unmatched, lit). Returns the
 // columns changed.
-inline constexpr int kFaceBeams = 4;
+inline constexpr int kFaceBeams = 5;
 // How far (pixels, along the line) a peak may lie from where its beam meets
 // the face: three times the precision of a spot's three-point fit.
 inline constexpr float kFaceTolerancePx = 1.0F;
