@@ -12,5 +12,6 @@ target_link_libraries(lattice_bench PRIVATE activelight_vision opencv_imgproc op
 # dots against the simulator's beams); not a benchmark, a development tool.
 add_executable(lattice_probe lattice_probe.cpp)
 activelight_target_defaults(lattice_probe)
+target_include_directories(lattice_probe PRIVATE ${PROJECT_SOURCE_DIR}/common/vision/src)
 target_link_libraries(lattice_probe PRIVATE activelight_vision activelight_media activelight_sim opencv_imgcodecs
   opencv_imgproc)

@@ -7,12 +7,17 @@
 // frames is checked against the simulator's beams: per quarter of the rows,
 // how many lie on their own beam's spot and the height RMS of those on it and
 // of those off it (a wrong spot, not centroid noise), and how many frames
-// were matched as a whole a row or column off (a lattice alias).
+// were matched as a whole a row or column off (a lattice alias). With
+// LATTICE_PROBE_REFS=1 only the calibration runs, and its reference lattice
+// is set against the simulator's beams (checkReferences).
 #include "activelight/media/clip.h"
 #include "activelight/sim/renderer.h"
 #include "activelight/sim/scenario.h"
 #include "activelight/vision/detector.h"
 #include "activelight/vision/rig_calibration.h"
+#include "activelight/vision/params.h"
+#include "lattice_pipeline.h"
+#include "lattice_settings.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -180,6 +185,162 @@ private:
     int rows_ = 4;
 };
 
+
+struct TruthBeams {
+    std::vector<cv::Point2d> mean;  // per beam: mean image position over the calibration frames
+    std::vector<int> seen;          // frames it was visible in
+};
+
+// The per-dot grid and one line describing `model`'s references against
+// the beams.
+void describeReferences(const vision::LatticeModel& model, const TruthBeams& t)
+{
+    const int rows = model.rows;
+    const int cols = model.cols;
+    if (static_cast<size_t>(rows * cols) != t.mean.size() || model.dots.size() != t.mean.size()) {
+        std::printf("refs: lattice %dx%d, the rig has %zu beams\n", rows, cols, t.mean.size());
+        return;
+    }
+    std::vector<std::map<int, int>> colOffsets(static_cast<size_t>(cols));
+    int valid = 0, right = 0, between = 0, colOff = 0;
+    std::vector<std::string> lines(static_cast<size_t>(rows));
+    for (int i = 0; i < rows * cols; ++i) {
+        const vision::DotModel& dot = model.dots[static_cast<size_t>(i)];
+        const int r = i / cols;
+        const int c = i % cols;
+        const int nb = (r + 1 < rows ? r + 1 : r - 1) * cols + c;
+        const double gap = cv::norm(t.mean[static_cast<size_t>(nb)] - t.mean[static_cast<size_t>(i)]);
+        double best = 1e18;
+        int at = -1;
+        for (int b = 0; b < rows * cols; ++b) {
+            if (t.seen[static_cast<size_t>(b)] == 0) {
+                continue;
+            }
+            const cv::Point2d d = t.mean[static_cast<size_t>(b)] - cv::Point2d(dot.ref);
+            if (d.dot(d) < best) {
+                best = d.dot(d);
+                at = b;
+            }
+        }
+        char mark = '?';
+        int dr = 0;
+        bool onBeam = false;
+        if (at >= 0 && std::sqrt(best) <= 0.35 * gap) {
+            dr = at / cols - r;
+            if (at % cols != c) {
+                mark = '|';
+            } else {
+                onBeam = true;
+                mark = dr == 0 ? '.' : static_cast<char>(dr > 0 ? '0' + std::min(dr, 9) : 'A' + std::min(-dr, 9) - 1);
+            }
+        }
+        if (dot.valid) {
+            ++valid;
+            right += mark == '.';
+            between += mark == '?';
+            colOff += mark == '|';
+            if (onBeam) {
+                ++colOffsets[static_cast<size_t>(c)][dr];
+            }
+        } else {
+            mark = mark == '.' ? ',' : '~';
+        }
+        lines[static_cast<size_t>(r)] += mark;
+    }
+    std::printf("refs grid (row %d at the top = far; valid dots: . own beam, 1-9 that many rows farther, A-I "
+                "nearer, ? between beams, | another column; not valid: , own beam, ~ other)\n",
+                rows - 1);
+    for (int r = rows - 1; r >= 0; --r) {
+        std::printf("refs r%2d %s\n", r, lines[static_cast<size_t>(r)].c_str());
+    }
+    std::vector<int> mode(static_cast<size_t>(cols), 0);
+    std::string modes;
+    for (int c = 0; c < cols; ++c) {
+        int most = 0;
+        for (const auto& [o, n] : colOffsets[static_cast<size_t>(c)]) {
+            if (n > most) {
+                most = n;
+                mode[static_cast<size_t>(c)] = o;
+            }
+        }
+        modes += " " + std::to_string(mode[static_cast<size_t>(c)]);
+    }
+    int offCols = 0, firstOff = -1, lastOff = -1, longestStair = 1, stair = 1;
+    bool allSame = true;
+    for (int c = 0; c < cols; ++c) {
+        const int m = mode[static_cast<size_t>(c)];
+        allSame = allSame && m == mode[0];
+        if (m != 0) {
+            ++offCols;
+            firstOff = firstOff < 0 ? c : firstOff;
+            lastOff = c;
+        }
+        if (c > 0) {
+            const int step = m - mode[static_cast<size_t>(c - 1)];
+            stair = (step == 1 || step == -1) && m != 0 ? stair + 1 : 1;
+            longestStair = std::max(longestStair, stair);
+        }
+    }
+    const int wrong = valid - right;
+    const std::string kind = offCols == 0 ? "none"
+                             : allSame ? "whole"
+                             : longestStair >= 3 ? "shear"
+                             : lastOff - firstOff + 1 == offCols && (firstOff == 0 || lastOff == cols - 1) ? "block"
+                                                                                                       : "mixed";
+    std::printf("refs: %s; %d valid dots, %d on their own beam, %d another row's, %d between beams, %d another "
+                "column's; column row offsets%s\n",
+                kind.c_str(), valid, right, wrong - between - colOff, between, colOff, modes.c_str());
+}
+
+// LATTICE_PROBE_REFS=1: the calibrated reference lattice against the
+// simulator's beams (the clip is not replayed). Each dot's reference (zero
+// motion = the mean calibration pose) against every beam's mean image
+// position over the calibration frames: per dot the row offset to the beam
+// it lies on (within 0.35 row gaps), per column the most common offset of
+// its valid dots, and the kind: none (every column on its own beams), whole
+// (every column the same offset), shear (column offsets changing by one row
+// per column over three or more columns), block (a run of columns at one
+// edge off), mixed.
+int checkReferences(const std::string& clip, std::span<const cv::Mat> calibration,
+                    const vision::RigCalibration* rig)
+{
+    auto scenario = sim::loadScenario(clip + "/scenario.yaml");
+    if (!scenario) {
+        std::fprintf(stderr, "truth: %s\n", scenario.status().message().c_str());
+        return 1;
+    }
+    sim::FrameSequence sequence(*scenario);
+    sim::RenderedFrame frame;
+    TruthBeams t;
+    for (size_t k = 0; k < calibration.size() && sequence.next(frame); ++k) {
+        t.mean.resize(frame.beams.size());
+        t.seen.resize(frame.beams.size());
+        for (size_t b = 0; b < frame.beams.size(); ++b) {
+            if (frame.beams[b].visible) {
+                t.mean[b] += frame.beams[b].pixel;
+                ++t.seen[b];
+            }
+        }
+    }
+    for (size_t b = 0; b < t.mean.size(); ++b) {
+        t.mean[b] /= std::max(1, t.seen[b]);
+    }
+    const vision::LatticeSettings settings =
+        vision::parseLatticeSettings(vision::defaultValues(vision::latticeDescriptors()));
+    const vision::CalibrationInput input{calibration, settings, rig};
+    auto result = vision::calibrateLattice(input);
+    if (!result) {
+        std::printf("refs: calibration fails\n");
+        return 2;
+    }
+    if (result->model.weak) {
+        std::printf("refs: weak pattern (references are the rig's beams placed on the frames)\n");
+        return 0;
+    }
+    describeReferences(result->model, t);
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv)
@@ -214,7 +375,9 @@ int main(int argc, char** argv)
             std::fprintf(stderr, "param %s: %s\n", e.name.c_str(), e.message.c_str());
         }
     }
+    std::optional<vision::RigCalibration> rigCalibration;
     if (auto rig = vision::loadRigCalibration(clip + "/rig.json")) {
+        rigCalibration = *rig;
         if (auto s = detector->setRigCalibration(*rig); !s) {
             std::fprintf(stderr, "rig: %s\n", s.message().c_str());
         }
@@ -225,6 +388,10 @@ int main(int argc, char** argv)
         frames.push_back(f.clone());
     }
     const int nc = (*reader)->meta().calibrationFrames;
+    if (const char* r = std::getenv("LATTICE_PROBE_REFS"); r != nullptr && std::string(r) == "1") {
+        return checkReferences(clip, std::span<const cv::Mat>(frames.data(), static_cast<size_t>(nc)),
+                               rigCalibration ? &*rigCalibration : nullptr);
+    }
     const Status cal = detector->calibrate(std::span<const cv::Mat>(frames.data(), static_cast<size_t>(nc)));
     std::printf("calibration: %s\n", cal.isOk() ? "ok" : cal.message().c_str());
     if (!cal.isOk()) {
