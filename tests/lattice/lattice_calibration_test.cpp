@@ -217,5 +217,49 @@ TEST(LatticeCalibration, RigOfAnotherPatternIsRefused)
     EXPECT_TRUE(detectorWithRig(rig)->calibrate(frames).isOk());
 }
 
+// The thesis rig's pattern cut to its 6x6 beams nearest the rover's left.
+RigCalibration cornerRig()
+{
+    const RigCalibration full = test::makeRig(320, 240);
+    RigCalibration corner = full;
+    corner.rows = 6;
+    corner.cols = 6;
+    corner.beamDirections.clear();
+    for (int r = 0; r < corner.rows; ++r) {
+        for (int c = 0; c < corner.cols; ++c) {
+            corner.beamDirections.push_back(full.beamDirections[static_cast<size_t>(r * full.cols + c)]);
+        }
+    }
+    return corner;
+}
+
+TEST(LatticeCalibration, ACornerOfThePatternIsRefusedWithTheReason)
+{
+    // Without a rig the pattern is lattice.rows x lattice.cols (20x20): the
+    // frames show only 36 of its dots, so the detector would watch under a
+    // tenth of the ground it is meant to. It refuses, says why, and answers
+    // "not ready" instead of "clear".
+    const RigCalibration corner = cornerRig();
+    std::vector<cv::Mat> frames;
+    for (int i = 0; i < 10; ++i) {
+        RenderOptions o;
+        o.seed = 40U + static_cast<unsigned>(i);
+        frames.push_back(test::renderScene(corner, test::flatGround(), o));
+    }
+    auto detector = createDetector("lattice").value();
+    const Status status = detector->calibrate(frames);
+    ASSERT_FALSE(status.isOk());
+    EXPECT_NE(status.message().find("expects only 36 of the pattern's 400 dots"), std::string::npos)
+        << status.message();
+    EXPECT_FALSE(detector->calibrated());
+    EXPECT_FALSE(detector->detect(frames[0]).ready);
+    // Told that the pattern is 6x6, the same frames calibrate.
+    ASSERT_TRUE(detector->setParams({{"lattice.rows", 6.0}, {"lattice.cols", 6.0}}).empty());
+    const Status six = detector->calibrate(frames);
+    EXPECT_TRUE(six.isOk()) << six.message();
+    // So they do with the 6x6 rig itself.
+    EXPECT_TRUE(detectorWithRig(corner)->calibrate(frames).isOk());
+}
+
 }  // namespace
 }  // namespace activelight::vision

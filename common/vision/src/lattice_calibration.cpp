@@ -1073,6 +1073,35 @@ Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, Lattice
     return translation;
 }
 
+// A calibration whose reference lattice expects fewer dots per frame than
+// this fraction of the pattern (the detection rates of its valid dots
+// summed) watches too little of the ground to call it clear: it is refused
+// with the reason, so the detector answers "not ready" rather than "no
+// obstacle" while blind. Spot indexing can settle on a few stray spots and
+// a corner of the pattern (a 2 km/h indoor daylight run: 61 valid dots, 33
+// expected of 400). Over the 632 matched calibrations of the seed 1-3
+// matrices, /work/var-dev and a further daylight set that figure was at
+// least 158 of 400 (JPEG quality 1, mud_rock daylight) apart from that run
+// (docs/lattice.md "Calibration: a corner of the pattern is not a
+// calibration").
+constexpr float kMinExpectedDots = 0.25F;
+
+// The error for a lattice that expects too few dots, empty when it expects
+// enough. The pattern is the rig's (the model takes its rows and columns)
+// or, without a rig, the lattice.rows x lattice.cols the settings give:
+// spot indexing that finds a corner of it builds a smaller model.
+std::string tooFewExpected(const LatticeModel& model, const CalibrationInput& input)
+{
+    const float expected = expectedDots(model);
+    const int pattern = std::max(model.rows * model.cols, input.rig ? 0 : input.settings.rows * input.settings.cols);
+    if (pattern <= 0 || expected >= kMinExpectedDots * static_cast<float>(pattern)) {
+        return {};
+    }
+    return "lattice: the reference lattice expects only " + std::to_string(static_cast<int>(std::lround(expected))) +
+           " of the pattern's " + std::to_string(pattern) + " dots per frame, at least " +
+           std::to_string(static_cast<int>(std::ceil(kMinExpectedDots * static_cast<float>(pattern)))) + " needed";
+}
+
 }  // namespace
 
 Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
@@ -1084,6 +1113,11 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     auto indexed = initialModel(input.frames, input.settings, input.rig, chosen);
     Expected<CalibrationResult> result = indexed ? calibrateFrom(input, std::move(*indexed), chosen, nullptr)
                                                  : Expected<CalibrationResult>(indexed.status());
+    if (result) {
+        if (std::string blind = tooFewExpected(result->model, input); !blind.empty()) {
+            result = Status::error(blind + " (spot indexing)");
+        }
+    }
     if (result || input.rig == nullptr) {
         return result;
     }
@@ -1102,6 +1136,11 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
         return weak;
     }
     auto fallback = calibrateFrom(input, std::move(*placed), chosen, &visibleRate);
+    if (fallback) {
+        if (std::string blind = tooFewExpected(fallback->model, input); !blind.empty()) {
+            fallback = Status::error(blind);
+        }
+    }
     if (!fallback) {
         return Status::error(fallback.status().message() + " (the rig's pattern placed on the frames); spot indexing: " +
                              result.status().message());
