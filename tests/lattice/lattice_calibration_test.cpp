@@ -249,7 +249,7 @@ TEST(LatticeCalibration, ACornerOfThePatternIsRefusedWithTheReason)
     auto detector = createDetector("lattice").value();
     const Status status = detector->calibrate(frames);
     ASSERT_FALSE(status.isOk());
-    EXPECT_NE(status.message().find("expects only 36 of the pattern's 400 dots"), std::string::npos)
+    EXPECT_NE(status.message().find("watches only 36 of the pattern's 400 dots"), std::string::npos)
         << status.message();
     EXPECT_FALSE(detector->calibrated());
     EXPECT_FALSE(detector->detect(frames[0]).ready);

@@ -1075,7 +1075,7 @@ Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, Lattice
 
 // A calibration whose reference lattice expects fewer dots per frame than
 // this fraction of the pattern (the detection rates of its valid dots
-// summed) watches too little of the ground to call it clear: it is refused
+// summed; every valid dot in block-coded frames) watches too little of the ground to call it clear: it is refused
 // with the reason, so the detector answers "not ready" rather than "no
 // obstacle" while blind. Spot indexing can settle on a few stray spots and
 // a corner of the pattern (a 2 km/h indoor daylight run: 61 valid dots, 33
@@ -1092,12 +1092,19 @@ constexpr float kMinExpectedDots = 0.25F;
 // spot indexing that finds a corner of it builds a smaller model.
 std::string tooFewExpected(const LatticeModel& model, const CalibrationInput& input)
 {
-    const float expected = expectedDots(model);
+    // In heavily block-coded frames a dot whose spot is lost is still
+    // watched, by the light of its cell (section "Heavily block-coded
+    // frames" of docs/lattice.md): every valid
+    // dot counts there.
+    const float expected =
+        model.blockStep > 0.0F
+            ? static_cast<float>(std::count_if(model.dots.begin(), model.dots.end(), [](const DotModel& d) { return d.valid; }))
+            : expectedDots(model);
     const int pattern = std::max(model.rows * model.cols, input.rig ? 0 : input.settings.rows * input.settings.cols);
     if (pattern <= 0 || expected >= kMinExpectedDots * static_cast<float>(pattern)) {
         return {};
     }
-    return "lattice: the reference lattice expects only " + std::to_string(static_cast<int>(std::lround(expected))) +
+    return "lattice: the reference lattice watches only " + std::to_string(static_cast<int>(std::lround(expected))) +
            " of the pattern's " + std::to_string(pattern) + " dots per frame, at least " +
            std::to_string(static_cast<int>(std::ceil(kMinExpectedDots * static_cast<float>(pattern)))) + " needed";
 }
