@@ -155,5 +155,26 @@ TEST(LatticeBlockCoding, QuietAndDetectsAtJpegQualityOne)
     EXPECT_GE(found, 4) << "of 5 box frames";
 }
 
+// Without a rig, spot indexing of the same frames finds about 73 of the
+// 400 spots per frame; every valid dot is still watched by its cell's
+// light, so the calibration is not refused as a corner of the pattern
+// (fewer than a quarter of the dots found) and stays quiet on clear frames.
+TEST(LatticeBlockCoding, WithoutARigHeavilyCodedFramesCountEveryCell)
+{
+    const RigCalibration rig = test::makeRig(320, 240);
+    auto detector = createDetector("lattice").value();
+    const Status status = detector->calibrate(flatBlockFrames(rig, 1, 8));
+    ASSERT_TRUE(status.isOk()) << status.message();
+    int alarms = 0;
+    for (unsigned k = 0; k < 10; ++k) {
+        RenderOptions o{.spotSigmaPx = 2.0, .spotGain = 1.5, .jpegQuality = 1};
+        o.seed = 700U + k;
+        const Detection d = detector->detect(test::renderScene(rig, test::flatGround(), o));
+        EXPECT_TRUE(d.ready);
+        alarms += d.obstacle ? 1 : 0;
+    }
+    EXPECT_LE(alarms, 1) << "of 10 clear frames";
+}
+
 }  // namespace
 }  // namespace activelight::vision

@@ -1073,17 +1073,19 @@ Expected<CalibrationResult> calibrateFrom(const CalibrationInput& input, Lattice
     return translation;
 }
 
-// A calibration whose reference lattice expects fewer dots per frame than
-// this fraction of the pattern (the detection rates of its valid dots
-// summed; every valid dot in block-coded frames) watches too little of the ground to call it clear: it is refused
-// with the reason, so the detector answers "not ready" rather than "no
-// obstacle" while blind. Spot indexing can settle on a few stray spots and
-// a corner of the pattern (a 2 km/h indoor daylight run: 61 valid dots, 33
-// expected of 400). Over the 632 matched calibrations of the seed 1-3
-// matrices, /work/var-dev and a further daylight set that figure was at
-// least 158 of 400 (JPEG quality 1, mud_rock daylight) apart from that run
-// (docs/lattice.md "Calibration: a corner of the pattern is not a
-// calibration").
+// A calibration from the spot indexing whose reference lattice expects
+// fewer dots per frame than this fraction of the pattern (the detection
+// rates of its valid dots summed; every valid dot in block-coded frames)
+// watches too little of the ground to call it clear: it is refused with
+// the reason (with a rig, the rig's placement is tried next, which has its
+// own visibility bar, kMinVisibleDots), so the detector answers "not
+// ready" rather than "no obstacle" while blind. Spot indexing can settle on
+// a few stray spots and a corner of the pattern (a 2 km/h indoor daylight
+// run: 61 valid dots, 33 expected of 400). Over the 632 matched
+// calibrations of the seed 1-3 matrices, /work/var-dev and a further
+// daylight set the found dots per calibration frame were at least 158 of
+// 400 (JPEG quality 1, mud_rock daylight) apart from that run (docs/lattice.md
+// "Calibration: a corner of the pattern is not a calibration").
 constexpr float kMinExpectedDots = 0.25F;
 
 // The error for a lattice that expects too few dots, empty when it expects
@@ -1143,11 +1145,6 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
         return weak;
     }
     auto fallback = calibrateFrom(input, std::move(*placed), chosen, &visibleRate);
-    if (fallback) {
-        if (std::string blind = tooFewExpected(fallback->model, input); !blind.empty()) {
-            fallback = Status::error(blind);
-        }
-    }
     if (!fallback) {
         return Status::error(fallback.status().message() + " (the rig's pattern placed on the frames); spot indexing: " +
                              result.status().message());
