@@ -446,9 +446,10 @@ int main(int argc, char** argv)
         if (k == 0) {
             std::printf("grid %dx%d\n", d.dots.rows, d.dots.cols);
         }
-        std::printf("%3zu L%d D%d %-8s found %3d miss %3d int %2d shift %6.2f %6.2f dist %5.2f %6.3fms |%s\n", k,
+        std::printf("%3zu L%d D%d %-8s found %3d miss %3d int %2d shift %6.2f %6.2f dist %5.2f %6.3fms %s |%s\n", k,
                     truth ? 1 : 0, d.obstacle ? 1 : 0, vision::toString(d.kind), found, missing, interp,
-                    d.pose.shift.x, d.pose.shift.y, d.distanceM.value_or(-1.0F), d.detectMs, hz.c_str());
+                    d.pose.shift.x, d.pose.shift.y, d.distanceM.value_or(-1.0F), d.detectMs,
+                    d.rule.empty() ? "-" : d.rule.c_str(), hz.c_str());
         if (const char* dump = std::getenv("LATTICE_PROBE_DOTS")) {
             static FILE* out = std::fopen(dump, "w");
             for (size_t i = 0; i < d.dots.state.size() && out; ++i) {

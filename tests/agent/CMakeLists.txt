@@ -11,7 +11,8 @@ add_executable(agent_tests
   capture_http_test.cpp
   mjpeg_http_server.cpp
   recorder_test.cpp
-  segmented_view_test.cpp)
+  segmented_view_test.cpp
+  detection_proto_test.cpp)
 activelight_target_defaults(agent_tests)
 target_link_libraries(agent_tests PRIVATE activelight_agent_core activelight_media opencv_imgproc
   nlohmann_json::nlohmann_json GTest::gtest_main)

@@ -68,6 +68,13 @@ TEST(ObstacleMessage, NamesKindSideAndDistance)
     EXPECT_TRUE(text.contains(QStringLiteral("NEGATIVE")));
     EXPECT_TRUE(text.contains(QStringLiteral("RIGHT")));
     EXPECT_TRUE(text.contains(QStringLiteral("1.25 m")));
+    EXPECT_FALSE(text.contains(QStringLiteral("step")));  // no rule sent: none shown
+    d.set_rule("step");
+    EXPECT_TRUE(obstacleMessage(d).contains(QStringLiteral("height step")));
+    d.set_rule("missing_near");
+    EXPECT_TRUE(obstacleMessage(d).contains(QStringLiteral("near dots missing")));
+    d.set_rule("some_future_rule");  // from a newer agent: shown as sent
+    EXPECT_TRUE(obstacleMessage(d).contains(QStringLiteral("some_future_rule")));
 }
 
 }  // namespace

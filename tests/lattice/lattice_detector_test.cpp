@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace activelight::vision {
 namespace {
@@ -68,6 +69,7 @@ TEST(LatticeDetector, FindsEveryDotOnFlatGround)
     const Detection d = detectScene(rig, test::flatGround(), RenderOptions{.seed = 7});
     ASSERT_TRUE(d.ready);
     EXPECT_FALSE(d.obstacle);
+    EXPECT_TRUE(d.rule.empty());
     ASSERT_EQ(d.dots.rows, 20);
     ASSERT_EQ(d.dots.cols, 20);
     int found = 0;
@@ -86,6 +88,9 @@ TEST(LatticeDetector, FlagsBoxAsPositive)
         const Detection d = detectScene(rig, test::withBox(test::flatGround(), 2.6, 2.9, -0.15, 0.15, 0.15));
         EXPECT_TRUE(d.obstacle) << "metric " << metric;
         EXPECT_EQ(d.kind, ObstacleKind::Positive) << "metric " << metric;
+        // The rule that fired, as the hazard rules name it.
+        const std::vector<std::string> rules = {"missing_near", "missing_cluster", "height", "step", "range"};
+        EXPECT_NE(std::find(rules.begin(), rules.end(), d.rule), rules.end()) << "rule '" << d.rule << "'";
         EXPECT_EQ(d.side, "center");
         EXPECT_FALSE(d.regions.empty());
         if (metric) {

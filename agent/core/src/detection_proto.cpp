@@ -93,6 +93,7 @@ proto::Detection toProto(const vision::Detection& d, std::uint64_t frameIndex,
     }
     out.set_detect_ms(d.detectMs);
     out.set_side(d.side);
+    out.set_rule(d.rule);
     return out;
 }
 

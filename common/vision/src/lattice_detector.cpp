@@ -309,6 +309,7 @@ Detection LatticeDetector::detectWeak(const cv::Mat& frameBgr, Clock::time_point
         // Light gone from the dots' places: hidden by a raised face or
         // lost in a hole; not told apart at this resolution.
         out.kind = ObstacleKind::Negative;
+        out.rule = "light_lost";
         out.confidence = std::clamp(0.4F + 0.3F * (frame.deficit / frame.threshold - 1.0F), 0.0F, 1.0F);
         cv::Rect region;
         for (int r = frame.row; r < frame.row + frame.side; ++r) {
@@ -350,6 +351,7 @@ void LatticeDetector::fillDetection(const HazardGrid& grid, const HazardResult& 
         return;
     }
     out.kind = result.kind;
+    out.rule = result.rule;
     out.confidence = std::clamp(0.4F + 0.3F * result.score, 0.0F, 1.0F);
     describeHazard(model_, grid, result, match_, hazardParams().heightThreshold, out);
 }

@@ -9,6 +9,29 @@
 
 namespace activelight::console {
 
+QString obstacleRuleText(const std::string& rule)
+{
+    if (rule == "missing_near") {
+        return QStringLiteral("near dots missing");
+    }
+    if (rule == "missing_cluster") {
+        return QStringLiteral("dots missing");
+    }
+    if (rule == "height") {
+        return QStringLiteral("dots off the ground");
+    }
+    if (rule == "step") {
+        return QStringLiteral("height step");
+    }
+    if (rule == "range") {
+        return QStringLiteral("height spread");
+    }
+    if (rule == "light_lost") {
+        return QStringLiteral("pattern light lost");
+    }
+    return QString::fromStdString(rule);  // a rule this console does not know: as sent
+}
+
 QString obstacleMessage(const proto::Detection& detection)
 {
     QString text = obstacleKindName(detection.kind());
@@ -17,6 +40,9 @@ QString obstacleMessage(const proto::Detection& detection)
     }
     if (detection.has_distance()) {
         text += QStringLiteral("  —  %1 m ahead").arg(detection.distance_m(), 0, 'f', 2);
+    }
+    if (!detection.rule().empty()) {
+        text += QStringLiteral("  —  %1").arg(obstacleRuleText(detection.rule()));
     }
     text += QStringLiteral("  (confidence %1 %)").arg(qRound(detection.confidence() * 100.0f));
     return text;

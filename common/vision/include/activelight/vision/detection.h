@@ -52,6 +52,13 @@ struct Detection {
     std::vector<cv::Rect2f> regions;  // obstacle regions, pixels
     std::optional<float> distanceM;   // rover front to nearest obstacle point, metres
     std::string side;             // "left", "center", "right"; empty when unknown
+    // What flagged the obstacle, empty when none is flagged or the detector
+    // does not say. Lattice: the hazard rule that fired first - "missing_near"
+    // (near-row dots missing), "missing_cluster" (a cluster of dots missing),
+    // "height" (dots off the ground plane), "step" (a height step between
+    // neighbours), "range" (max-min height); "light_lost" (a weak pattern's
+    // group of dots lost its light).
+    std::string rule;
     PatternPose pose;
     DotGrid dots;                 // empty unless the detector measures dots
     std::vector<StageTiming> stages;

@@ -8,6 +8,8 @@
 #include <QString>
 #include <QTimer>
 
+#include <string>
+
 class QSoundEffect;
 
 namespace activelight::proto {
@@ -55,7 +57,11 @@ private:
     QString message_;
 };
 
-// Text for the banner, e.g. "POSITIVE obstacle (raised: rock, wall) — left — 2.40 m".
+// Text for the banner, e.g. "POSITIVE obstacle (raised: rock, wall) — LEFT — 2.40 m
+// ahead — height step (confidence 85 %)".
 QString obstacleMessage(const proto::Detection& detection);
+// The operator's words for a detection's rule ("step" -> "height step"); an
+// unknown rule as sent.
+QString obstacleRuleText(const std::string& rule);
 
 }  // namespace activelight::console
