@@ -38,26 +38,47 @@ struct ReliableCount {
     int found = 0;
 };
 
-// Reliable dots of one row (row >= 0) or of the whole lattice (row < 0),
-// and how many of them `counts(i)` accepts.
-template <typename Counts>
-ReliableCount countReliable(const LatticeModel& model, int row, const Counts& counts)
+// Calls visit(i, dot) for every valid dot of one row (row >= 0) or of the
+// whole lattice (row < 0), in dot order.
+template <typename Visit>
+void forEachValidDot(const LatticeModel& model, int row, const Visit& visit)
 {
-    ReliableCount count;
     const int first = row < 0 ? 0 : row;
     const int last = row < 0 ? model.rows : row + 1;
     for (int r = first; r < last; ++r) {
         for (int c = 0; c < model.cols; ++c) {
             const auto i = static_cast<size_t>(r * model.cols + c);
             const DotModel& dot = model.dots[i];
-            if (!dot.valid || dot.detectRate < kReliableRate) {
-                continue;
+            if (dot.valid) {
+                visit(i, dot);
             }
+        }
+    }
+}
+
+// Reliable dots of one row (row >= 0) or of the whole lattice (row < 0),
+// and how many of them `counts(i)` accepts.
+template <typename Counts>
+ReliableCount countReliable(const LatticeModel& model, int row, const Counts& counts)
+{
+    ReliableCount count;
+    forEachValidDot(model, row, [&](size_t i, const DotModel& dot) {
+        if (dot.detectRate >= kReliableRate) {
             ++count.reliable;
             count.found += counts(i) ? 1 : 0;
         }
-    }
+    });
     return count;
+}
+
+// Dot i found within half a row spacing of where the motion puts it along
+// its epipolar line (a dot matched further off lies nearer its
+// neighbour's spot than its own).
+bool onOwnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, size_t i)
+{
+    const DotModel& dot = model.dots[i];
+    const float shift = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(dot.raised);
+    return std::abs(shift) <= 0.5F * dot.rowSpacing;
 }
 
 ReliableCount reliableFound(const LatticeModel& model, const FrameMatch& match, int row)
@@ -79,19 +100,10 @@ bool laserAt(ScorePlane& plane, cv::Point2f p, float level)
 }
 
 // Reliable dots of one row (row >= 0) or of the whole lattice (row < 0)
-// that the match put on their own spots: found within half a row spacing
-// of where the motion puts them along their epipolar line (a dot matched
-// further off lies nearer its neighbour's spot than its own).
+// that the match put on their own spots (onOwnSpot).
 ReliableCount reliableOnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, int row)
 {
-    return countReliable(model, row, [&](size_t i) {
-        if (!match.found[i]) {
-            return false;
-        }
-        const DotModel& dot = model.dots[i];
-        const float shift = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(dot.raised);
-        return std::abs(shift) <= 0.5F * dot.rowSpacing;
-    });
+    return countReliable(model, row, [&](size_t i) { return match.found[i] != 0 && onOwnSpot(model, match, motion, i); });
 }
 
 // The valid dots of one row (row >= 0) or of the whole lattice (row < 0),
@@ -109,25 +121,12 @@ WeightedCount weightedOnSpot(const LatticeModel& model, const FrameMatch& match,
                              bool onSpot)
 {
     WeightedCount count;
-    const int first = row < 0 ? 0 : row;
-    const int last = row < 0 ? model.rows : row + 1;
-    for (int r = first; r < last; ++r) {
-        for (int c = 0; c < model.cols; ++c) {
-            const auto i = static_cast<size_t>(r * model.cols + c);
-            const DotModel& dot = model.dots[i];
-            if (!dot.valid) {
-                continue;
-            }
-            count.reliable += dot.detectRate;
-            if (!match.found[i]) {
-                continue;
-            }
-            const float shift = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(dot.raised);
-            if (!onSpot || std::abs(shift) <= 0.5F * dot.rowSpacing) {
-                count.found += dot.detectRate;
-            }
+    forEachValidDot(model, row, [&](size_t i, const DotModel& dot) {
+        count.reliable += dot.detectRate;
+        if (match.found[i] && (!onSpot || onOwnSpot(model, match, motion, i))) {
+            count.found += dot.detectRate;
         }
-    }
+    });
     return count;
 }
 

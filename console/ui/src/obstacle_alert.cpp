@@ -7,27 +7,21 @@
 #include <QSoundEffect>
 #include <QUrl>
 
+#include <utility>
+
 namespace activelight::console {
 
 QString obstacleRuleText(const std::string& rule)
 {
-    if (rule == "missing_near") {
-        return QStringLiteral("near dots missing");
-    }
-    if (rule == "missing_cluster") {
-        return QStringLiteral("dots missing");
-    }
-    if (rule == "height") {
-        return QStringLiteral("dots off the ground");
-    }
-    if (rule == "step") {
-        return QStringLiteral("height step");
-    }
-    if (rule == "range") {
-        return QStringLiteral("height spread");
-    }
-    if (rule == "light_lost") {
-        return QStringLiteral("pattern light lost");
+    static const std::pair<const char*, const char*> kWords[] = {
+        {"missing_near", "near dots missing"}, {"missing_cluster", "dots missing"},
+        {"height", "dots off the ground"},     {"step", "height step"},
+        {"range", "height spread"},            {"light_lost", "pattern light lost"},
+    };
+    for (const auto& [name, words] : kWords) {
+        if (rule == name) {
+            return QString::fromLatin1(words);
+        }
     }
     return QString::fromStdString(rule);  // a rule this console does not know: as sent
 }
