@@ -3,13 +3,17 @@
 // the detector's whole answer; ACTIVELIGHT_LATTICE_SIMD values are parsed.
 #include "activelight/vision/detector.h"
 #include "activelight/vision/lattice.h"
+#include "lattice_select.h"
 #include "lattice_simd.h"
 #include "synthetic_scene.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -303,6 +307,63 @@ TEST(LatticeSimd, DetectorAnswersAreTheSameOnBothKernelSets)
         }
         EXPECT_GE(obstacles, 1) << "the boxes are part of the comparison";
     }
+}
+
+
+// nthSmallest against std::nth_element on a copy, bit for bit, on every
+// rank: uniform, clustered (the translation's offsets), few distinct values
+// with both zeros, sorted, reversed, all equal, NaN at random places; the
+// input is left as it was.
+TEST(LatticeSelect, NthSmallestGivesNthElementsBits)
+{
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> uniform(-3.0F, 3.0F);
+    std::normal_distribution<float> clustered(1.25F, 0.02F);
+    const float few[] = {-0.0F, 0.0F, 0.5F, -0.5F, 1.0F, 0.0F, -0.0F};
+    auto bits = [](float v) {
+        std::uint32_t b = 0;
+        std::memcpy(&b, &v, sizeof b);
+        return b;
+    };
+    std::vector<float> scratch;
+    int checked = 0;
+    int zeros = 0;
+    for (int shape = 0; shape < 7; ++shape) {
+        for (const int length : {1, 2, 3, 5, 8, 15, 16, 17, 31, 33, 64, 100, 257, 401}) {
+            const auto n = static_cast<size_t>(length);
+            for (int trial = 0; trial < 6; ++trial) {
+                std::vector<float> values(n);
+                for (size_t i = 0; i < n; ++i) {
+                    switch (shape) {
+                    case 0: values[i] = uniform(rng); break;
+                    case 1: values[i] = clustered(rng); break;
+                    case 2: values[i] = few[rng() % 7]; break;
+                    case 3: values[i] = static_cast<float>(i) * 0.25F - 2.0F; break;
+                    case 4: values[i] = 9.0F - static_cast<float>(i); break;
+                    case 5: values[i] = trial % 2 == 0 ? 0.75F : -0.0F; break;
+                    default:
+                        values[i] = rng() % 9 == 0 ? std::numeric_limits<float>::quiet_NaN() : uniform(rng);
+                        break;
+                    }
+                }
+                const std::vector<float> before = values;
+                const size_t step = n > 40 ? n / 13 : 1;
+                for (size_t k = 0; k < n; k += step) {
+                    std::vector<float> copy = values;
+                    std::nth_element(copy.begin(), copy.begin() + static_cast<long>(k), copy.end());
+                    const float got = nthSmallest(values, k, scratch);
+                    ASSERT_EQ(bits(got), bits(copy[k])) << "shape " << shape << " n " << n << " k " << k;
+                    zeros += copy[k] == 0.0F ? 1 : 0;
+                    ++checked;
+                }
+                for (size_t i = 0; i < n; ++i) {
+                    ASSERT_EQ(bits(values[i]), bits(before[i]));
+                }
+            }
+        }
+    }
+    EXPECT_GT(checked, 3000);
+    EXPECT_GT(zeros, 100);
 }
 
 }  // namespace

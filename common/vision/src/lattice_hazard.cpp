@@ -2,6 +2,8 @@
 // robust ground plane, missing-dot, height, step and max-min rules.
 #include "activelight/vision/lattice_hazard.h"
 
+#include "lattice_select.h"
+
 #include <opencv2/core.hpp>
 
 #include <algorithm>
@@ -21,15 +23,15 @@ bool hasHeight(DotState s)
     return s == DotState::Found || s == DotState::Interpolated;
 }
 
-// Reorders `values`.
-float medianInPlace(std::vector<float>& values)
+// The value nth_element puts in the middle (nthSmallest: the same bits,
+// without a branch per comparison); `values` is left as it is.
+float medianValue(const std::vector<float>& values)
 {
     if (values.empty()) {
         return 0.0F;
     }
-    const size_t mid = values.size() / 2;
-    std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
-    return values[mid];
+    thread_local std::vector<float> scratch;
+    return nthSmallest(values, values.size() / 2, scratch);
 }
 
 // Weighted least squares of height = a + b*u + c*v on the inliers, seeded by
@@ -57,7 +59,7 @@ void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
             near.push_back(g.height[i]);
         }
     }
-    double a = medianInPlace(near);
+    double a = medianValue(near);
     double b = 0.0;
     double c = 0.0;
     if (p.fitPlane) {
@@ -72,7 +74,7 @@ void fitPlane(const HazardGrid& g, const HazardParams& p, HazardResult& out)
                 res[k] = g.height[i] - (a + b * g.u[i] + c * g.v[i]);
                 absRes[k] = static_cast<float>(std::abs(res[k]));
             }
-            const float scale = 1.4826F * medianInPlace(absRes);
+            const float scale = 1.4826F * medianValue(absRes);
             const float gate = std::max(3.0F * scale, 0.5F * p.heightThreshold);
             // The normal equations of (1, u, v), summed element by element
             // (symmetric: six sums), without a 3x3 temporary per dot.
@@ -612,7 +614,7 @@ void rangeRule(const HazardGrid& g, const HazardParams& p, const FrameOutliers& 
             noise.push_back(g.noise[i]);
         }
     }
-    const float threshold = std::max(p.rangeThreshold, 2.0F * p.noiseFactor * medianInPlace(noise));
+    const float threshold = std::max(p.rangeThreshold, 2.0F * p.noiseFactor * medianValue(noise));
     if (spread <= threshold) {
         return;
     }

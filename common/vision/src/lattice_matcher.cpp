@@ -241,12 +241,24 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
         sampleAll(std::false_type{});
     }
     peaks.clear();
-    size_t row = 0;
+    // The local maxima first, listed without a branch per sample (whether a
+    // sample is one is as good as random to a branch predictor), then
+    // visited in path order.
+    thread_local std::vector<int> maxima;
+    maxima.resize(static_cast<size_t>(std::max(0, n - 2)));
+    size_t count = 0;
     for (int s = 1; s + 1 < n; ++s) {
         const auto us = static_cast<size_t>(s);
-        if (where[us] == kOutside || profile[us] < profile[us - 1] || profile[us] <= profile[us + 1]) {
-            continue;
-        }
+        maxima[count] = s;
+        const bool inside = where[us] != kOutside;
+        const bool rises = !(profile[us] < profile[us - 1]);
+        const bool falls = !(profile[us] <= profile[us + 1]);
+        count += (inside & rises & falls) ? 1U : 0U;
+    }
+    size_t row = 0;
+    for (size_t m = 0; m < count; ++m) {
+        const int s = maxima[m];
+        const auto us = static_cast<size_t>(s);
         const float yRef = position[us];
         while (row + 1 < path.rows.size() && std::abs(path.rowT[row + 1] - yRef) < std::abs(path.rowT[row] - yRef)) {
             ++row;
@@ -270,11 +282,12 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
         double sw = 0.0;
         double sx = 0.0;
         for (int x = xLo; x <= xHi; ++x) {
+            // A pixel at or below the cut adds +0 (x >= 0): the sums keep
+            // their bits, without a branch per pixel.
             const float w = scores[x] - level - 0.3F * strength;
-            if (w > 0.0F) {
-                sw += w;
-                sx += w * x;
-            }
+            const float used = w > 0.0F ? w : 0.0F;
+            sw += used;
+            sx += used * static_cast<float>(x);
         }
         const float xSub = sw > 0.0 ? static_cast<float>(sx / sw) : static_cast<float>(xPeak);
         const float ySub = static_cast<float>(y) + offset;
@@ -302,6 +315,46 @@ inline size_t lowerBoundFrom(const std::vector<float>& v, size_t at, float key)
         ++at;
     }
     return at;
+}
+
+// The cost of matching a row at `rowT` (row spacing `rowGap`, 3 sigma of
+// position noise `noise3`) to each of `count` peaks at t[p], reached from
+// the cells up[p] of the row above: up[p] + shiftCost * shift +
+// displacedCost * min(1, z^2) with shift = |t - rowT| / rowGap and z = (t -
+// rowT) / noise3, evaluated as that scalar expression for each peak; and
+// whether shift <= maxShiftRows (reach[p] 1, else 0: the peak cannot match).
+void matchRun(const float* t, const float* up, size_t count, float rowT, float rowGap, float noise3,
+              const MatchParams& params, float* out, float* reach)
+{
+    size_t p = 0;
+#if CV_SIMD128
+    const cv::v_float32x4 vRowT = cv::v_setall_f32(rowT);
+    const cv::v_float32x4 vGap = cv::v_setall_f32(rowGap);
+    const cv::v_float32x4 vNoise = cv::v_setall_f32(noise3);
+    const cv::v_float32x4 vReach = cv::v_setall_f32(params.maxShiftRows);
+    const cv::v_float32x4 vShiftCost = cv::v_setall_f32(params.shiftCost);
+    const cv::v_float32x4 vDisplaced = cv::v_setall_f32(params.displacedCost);
+    const cv::v_float32x4 vOne = cv::v_setall_f32(1.0F);
+    const cv::v_float32x4 vZero = cv::v_setzero_f32();
+    for (; p + 4 <= count; p += 4) {
+        const cv::v_float32x4 shiftPx = cv::v_load(t + p) - vRowT;
+        const cv::v_float32x4 shift = cv::v_abs(shiftPx) / vGap;
+        const cv::v_float32x4 z = shiftPx / vNoise;
+        const cv::v_float32x4 zz = z * z;
+        // std::min(1, zz): zz where zz < 1, else 1 (also for a NaN).
+        const cv::v_float32x4 displaced = cv::v_select(zz < vOne, zz, vOne);
+        const cv::v_float32x4 cost = (cv::v_load(up + p) + vShiftCost * shift) + vDisplaced * displaced;
+        cv::v_store(out + p, cost);
+        cv::v_store(reach + p, cv::v_select(shift <= vReach, vOne, vZero));
+    }
+#endif
+    for (; p < count; ++p) {
+        const float shiftPx = t[p] - rowT;
+        const float shift = std::abs(shiftPx) / rowGap;
+        const float z = shiftPx / noise3;
+        out[p] = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
+        reach[p] = shift <= params.maxShiftRows ? 1.0F : 0.0F;
+    }
 }
 
 // Ordered assignment of peaks to the path's rows: every row may be skipped
@@ -340,6 +393,10 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
     }
     skipPeak.resize(k);
     peakT.resize(k);
+    thread_local std::vector<float> runCost;
+    thread_local std::vector<float> runReach;
+    runCost.resize(k);
+    runReach.resize(k);
     for (size_t j = 0; j < k; ++j) {
         skipPeak[j] = params.skipCost * std::min(1.0F, peaks[j].strength / refPeak);
         peakT[j] = peaks[j].t;
@@ -422,22 +479,34 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         for (size_t j = 1; j <= runStart; ++j) {
             settle(j, up[j] + skip, 0);
         }
+        // The match costs of the run depend on the row above only, not on
+        // the cells to their left: computed first, several at a time (the
+        // same expression per peak), so their two divisions each stay out of
+        // the chain of cells.
+        const float noise = noise3[r];
+        matchRun(peakT.data() + runStart, up + runStart, runEnd - runStart, rowT, rowGap, noise, params,
+                 runCost.data() + runStart, runReach.data() + runStart);
         for (size_t j = runStart + 1; j <= runEnd; ++j) {
             float best = std::numeric_limits<float>::max();
             std::uint8_t how = 0;
             const size_t p = j - 1;
-            const float shiftPx = peakT[p] - rowT;
-            const float shift = std::abs(shiftPx) / rowGap;
-            if (shift <= params.maxShiftRows) {
-                float z = shiftPx / noise3[r];
-                if (params.followRuns && r > 0 && p > 0 && move[r * w + p] == 2) {
-                    const DotModel& dot = model.dots[static_cast<size_t>(path.rows[r] * model.cols + column)];
-                    const DotModel& prev = model.dots[static_cast<size_t>(path.rows[r - 1] * model.cols + column)];
-                    const float change = shiftPx - (peaks[p - 1].t - path.rowT[r - 1]);
-                    const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
-                    z = std::abs(zChange) < std::abs(z) ? zChange : z;
+            if (params.followRuns) {
+                const float shiftPx = peakT[p] - rowT;
+                const float shift = std::abs(shiftPx) / rowGap;
+                if (shift <= params.maxShiftRows) {
+                    float z = shiftPx / noise;
+                    if (r > 0 && p > 0 && move[r * w + p] == 2) {
+                        const DotModel& dot = model.dots[static_cast<size_t>(path.rows[r] * model.cols + column)];
+                        const DotModel& prev = model.dots[static_cast<size_t>(path.rows[r - 1] * model.cols + column)];
+                        const float change = shiftPx - (peaks[p - 1].t - path.rowT[r - 1]);
+                        const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
+                        z = std::abs(zChange) < std::abs(z) ? zChange : z;
+                    }
+                    best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
+                    how = 2;
                 }
-                best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
+            } else if (runReach[p] != 0.0F) {
+                best = runCost[p];
                 how = 2;
             }
             const float c = up[j] + skip;

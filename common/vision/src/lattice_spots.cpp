@@ -1,6 +1,7 @@
 // Laser spot scoring, sub-pixel centroids and whole-frame spot finding for the
 // lattice detector.
 #include "activelight/vision/lattice.h"
+#include "lattice_select.h"
 #include "lattice_simd.h"
 
 #include <opencv2/core/hal/intrin.hpp>
@@ -405,12 +406,7 @@ std::optional<cv::Point2f> robustTranslation(std::span<const cv::Point2f> refere
     if (dx.size() < 3) {
         return std::nullopt;
     }
-    auto median = [](const std::vector<float>& v) {
-        scratch.assign(v.begin(), v.end());
-        const size_t mid = scratch.size() / 2;
-        std::nth_element(scratch.begin(), scratch.begin() + static_cast<long>(mid), scratch.end());
-        return scratch[mid];
-    };
+    auto median = [](const std::vector<float>& v) { return nthSmallest(v, v.size() / 2, scratch); };
     cv::Point2f t(median(dx), median(dy));
     const float h = std::max(scalePx, 1e-3F);
     const double h2 = static_cast<double>(h) * h;
