@@ -121,18 +121,38 @@ TEST(LatticeCalibration, FaintSpotsOnTexturedGroundCalibrateFromTheRig)
 
 TEST(LatticeCalibration, InvisibleSpotsFailWithTheReason)
 {
-    // At a fortieth of the normal brightness the spots are lost in the
-    // ground's texture and noise: no calibration, and the error says why.
+    // Texture alone (no laser), and spots at under a sixtieth of the normal
+    // brightness, which stand out in the mean of the ten frames no more
+    // often than the places between the dots do: no calibration, and the
+    // error says why, naming both rates and the chance of them.
+    const RigCalibration rig = test::makeRig(320, 240);
+    for (double gain : {0.0, 0.015}) {
+        auto detector = detectorWithRig(rig);
+        const Status status = detector->calibrate(calibrationFrames(rig, gain));
+        ASSERT_FALSE(status.isOk()) << gain;
+        EXPECT_NE(status.message().find("not visible"), std::string::npos) << status.message();
+        EXPECT_FALSE(detector->detect(calibrationFrames(rig, gain)[0]).obstacle);
+        EXPECT_FALSE(detector->detect(calibrationFrames(rig, gain)[0]).ready);
+        EXPECT_NE(status.message().find("in the mean of the 10 frames"), std::string::npos) << status.message();
+        EXPECT_NE(status.message().find("places between them"), std::string::npos) << status.message();
+        EXPECT_NE(status.message().find("chance of that from the ground alone"), std::string::npos) << status.message();
+        EXPECT_EQ(status.message().find("too faint"), std::string::npos) << status.message();
+    }
+}
+
+TEST(LatticeCalibration, SpotsThatStandOutMoreOftenThanTheGroundAreJudgedInGroups)
+{
+    // At a fortieth of the normal brightness 2-3 % of the spots stand out
+    // in the mean of the ten frames (refused while a quarter was needed
+    // there), but the places between the dots stand out far less often
+    // (held-out dots 11 of 400 against 2 of 1482 places: chance about 2e-6):
+    // the pattern is in the mean, judged as a weak pattern, quiet on flat
+    // frames.
     const RigCalibration rig = test::makeRig(320, 240);
     auto detector = detectorWithRig(rig);
     const Status status = detector->calibrate(calibrationFrames(rig, 0.025));
-    ASSERT_FALSE(status.isOk());
-    EXPECT_NE(status.message().find("not visible"), std::string::npos) << status.message();
-    EXPECT_FALSE(detector->detect(calibrationFrames(rig, 0.025)[0]).obstacle);
-    // Nor in the mean of the ten frames (the texture changes between them,
-    // the spots do not): fewer than a quarter there.
-    EXPECT_NE(status.message().find("in the mean of the 10 frames"), std::string::npos) << status.message();
-    EXPECT_EQ(status.message().find("too faint"), std::string::npos) << status.message();
+    ASSERT_TRUE(status.isOk()) << status.message();
+    EXPECT_EQ(flatFrameAlarms(*detector, rig, 0.025), 0);
 }
 
 TEST(LatticeCalibration, SpotsAQuarterOfWhichStandOutInTheMeanAreJudgedInGroups)
@@ -195,6 +215,7 @@ TEST(LatticeCalibration, ANewRigAfterAWeakPatternCalibrationNeedsANewCalibration
     EXPECT_TRUE(strong->calibrated());
 }
 
+
 TEST(LatticeCalibration, RigOfAnotherPatternIsRefused)
 {
     // Frames of the normal rig, weak enough that the spot indexing fails,
@@ -212,7 +233,12 @@ TEST(LatticeCalibration, RigOfAnotherPatternIsRefused)
     }
     const auto frames = calibrationFrames(rig, 0.2);
     auto detector = detectorWithRig(other);
-    EXPECT_FALSE(detector->calibrate(frames).isOk());
+    const Status status = detector->calibrate(frames);
+    EXPECT_FALSE(status.isOk());
+    // In the mean of the frames a fifth of its dots land on real spots, far
+    // more than chance, but so do 4 % of the places between its dots: the
+    // real pattern's light lies between them too.
+    EXPECT_NE(status.message().find("the rig's pattern is not the one in view"), std::string::npos) << status.message();
     // The right rig calibrates the same frames.
     EXPECT_TRUE(detectorWithRig(rig)->calibrate(frames).isOk());
 }

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -229,6 +230,34 @@ float sampledSpread(const cv::Mat& contrast, float& level)
     return std::max(robustSpread(std::move(sample), level), 1e-6F);
 }
 
+struct PlacementCounts {
+    size_t dots = 0;
+    size_t dotsOut = 0;
+    size_t cells = 0;
+    size_t cellsOut = 0;
+    size_t midCols = 0;
+    size_t midColsOut = 0;
+};
+
+// One-sided Fisher exact test: the probability that `n` draws from
+// `n + m` places of which `k + k0` stand out hold at least `k` of them.
+double fisherUpper(size_t k, size_t n, size_t k0, size_t m)
+{
+    const double total = static_cast<double>(n + m);
+    const double hits = static_cast<double>(k + k0);
+    auto logChoose = [](double a, double b) { return std::lgamma(a + 1.0) - std::lgamma(b + 1.0) - std::lgamma(a - b + 1.0); };
+    const double denom = logChoose(total, static_cast<double>(n));
+    double p = 0.0;
+    for (size_t x = k; x <= std::min(n, k + k0); ++x) {
+        const double xd = static_cast<double>(x);
+        if (hits - xd > total - static_cast<double>(n)) {
+            continue;
+        }
+        p += std::exp(logChoose(hits, xd) + logChoose(total - hits, static_cast<double>(n) - xd) - denom);
+    }
+    return std::min(p, 1.0);
+}
+
 class RigPatternFit {
 public:
     RigPatternFit(std::vector<cv::Point2f> beams, int rows, int cols) : beams_(std::move(beams)), rows_(rows), cols_(cols)
@@ -246,6 +275,9 @@ public:
                 if (r + 1 < rows_ && c + 1 < cols_) {
                     cells_.push_back(0.25F * (at(r, c) + at(r + 1, c) + at(r, c + 1) + at(r + 1, c + 1)));
                 }
+                if (c + 1 < cols_) {
+                    midCols_.push_back(0.5F * (at(r, c) + at(r, c + 1)));
+                }
             }
         }
         colSpacing_ = std::clamp(medianOf(across), 1.0F, 1e3F);
@@ -254,25 +286,35 @@ public:
 
     float spacing() const { return std::min(colSpacing_, rowSpacing_); }
     float rowSpacing() const { return rowSpacing_; }
+    float colSpacing() const { return colSpacing_; }
 
     // The shift (within three lattice steps either way) that puts the most
-    // spot evidence under the dots, and the dots' visibility there.
-    RigPlacement place(const cv::Mat& contrast, size_t frame) const
+    // spot evidence under the dots (those of one half of the pattern when
+    // `parity` is 0 or 1), and the dots' visibility there.
+    RigPlacement place(const cv::Mat& contrast, size_t frame, int parity = -1) const
     {
+        RigPlacement best;
+        best.frame = frame;
+        size_t used = 0;
+        for (size_t b = 0; b < beams_.size(); ++b) {
+            used += inHalf(b, parity) ? 1 : 0;
+        }
+        if (used == 0) {
+            measure(contrast, best);
+            return best;
+        }
         float level = 0.0F;
         const float sigma = sampledSpread(contrast, level);
         const int reachX = std::max(6, static_cast<int>(std::ceil(3.0F * colSpacing_)));
         const int reachY = std::max(6, static_cast<int>(std::ceil(3.0F * rowSpacing_)));
-        RigPlacement best;
-        best.frame = frame;
         float bestEvidence = -std::numeric_limits<float>::max();
         for (int dy = -reachY; dy <= reachY; ++dy) {
             for (int dx = -reachX; dx <= reachX; ++dx) {
                 const cv::Point2f t(static_cast<float>(dx), static_cast<float>(dy));
                 float sum = 0.0F;
                 size_t inside = 0;
-                for (const cv::Point2f& p : beams_) {
-                    const float v = contrastAt(contrast, p + t);
+                for (size_t b = 0; b < beams_.size(); ++b) {
+                    const float v = inHalf(b, parity) ? contrastAt(contrast, beams_[b] + t) : std::numeric_limits<float>::quiet_NaN();
                     if (!std::isnan(v)) {
                         // Clipped: a bright stone or tile edge under a few
                         // dots must not outweigh the pattern.
@@ -282,10 +324,10 @@ public:
                 }
                 // Most of the pattern must stay in view (a shift that pushes
                 // it off the image would be judged on a few dots).
-                if (2 * inside < beams_.size()) {
+                if (2 * inside < used) {
                     continue;
                 }
-                const float evidence = sum / static_cast<float>(beams_.size());
+                const float evidence = sum / static_cast<float>(used);
                 if (evidence > bestEvidence) {
                     bestEvidence = evidence;
                     best.shift = cv::Point(dx, dy);
@@ -294,6 +336,48 @@ public:
         }
         measure(contrast, best);
         return best;
+    }
+
+    // Stand-out counts at a placement: the dots (those of one half when
+    // `parity` is 0 or 1), and places of the same ground away from every
+    // dot (midway between four dots, and between two neighbours of a row),
+    // each 3 sigma above the ground between the dots (median and MAD of the
+    // cells), as `measure` judges the dots.
+    PlacementCounts counts(const cv::Mat& contrast, const RigPlacement& placement, int parity = -1) const
+    {
+        PlacementCounts out;
+        const cv::Point2f t(placement.shift);
+        std::vector<float> between;
+        for (const cv::Point2f& q : cells_) {
+            const float v = contrastAt(contrast, q + t);
+            if (!std::isnan(v)) {
+                between.push_back(v);
+            }
+        }
+        if (between.size() < 9) {
+            return out;
+        }
+        float level = 0.0F;
+        const float sigma = std::max(robustSpread(std::move(between), level), 1e-6F);
+        auto tally = [&](const std::vector<cv::Point2f>& at, size_t& inside, size_t& standing) {
+            for (const cv::Point2f& p : at) {
+                const float v = contrastAt(contrast, p + t);
+                if (!std::isnan(v)) {
+                    ++inside;
+                    standing += (v - level) / sigma > 3.0F ? 1 : 0;
+                }
+            }
+        };
+        for (size_t b = 0; b < beams_.size(); ++b) {
+            const float v = inHalf(b, parity) ? contrastAt(contrast, beams_[b] + t) : std::numeric_limits<float>::quiet_NaN();
+            if (!std::isnan(v)) {
+                ++out.dots;
+                out.dotsOut += (v - level) / sigma > 3.0F ? 1 : 0;
+            }
+        }
+        tally(cells_, out.cells, out.cellsOut);
+        tally(midCols_, out.midCols, out.midColsOut);
+        return out;
     }
 
     // Positions of the placed beams (off-image ones keep theirs).
@@ -338,10 +422,17 @@ private:
     }
 
     static float distance(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); }
+    // Beam b in the half of the pattern `parity` selects (a checkerboard
+    // of rows and columns; -1 = every beam).
+    bool inHalf(size_t b, int parity) const
+    {
+        return parity < 0 || static_cast<int>((b / static_cast<size_t>(cols_) + b % static_cast<size_t>(cols_)) % 2) == parity;
+    }
     cv::Point2f at(int r, int c) const { return beams_[static_cast<size_t>(r * cols_ + c)]; }
 
     std::vector<cv::Point2f> beams_;
     std::vector<cv::Point2f> cells_;
+    std::vector<cv::Point2f> midCols_;
     int rows_;
     int cols_;
     float colSpacing_ = 1.0F;
@@ -359,44 +450,127 @@ private:
 // 0-0.18, the ground's chance peaks.
 constexpr float kMinVisibleDots = 0.5F;
 
-// Fraction of the dots that must stand out in the mean of the calibration
-// frames (each at its own placement) for the pattern to be judged as a weak
-// one, by groups of dots. It only has to tell that the pattern is in the
-// mean at all: by chance at most about 5 % of the places midway between the
-// dots stand out on the textured grounds measured (section "Calibration
-// where the spot indexing fails"), a quarter is five times that. The weak
-// pattern's false alarms are held by its own thresholds, measured on the
-// calibration frames: at bars of 0.45, 0.35 and 0.25 the runs it newly
-// took (clear ones too) alarmed on no more frames (docs/lattice.md, "Other
-// mountings: misses and daylight calibration").
-constexpr float kMinVisibleDotsInMean = 0.25F;
+// The largest chance accepted, for the pattern to be judged as a weak one
+// from the mean of the calibration frames, that ground alone made its dots
+// stand out as often as they do against the places between them, and the
+// smallest that it made those places stand out as often as they do against
+// the mean with the pattern unstacked (one-sided Fisher exact tests on the
+// counts; docs/lattice.md "Daylight: the pattern in the mean against the
+// ground's own chance"). One texture in ten thousand is taken for a
+// pattern: a margin below the usual thousandth, as the tests take
+// neighbouring places of the ground as independent. Over 116 daylight runs
+// rendered with the laser at 0.1 mW the smallest chances were 6e-3 and
+// 1e-2, as 116 draws of a valid test give; what keeps a weak pattern's
+// clear frames quiet is its own thresholds, measured on the calibration
+// frames held out.
+constexpr double kMaxGroundChance = 1e-4;
 
 std::string percent(float fraction)
 {
     return std::to_string(static_cast<int>(std::lround(100.0F * fraction)));
 }
 
-// Visibility of the dots in the mean of the frames, each moved by its own
-// placement onto the best frame's: the ground moves between frames (the
-// rover drives) while the pattern does not, so the mean shows dots too
-// faint for any single frame, measured against the mean's own ground
-// between the dots. Only for the reason of a failed calibration: live
-// frames are matched one at a time.
-float meanFrameVisibility(std::span<const cv::Mat> frames, const RigPatternFit& fit,
-                          const std::vector<RigPlacement>& placements, const RigPlacement& best, const SpotScorer& scorer,
-                          int groundSize)
+std::string percentOneDecimal(float fraction)
+{
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.1f", 100.0 * static_cast<double>(fraction));
+    return text;
+}
+
+std::string scientific(double value)
+{
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.1e", value);
+    return text;
+}
+
+// The mean of the frames, each moved by `shifts[f] - to` (its placement
+// onto a common one).
+cv::Mat meanOfPlacedFrames(std::span<const cv::Mat> frames, const std::vector<cv::Point>& shifts, cv::Point to)
 {
     cv::Mat sum(frames[0].size(), CV_32FC3, cv::Scalar::all(0));
     cv::Mat moved;
-    for (size_t f = 0; f < frames.size() && f < placements.size(); ++f) {
-        const cv::Point d = placements[f].shift - best.shift;
+    const size_t n = std::min(frames.size(), shifts.size());
+    for (size_t f = 0; f < n; ++f) {
+        const cv::Point d = shifts[f] - to;
         const cv::Matx23f m(1.0F, 0.0F, static_cast<float>(-d.x), 0.0F, 1.0F, static_cast<float>(-d.y));
         cv::warpAffine(frames[f], moved, m, frames[f].size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
         cv::accumulate(moved, sum);
     }
     cv::Mat mean;
-    sum.convertTo(mean, CV_8UC3, 1.0 / static_cast<double>(std::min(frames.size(), placements.size())));
-    return fit.place(spotContrast(mean, scorer, groundSize), best.frame).visible;
+    sum.convertTo(mean, CV_8UC3, 1.0 / static_cast<double>(n));
+    return mean;
+}
+
+// How the dots fare in the mean of the calibration frames against the
+// ground's own chance of standing out, measured on the same mean.
+struct MeanVisibility {
+    float visible = 0.0F;  // fraction of the dots standing out (every dot placing the pattern)
+    size_t dots = 0;       // dots in view held out of their half's placement, and those standing out
+    size_t dotsOut = 0;
+    size_t between = 0;    // places between the dots in view, and those standing out
+    size_t betweenOut = 0;
+    size_t ground = 0;     // places of the mean with the pattern unstacked, and those standing out
+    size_t groundOut = 0;
+    double pDots = 1.0;     // chance of that many dots standing out if the pattern were not at them
+    double pBetween = 1.0;  // chance of that many places between them standing out from ground alone
+    float dotRate() const { return dots > 0 ? static_cast<float>(dotsOut) / static_cast<float>(dots) : 0.0F; }
+    float betweenRate() const { return between > 0 ? static_cast<float>(betweenOut) / static_cast<float>(between) : 0.0F; }
+    float groundRate() const { return ground > 0 ? static_cast<float>(groundOut) / static_cast<float>(ground) : 0.0F; }
+};
+
+// Visibility of the dots in the mean of the frames, each moved by its own
+// placement onto the best frame's: the ground moves between frames (the
+// rover drives) while the pattern does not, so the mean shows dots too
+// faint for any single frame. Judged against the places of the same mean
+// that hold no dot: midway between four dots and between two neighbours
+// of a row (the ground with its texture and JPEG blocks, averaged as the
+// dots are). Placing the pattern picks the shift where the dots stand out
+// most, which on texture alone raises their rate over that of the places
+// between them; so each half of the dots (a checkerboard) places the
+// pattern, per frame and on the mean, and only the other half is counted.
+// The places between the dots must in turn stand out no more often than
+// the mean's places do with the pattern unstacked (each frame moved by
+// its own placement plus its own offset within one lattice cell): a rig
+// of another pattern puts its dots partly on the real spots and leaves
+// the others' light between them.
+MeanVisibility meanFrameVisibility(std::span<const cv::Mat> frames, const RigPatternFit& fit,
+                                   const std::vector<RigPlacement>& placements, const RigPlacement& best,
+                                   const SpotScorer& scorer, int groundSize)
+{
+    MeanVisibility out;
+    std::vector<cv::Point> shifts;
+    std::vector<cv::Mat> contrasts;
+    for (size_t f = 0; f < frames.size() && f < placements.size(); ++f) {
+        shifts.push_back(placements[f].shift);
+        contrasts.push_back(spotContrast(frames[f], scorer, groundSize));
+    }
+    out.visible = fit.place(spotContrast(meanOfPlacedFrames(frames, shifts, best.shift), scorer, groundSize), best.frame).visible;
+    for (int half = 0; half < 2; ++half) {
+        std::vector<cv::Point> own;
+        for (size_t f = 0; f < contrasts.size(); ++f) {
+            own.push_back(fit.place(contrasts[f], f, half).shift);
+        }
+        const cv::Point to = own[std::min(best.frame, own.size() - 1)];
+        const cv::Mat contrast = spotContrast(meanOfPlacedFrames(frames, own, to), scorer, groundSize);
+        const RigPlacement at = fit.place(contrast, best.frame, half);
+        const PlacementCounts c = fit.counts(contrast, at, 1 - half);
+        out.dots += c.dots;
+        out.dotsOut += c.dotsOut;
+        out.between += c.cells + c.midCols;
+        out.betweenOut += c.cellsOut + c.midColsOut;
+        std::vector<cv::Point> unstacked = own;
+        for (size_t f = 0; f < unstacked.size(); ++f) {
+            unstacked[f] += cv::Point(cvRound(fit.colSpacing() * static_cast<float>(f % 5) / 5.0F),
+                                      cvRound(fit.rowSpacing() * static_cast<float>((f / 5) % 2) / 2.0F));
+        }
+        const PlacementCounts g = fit.counts(spotContrast(meanOfPlacedFrames(frames, unstacked, to), scorer, groundSize), at);
+        out.ground += g.dots + g.cells + g.midCols;
+        out.groundOut += g.dotsOut + g.cellsOut + g.midColsOut;
+    }
+    out.pDots = fisherUpper(out.dotsOut, out.dots, out.betweenOut, out.between);
+    out.pBetween = fisherUpper(out.betweenOut, out.between, out.groundOut, out.ground);
+    return out;
 }
 
 // Spot contrast in robust sigma of the whole frame (median and MAD of every
@@ -653,14 +827,24 @@ Expected<LatticeModel> rigInitialModel(std::span<const cv::Mat> frames, const Ri
     const SpotScorer learned = learnSpotScorer(frames[coarse.frame], clearest);
     const RigPlacement best = bestPlacement(learned);
     if (best.visible < kMinVisibleDots) {
-        const float averaged = meanFrameVisibility(frames, fit, all, best, learned, groundSize);
+        const MeanVisibility mean = meanFrameVisibility(frames, fit, all, best, learned, groundSize);
         std::string reason = "lattice: the laser dots are not visible in the reference frames (at the rig's dot positions " +
                              percent(best.visible) + " % of the dots stand out of the ground between them, at least " +
                              percent(kMinVisibleDots) + " % needed; in the mean of the " + std::to_string(frames.size()) +
-                             " frames " + percent(averaged) + " %, at least " + percent(kMinVisibleDotsInMean) +
-                             " % needed there";
-        if (averaged < kMinVisibleDotsInMean) {
+                             " frames " + percent(mean.visible) + " %, each half of the dots placed by the other " +
+                             std::to_string(mean.dotsOut) + " of " + std::to_string(mean.dots) + " (" +
+                             percentOneDecimal(mean.dotRate()) + " %) against " + std::to_string(mean.betweenOut) + " of " +
+                             std::to_string(mean.between) + " places between them (" + percentOneDecimal(mean.betweenRate()) +
+                             " %): chance of that from the ground alone " + scientific(mean.pDots) + ", at most " +
+                             scientific(kMaxGroundChance) + " needed";
+        if (!(mean.pDots <= kMaxGroundChance)) {
             return Status::error(reason + ")");
+        }
+        if (mean.pBetween <= kMaxGroundChance) {
+            return Status::error(reason + "; but the places between them stand out too, " + percentOneDecimal(mean.betweenRate()) +
+                                 " % against " + percentOneDecimal(mean.groundRate()) +
+                                 " % with the pattern unstacked (chance " + scientific(mean.pBetween) +
+                                 "): the rig's pattern is not the one in view)");
         }
         // The dots are there but too faint to match one frame at a time:
         // judged by groups of dots against the calibration mean.
