@@ -462,12 +462,12 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, const FrameO
         const float s = std::abs(res[i] - res[j]) / thr;
         const float ai = std::abs(res[i]);
         const float aj = std::abs(res[j]);
-        if (ai >= aj) {
-            stepRatio[i] = std::max(stepRatio[i], s);
-        }
-        if (aj >= ai) {
-            stepRatio[j] = std::max(stepRatio[j], s);
-        }
+        // Which dot is farther is as good as random to a branch predictor:
+        // both are written, each with its own value where it is not marked.
+        const float toI = std::max(stepRatio[i], s);
+        stepRatio[i] = ai >= aj ? toI : stepRatio[i];
+        const float toJ = std::max(stepRatio[j], s);
+        stepRatio[j] = aj >= ai ? toJ : stepRatio[j];
     };
     // Each pair once, between found valid dots: the neighbour to the right,
     // then the three in the next row (left, below, right).

@@ -44,7 +44,7 @@ inline float nthSmallest(std::span<const float> values, std::size_t k, std::vect
     const float* from = values.data();
     std::size_t count = n;
     std::size_t rank = k;
-    constexpr std::size_t kCounted = 16;
+    constexpr std::size_t kCounted = 8;
     // Expected about 2n element steps; a pathological order that keeps
     // choosing extreme pivots gives up after a bounded number of passes.
     for (int pass = 0; pass < 64; ++pass) {
