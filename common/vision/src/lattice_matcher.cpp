@@ -138,10 +138,13 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     const float* pathX = path.x.data();
     const size_t pathSize = path.x.size();
     const float pathLast = static_cast<float>(pathSize - 1);
+    // (The index through int: u lies in [0, pathLast], so it is the same
+    // whole number, without the conversions to and from a 64-bit unsigned.)
+    const int lastIndex = static_cast<int>(pathSize) - 1;
     auto xAt = [&](float at) {  // pathXAt
         const float u = std::clamp(at - tFirst, 0.0F, pathLast);
-        const auto k = static_cast<size_t>(u);
-        if (k + 1 >= pathSize) {
+        const int k = static_cast<int>(u);
+        if (k >= lastIndex) {
             return pathX[pathSize - 1];
         }
         const float f = u - static_cast<float>(k);
@@ -462,8 +465,14 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         // Then the cell takes the cheaper of that and leaving peak j-1 over.
         // (`left` carries row[j - 1] from cell to cell.)
         float left = row[0];
+        // The per-peak terms through local pointers: the byte stores of the
+        // moves may alias anything, and would make every vector's data
+        // pointer be read again per cell.
+        const float* skipP = skipPeak.data();
+        const float* matchCost = runCost.data();
+        const float* matchReach = runReach.data();
         auto settle = [&](size_t j, float best, std::uint8_t how) {
-            const float c = left + skipPeak[j - 1];
+            const float c = left + skipP[j - 1];
             if (c < best) {
                 best = c;
                 how = 1;
@@ -505,8 +514,8 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
                     best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
                     how = 2;
                 }
-            } else if (runReach[p] != 0.0F) {
-                best = runCost[p];
+            } else if (matchReach[p] != 0.0F) {
+                best = matchCost[p];
                 how = 2;
             }
             const float c = up[j] + skip;
