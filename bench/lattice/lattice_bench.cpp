@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -126,6 +127,14 @@ void BM_Vibration(benchmark::State& state, const char* method)
     state.counters["clear_alarms"] = alarms;
 }
 
+// The fastest of a run's repetitions: on a shared machine other work only
+// ever adds time, so the minimum of many short repetitions is the steadier
+// figure (the median of five long ones moves with the load).
+double fastest(const std::vector<double>& v)
+{
+    return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end());
+}
+
 }  // namespace
 
 BENCHMARK(BM_Lattice)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
@@ -134,6 +143,12 @@ BENCHMARK(BM_Lattice)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->Repeti
 // the total divided by 32 is the instructions per frame.
 BENCHMARK(BM_Lattice)->Name("BM_LatticeCount")->Arg(320)->Arg(640)->Iterations(32)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CamShiftPipeline)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+// Both again as 100 repetitions of at least 4 ms each, with their fastest
+// (`_min`): --benchmark_filter='BM_(Lattice|CamShiftPipeline)Min/'.
+BENCHMARK(BM_Lattice)->Name("BM_LatticeMin")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->MinTime(0.004)
+    ->Repetitions(100)->ComputeStatistics("min", fastest)->ReportAggregatesOnly(true);
+BENCHMARK(BM_CamShiftPipeline)->Name("BM_CamShiftPipelineMin")->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)
+    ->MinTime(0.004)->Repetitions(100)->ComputeStatistics("min", fastest)->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(BM_Vibration, meanshift, "meanshift")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Vibration, phase, "phase")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Vibration, previous, "previous")->Unit(benchmark::kMillisecond);
