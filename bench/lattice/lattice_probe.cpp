@@ -394,6 +394,13 @@ int main(int argc, char** argv)
     }
     const Status cal = detector->calibrate(std::span<const cv::Mat>(frames.data(), static_cast<size_t>(nc)));
     std::printf("calibration: %s\n", cal.isOk() ? "ok" : cal.message().c_str());
+    if (cal.isOk()) {
+        const vision::CalibrationInfo info = detector->calibrationInfo();
+        std::printf("calibration mode: %s%s, %d valid / %d reliable of %d dots: %s\n",
+                    std::string(vision::calibrationModeName(info.mode)).c_str(),
+                    vision::degradedCalibration(info.mode) ? " (degraded)" : "", info.validDots, info.reliableDots,
+                    info.patternDots, info.summary.c_str());
+    }
     if (!cal.isOk()) {
         return 2;
     }

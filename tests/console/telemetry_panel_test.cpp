@@ -119,5 +119,88 @@ TEST_F(Telemetry, ServerCountersAreShownAndNonZeroAlarmsStandOut)
     EXPECT_TRUE(stalls);
 }
 
+TEST_F(Telemetry, DegradedCalibrationIsAWarningTheOperatorCannotMiss)
+{
+    connectWindow();
+    auto label = [&] {
+        QLabel* l = window_->telemetryPanel()->findChild<QLabel*>(QStringLiteral("detectorCalibration"));
+        return l;
+    };
+    ASSERT_NE(label(), nullptr);
+    const auto send = [&](const std::string& mode, bool degraded, const std::string& summary, bool ready = true) {
+        proto::Envelope e;
+        proto::Status* st = e.mutable_status();
+        st->set_detector("lattice");
+        st->set_detector_ready(ready);
+        st->set_detect_fps(static_cast<double>(summary.size()));  // tells the Status messages apart
+        proto::DetectorCalibration* c = st->mutable_calibration();
+        c->set_mode(mode);
+        c->set_degraded(degraded);
+        c->set_summary(summary);
+        c->set_pattern_dots(400);
+        c->set_valid_dots(396);
+        c->set_reliable_dots(mode == "weak_pattern" ? 0 : 380);
+        agent_->send(e);
+    };
+    const auto shows = [&](const QString& text) {
+        return QTest::qWaitFor([&] { return label()->text().contains(text); }, kWaitMs);
+    };
+
+    // A spot lattice: its mode in words, the dots, no warning; the banner says the path is clear.
+    send("spot_lattice", false, "spot lattice matched dot by dot");
+    ASSERT_TRUE(shows(QStringLiteral("spot lattice, indexed from the spots"))) << label()->text().toStdString();
+    EXPECT_TRUE(label()->text().contains(QStringLiteral("396 watched / 380 reliable of 400 dots")));
+    EXPECT_FALSE(label()->text().contains(QStringLiteral("not the full obstacle detection")));
+    EXPECT_EQ(label()->toolTip(), QStringLiteral("spot lattice matched dot by dot"));
+    EXPECT_TRUE(window_->calibrationWarning().isEmpty());
+    EXPECT_TRUE(window_->bannerText().contains(QStringLiteral("Path clear"))) << window_->bannerText().toStdString();
+
+    // A weak pattern: a red warning with what it cannot see, in the panel and in the banner.
+    const std::string weak = "weak pattern: only light lost from blocks of 3x3 / 6x6 dots is seen: no heights";
+    send("weak_pattern", true, weak);
+    ASSERT_TRUE(shows(QStringLiteral("not the full obstacle detection"))) << label()->text().toStdString();
+    EXPECT_TRUE(label()->text().contains(QStringLiteral("WEAK PATTERN")));
+    EXPECT_TRUE(label()->text().contains(QStringLiteral("color:#ff5050")));
+    EXPECT_TRUE(label()->text().contains(QStringLiteral("no heights")));
+    EXPECT_EQ(label()->toolTip(), QString::fromStdString(weak));
+    EXPECT_TRUE(window_->calibrationWarning().contains(QStringLiteral("WEAK PATTERN")));
+    EXPECT_TRUE(window_->bannerText().contains(QStringLiteral("WEAK PATTERN"))) << window_->bannerText().toStdString();
+    EXPECT_FALSE(window_->bannerText().contains(QStringLiteral("Path clear")));
+    EXPECT_FALSE(window_->bannerWarning());  // not an obstacle alarm
+
+    // Block-coded frames are degraded even from an agent that did not say so.
+    send("block_coded", false, "heavily block-coded frames");
+    ASSERT_TRUE(shows(QStringLiteral("HEAVILY BLOCK-CODED"))) << label()->text().toStdString();
+    EXPECT_TRUE(label()->text().contains(QStringLiteral("not the full obstacle detection")));
+    EXPECT_TRUE(window_->calibrationWarning().contains(QStringLiteral("BLOCK-CODED")));
+
+    // Back to a normal calibration: the warning goes.
+    send("rig_lattice", false, "spot lattice (the rig's pattern placed)");
+    ASSERT_TRUE(shows(QStringLiteral("placed by the rig"))) << label()->text().toStdString();
+    EXPECT_TRUE(window_->calibrationWarning().isEmpty());
+    EXPECT_TRUE(window_->bannerText().contains(QStringLiteral("Path clear")));
+
+    // Unknown modes from a newer agent are shown as sent (escaped), degraded when it says so.
+    send("<i>future</i>", false, "x");
+    ASSERT_TRUE(shows(QStringLiteral("&lt;i&gt;future&lt;/i&gt;"))) << label()->text().toStdString();
+    EXPECT_FALSE(label()->text().contains(QStringLiteral("not the full obstacle detection")));
+    send("future_mode", true, "xy");
+    ASSERT_TRUE(shows(QStringLiteral("future_mode"))) << label()->text().toStdString();
+    EXPECT_TRUE(label()->text().contains(QStringLiteral("not the full obstacle detection")));
+    EXPECT_TRUE(window_->calibrationWarning().contains(QStringLiteral("future_mode")));
+
+    // Not calibrated, and an agent from before the modes.
+    send("none", false, "", false);
+    ASSERT_TRUE(shows(QStringLiteral("not calibrated"))) << label()->text().toStdString();
+    EXPECT_TRUE(window_->calibrationWarning().isEmpty());
+    proto::Envelope old;
+    old.mutable_status()->set_detector("lattice");
+    old.mutable_status()->set_detector_ready(true);
+    agent_->send(old);
+    ASSERT_TRUE(QTest::qWaitFor([&] { return label()->text() == QStringLiteral("—"); }, kWaitMs))
+        << label()->text().toStdString();
+    EXPECT_TRUE(window_->calibrationWarning().isEmpty());
+}
+
 }  // namespace
 }  // namespace activelight::console::test

@@ -322,6 +322,12 @@ TEST(EvalCli, RenderedBoxIsFlaggedFarAheadWithItsDistanceMeasured)
     }
     EXPECT_TRUE(camshift["first_detection_distance_error_m"].is_null()) << camshift.dump();
     EXPECT_EQ(camshift["distance_error"]["samples"], 0);
+    // How each calibrated: the lattice dot by dot (the clear rendered spots
+    // index), CamShift its reference; counted per method overall.
+    EXPECT_EQ(lattice["calibration_mode"], "spot_lattice") << lattice.dump();
+    EXPECT_EQ(camshift["calibration_mode"], "reference") << camshift.dump();
+    EXPECT_EQ(report["overall"]["methods"]["lattice"]["calibration_modes"]["spot_lattice"], 1);
+    EXPECT_NE(result.out.find("calibrated as (clips per mode)"), std::string::npos) << result.out;
 }
 
 TEST(EvalCli, CalibrationFailureScoresAsNoDetection)
@@ -350,6 +356,7 @@ TEST(EvalCli, CalibrationFailureScoresAsNoDetection)
     EXPECT_EQ(report["overall"]["methods"]["template"]["attempts"], 1);
     EXPECT_EQ(report["overall"]["methods"]["template"]["hits"], 0);
     EXPECT_EQ(report["overall"]["methods"]["template"]["calibration_failures"], 1);
+    EXPECT_EQ(report["clips"][0]["methods"]["template"]["calibration_mode"], "none");
     const auto csv = lines(readFile(tmp.sub("f.csv")));
     ASSERT_EQ(csv.size(), 9U);
     for (std::size_t i = 1; i < csv.size(); ++i) {

@@ -228,6 +228,31 @@ TEST(Report, UncalibratedMethodsCountAsNoDetectionAndNoLatency)
     EXPECT_NE(formatReport(*report).find("calibration failed"), std::string::npos);
 }
 
+TEST(Report, CalibrationModesAreCountedPerMethodAndGivenPerClip)
+{
+    auto runs = sampleRuns();
+    runs[0].calibrationModes = {"spot_lattice", "reference"};
+    runs[1].calibrationModes = {"weak_pattern", "reference"};
+    runs[2].calibrationModes = {"spot_lattice", "none"};
+    // runs[3] from a runner that did not say.
+    auto report = buildReport({"a", "b"}, runs);
+    ASSERT_TRUE(report.hasValue()) << report.error();
+    ASSERT_EQ(report->calibrationModes.size(), 2U);
+    EXPECT_EQ(report->calibrationModes[0], (std::map<std::string, int>{{"spot_lattice", 2}, {"weak_pattern", 1}}));
+    EXPECT_EQ(report->calibrationModes[1], (std::map<std::string, int>{{"none", 1}, {"reference", 2}}));
+    const auto json = nlohmann::json::parse(reportJson(*report, runs));
+    EXPECT_EQ(json["clips"][1]["methods"]["a"]["calibration_mode"], "weak_pattern");
+    EXPECT_EQ(json["clips"][2]["methods"]["b"]["calibration_mode"], "none");
+    EXPECT_TRUE(json["clips"][3]["methods"]["a"]["calibration_mode"].is_null());
+    EXPECT_EQ(json["overall"]["methods"]["a"]["calibration_modes"]["spot_lattice"], 2);
+    EXPECT_EQ(json["overall"]["methods"]["a"]["calibration_modes"]["weak_pattern"], 1);
+    EXPECT_EQ(json["overall"]["methods"]["b"]["calibration_modes"]["reference"], 2);
+    const std::string text = formatReport(*report);
+    EXPECT_NE(text.find("calibrated as (clips per mode)"), std::string::npos) << text;
+    EXPECT_NE(text.find("spot_lattice 2, weak_pattern 1"), std::string::npos) << text;
+    EXPECT_NE(text.find("reference 2, none 1"), std::string::npos) << text;
+}
+
 TEST(Report, MismatchedResultsAreAnError)
 {
     auto runs = sampleRuns();

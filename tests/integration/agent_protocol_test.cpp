@@ -222,6 +222,69 @@ TEST_F(AgentProtocol, ConfigSetFromAWatcherIsRejected)
     EXPECT_NE(reject->reject().reason().find("control"), std::string::npos);
 }
 
+// The 1 Hz Status says how the detector calibrated: "none" before, the
+// lattice's mode once it is ready on the live simulated camera (a clear
+// pattern at dusk: matched dot by dot, not degraded), and a thesis
+// detector's reference after switching to it.
+TEST(AgentStatus, CarriesHowTheDetectorCalibrated)
+{
+    TempDir dir;
+    AgentProcess agent(dir, "sim://demo", "", "");
+    ASSERT_GT(agent.port, 0) << agent.process->stderrText();
+    Client client;
+    ASSERT_TRUE(client.connect(agent.port));
+    ASSERT_TRUE(client.handshake().has_value());
+    ASSERT_TRUE(client.takeControl());
+    // The Status of a ready detector, the Status messages before it checked.
+    const auto readyStatus = [&](const std::string& detector) {
+        std::optional<proto::Status> ready;
+        waitFor([&] {
+            auto env = client.receiveKind(M::kStatus, 2s);
+            if (!env) {
+                return false;
+            }
+            const proto::Status& st = env->status();
+            EXPECT_TRUE(st.has_calibration());
+            if (st.detector() == detector && st.detector_ready()) {
+                ready = st;
+                return true;
+            }
+            if (!st.detector_ready()) {
+                EXPECT_EQ(st.calibration().mode(), "none") << st.calibration().ShortDebugString();
+                EXPECT_FALSE(st.calibration().degraded());
+            }
+            return false;
+        }, 60s);
+        return ready;
+    };
+    auto lattice = readyStatus("lattice");
+    ASSERT_TRUE(lattice.has_value()) << agent.process->stderrText();
+    const proto::DetectorCalibration& c = lattice->calibration();
+    EXPECT_TRUE(c.mode() == "spot_lattice" || c.mode() == "rig_lattice") << c.ShortDebugString();
+    EXPECT_FALSE(c.degraded());
+    EXPECT_EQ(c.pattern_dots(), 400U);
+    EXPECT_GT(c.valid_dots(), 200U);
+    EXPECT_LE(c.reliable_dots(), c.valid_dots());
+    EXPECT_NE(c.summary().find("dot by dot"), std::string::npos) << c.summary();
+    // Logged once, with the mode.
+    EXPECT_NE(agent.process->stderrText().find("calibrated as " + c.mode()), std::string::npos)
+        << agent.process->stderrText();
+
+    proto::Envelope set;
+    set.mutable_config_set()->set_request_id(1);
+    auto* v = set.mutable_config_set()->add_values();
+    v->set_name("agent.detector");
+    v->set_string_value("camshift");
+    client.send(set);
+    auto result = client.receiveKind(M::kConfigResult, 5s);
+    ASSERT_TRUE(result.has_value());
+    ASSERT_TRUE(result->config_result().ok());
+    auto camshift = readyStatus("camshift");
+    ASSERT_TRUE(camshift.has_value()) << agent.process->stderrText();
+    EXPECT_EQ(camshift->calibration().mode(), "reference");
+    EXPECT_EQ(camshift->calibration().pattern_dots(), 0U);
+}
+
 TEST(AgentConfigFile, InvalidConfigNamesKeyAndExits)
 {
     TempDir dir;

@@ -11,6 +11,7 @@ add_executable(lattice_tests
   lattice_score_plane_test.cpp
   lattice_alias_test.cpp
   lattice_calibration_test.cpp
+  lattice_calibration_mode_test.cpp
   lattice_block_test.cpp
   lattice_references_test.cpp
   lattice_simd_test.cpp

@@ -383,6 +383,13 @@ proto::Status Agent::buildStatus()
     const PipelineSnapshot snap = pipeline_->snapshot();
     st.set_detector(snap.detector);
     st.set_detector_ready(snap.ready);
+    proto::DetectorCalibration* calibration = st.mutable_calibration();
+    calibration->set_mode(std::string(vision::calibrationModeName(snap.calibration.mode)));
+    calibration->set_degraded(vision::degradedCalibration(snap.calibration.mode));
+    calibration->set_summary(snap.calibration.summary);
+    calibration->set_pattern_dots(static_cast<std::uint32_t>(std::max(0, snap.calibration.patternDots)));
+    calibration->set_valid_dots(static_cast<std::uint32_t>(std::max(0, snap.calibration.validDots)));
+    calibration->set_reliable_dots(static_cast<std::uint32_t>(std::max(0, snap.calibration.reliableDots)));
     st.set_detect_fps(snap.detectFps);
     st.set_detect_latency_ms_median(snap.detectMedianMs);
     st.set_capture_to_send_ms_median(server_->takeSendLatencyMedianMs());

@@ -139,10 +139,12 @@ void Pipeline::createDetectorNamed(const std::string& name, const vision::ParamV
     calibration_.clear();
     needCalibration_ = true;
     calibratedSize_ = {};
+    calibrationInfo_ = {};
     std::lock_guard lock(mutex_);
     snapshot_.detector = name;
     snapshot_.error = error;
     snapshot_.ready = false;
+    snapshot_.calibration = {};
     snapshot_.descriptors = detector_ ? detector_->describeParams() : std::vector<vision::ParamDescriptor>{};
     snapshot_.values = detector_ ? detector_->params() : vision::ParamValues{};
 }
@@ -185,6 +187,7 @@ void Pipeline::calibrateNow()
         needCalibration_ = false;
         calibratedSize_ = calibration_.front().size();
         spdlog::info("pipeline: '{}' calibrated from {} frames", detectorName_, calibration_.size());
+        noteCalibration("calibrated as");
         std::lock_guard lock(mutex_);
         snapshot_.error.clear();
     }
@@ -194,6 +197,18 @@ void Pipeline::calibrateNow()
     // 9 MB at 640x480). glibc keeps freed memory of a thread's arena resident
     // unless it lies at the top of the heap; give the pages back now.
     malloc_trim(0);
+}
+
+void Pipeline::noteCalibration(const char* why)
+{
+    calibrationInfo_ = detector_ ? detector_->calibrationInfo() : vision::CalibrationInfo{};
+    const std::string_view mode = vision::calibrationModeName(calibrationInfo_.mode);
+    if (vision::degradedCalibration(calibrationInfo_.mode)) {
+        spdlog::warn("pipeline: '{}' {} {}, NOT the full obstacle detection: {}", detectorName_, why, mode,
+                     calibrationInfo_.summary);
+    } else {
+        spdlog::info("pipeline: '{}' {} {}: {}", detectorName_, why, mode, calibrationInfo_.summary);
+    }
 }
 
 void Pipeline::run()
@@ -222,6 +237,7 @@ void Pipeline::publishSnapshot()
                                       [now](std::int64_t t) { return now - t <= 2'000'000; });
     std::lock_guard lock(mutex_);
     snapshot_.ready = detector_ && detector_->calibrated() && frameSize_ == calibratedSize_;
+    snapshot_.calibration = snapshot_.ready ? calibrationInfo_ : vision::CalibrationInfo{};
     snapshot_.detectFps = static_cast<double>(recent) / 2.0;
     snapshot_.detectMedianMs = median(detectMs_);
 }
@@ -260,12 +276,15 @@ void Pipeline::process(CapturedFrame& frame)
     if (detector_ && frame.rig && frame.rig != rigApplied_ && frame.rig->width == frame.bgr.cols) {
         rigApplied_ = frame.rig;
         const bool wasCalibrated = detector_->calibrated();
-        (void)detector_->setRigCalibration(*frame.rig);
+        const bool applied = static_cast<bool>(detector_->setRigCalibration(*frame.rig));
         if (wasCalibrated && !detector_->calibrated()) {
             // The detector's calibration does not carry over to the new rig
             // (the lattice's weak-pattern mode): calibrate again.
             calibration_.clear();
             needCalibration_ = true;
+        } else if (wasCalibrated && applied) {
+            // The calibration carried over, now with the new rig (metric).
+            noteCalibration("with the new rig calibration");
         }
     }
 

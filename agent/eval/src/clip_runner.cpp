@@ -27,6 +27,7 @@ struct MethodState {
     std::unique_ptr<vision::Detector> detector;
     std::vector<eval::FrameOutcome> frames;
     std::string calibrationError;
+    std::string calibrationMode;  // vision::calibrationModeName after calibration
 };
 
 // The rig for a clip: --rig, else the file meta.json's "rig_calibration"
@@ -71,7 +72,7 @@ Expected<std::vector<MethodState>> makeDetectors(const std::optional<vision::Rig
             // without it; that is not an error for scoring.
             (void)(*detector)->setRigCalibration(*rig);
         }
-        states.push_back({method, std::move(*detector), {}, {}});
+        states.push_back({method, std::move(*detector), {}, {}, {}});
     }
     return states;
 }
@@ -237,6 +238,7 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
         if (Status status = state.detector->calibrate(calibration); !status) {
             state.calibrationError = status.message();
         }
+        state.calibrationMode = std::string(vision::calibrationModeName(state.detector->calibrationInfo().mode));
     }
     for (const cv::Mat& reference : calibration) {
         for (MethodState& state : *states) {
@@ -268,6 +270,7 @@ Expected<eval::ClipRun> runClip(const std::string& clipDir, const RunOptions& op
         }
         run.outcomes.push_back(std::move(state.frames));
         run.calibrationErrors.push_back(std::move(state.calibrationError));
+        run.calibrationModes.push_back(std::move(state.calibrationMode));
     }
     return run;
 }
@@ -293,8 +296,14 @@ std::vector<ClipOutcome> runClips(const std::vector<std::string>& clipDirs, cons
             const std::size_t done = ++finished;
             if (options.progress) {
                 const std::lock_guard<std::mutex> lock(progressMutex);
-                std::fprintf(stderr, "[%zu/%zu] %s %s\n", done, clipDirs.size(), clipDirs[i].c_str(),
-                             outcome.run ? "done" : "FAILED");
+                // How each method calibrated, e.g. "(lattice weak_pattern, camshift reference)".
+                std::string modes;
+                for (std::size_t m = 0; outcome.run && m < outcome.run->calibrationModes.size(); ++m) {
+                    modes += (modes.empty() ? " (" : ", ") + options.methods[m] + " " + outcome.run->calibrationModes[m];
+                }
+                modes += modes.empty() ? "" : ")";
+                std::fprintf(stderr, "[%zu/%zu] %s %s%s\n", done, clipDirs.size(), clipDirs[i].c_str(),
+                             outcome.run ? "done" : "FAILED", modes.c_str());
             }
         }
     };

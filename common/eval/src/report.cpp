@@ -157,6 +157,7 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
     const std::size_t methodCount = methods.size();
     std::vector<ClipFacts> facts;
     std::vector<std::vector<std::vector<double>>> errors;  // [clip][method]
+    report.calibrationModes.assign(methodCount, {});
     std::vector<std::vector<HeightSamples>> heightSamples;  // [clip][method]
     for (const ClipRun& run : runs) {
         if (run.outcomes.size() != methodCount) {
@@ -172,6 +173,9 @@ Expected<Report> buildReport(const std::vector<std::string>& methods, const std:
                 return Status::error(run.path + " (" + methods[m] + "): " + score.error());
             }
             score->calibrated = m >= run.calibrationErrors.size() || run.calibrationErrors[m].empty();
+            if (m < run.calibrationModes.size() && !run.calibrationModes[m].empty()) {
+                ++report.calibrationModes[m][run.calibrationModes[m]];
+            }
             scores.push_back(*score);
             auto clipErrors = distanceErrors(run.labels, run.meta.calibrationFrames, run.outcomes[m]);
             if (!clipErrors) {
@@ -305,6 +309,22 @@ std::string distanceErrorCell(const DistanceStats& stats)
     return distanceCell(stats, 3, &DistanceStats::medianM, &DistanceStats::p90M);
 }
 
+// Clips per calibration mode, most common first, e.g. "spot_lattice 150,
+// weak_pattern 10"; "-" when no clip said.
+std::string calibrationModesCell(const std::map<std::string, int>& modes)
+{
+    std::vector<std::pair<int, std::string>> byCount;
+    for (const auto& [mode, clips] : modes) {
+        byCount.emplace_back(-clips, mode);
+    }
+    std::sort(byCount.begin(), byCount.end());
+    std::string text;
+    for (const auto& [negative, mode] : byCount) {
+        text += (text.empty() ? "" : ", ") + mode + " " + std::to_string(-negative);
+    }
+    return text.empty() ? "-" : text;
+}
+
 std::string headerLine(const std::string& first, const std::vector<std::string>& methods, int cellWidth = kCellWidth)
 {
     std::string line = pad(first, kLabelWidth) + pad("clips", 6);
@@ -416,6 +436,18 @@ std::string formatReport(const Report& report)
     overallLine("first-flag dist. error m", report.overallFirstFlagError, distanceErrorCell);
     overallLine("distance error m", report.overallDistanceError, distanceErrorCell);
     overallLine("height mm rms/p95, flat", report.heightWithoutRelief, heightSummaryCell);
+    // How each method calibrated, one line per method (the cells are too
+    // narrow for the modes' names).
+    bool anyMode = false;
+    for (const auto& modes : report.calibrationModes) {
+        anyMode = anyMode || !modes.empty();
+    }
+    if (anyMode) {
+        out += "calibrated as (clips per mode)\n";
+        for (std::size_t m = 0; m < report.methods.size() && m < report.calibrationModes.size(); ++m) {
+            out += "  " + pad(report.methods[m], kLabelWidth - 2) + calibrationModesCell(report.calibrationModes[m]) + "\n";
+        }
+    }
     for (const DetectionTable& table : report.detection) {
         out += "\n" + table.title + "\n" + headerLine(table.key, report.methods);
         if (table.rows.empty()) {
@@ -560,6 +592,8 @@ std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
         overall[report.methods[m]]["first_detection_distance"] = distanceJson(report.overallFlagDistance[m]);
         overall[report.methods[m]]["distance_error"] = distanceJson(report.overallDistanceError[m]);
         overall[report.methods[m]]["first_detection_distance_error"] = distanceJson(report.overallFirstFlagError[m]);
+        overall[report.methods[m]]["calibration_modes"] =
+            m < report.calibrationModes.size() ? json(report.calibrationModes[m]) : json::object();
     }
     root["overall"] = {{"clips", report.overall.clips}, {"methods", overall}};
     json detection = json::array();
@@ -615,6 +649,8 @@ std::string reportJson(const Report& report, const std::vector<ClipRun>& runs)
             entry["distance_error"] = distanceJson(summarizeDistances(errors ? std::move(*errors) : std::vector<double>{}));
             const bool failed = m < run.calibrationErrors.size() && !run.calibrationErrors[m].empty();
             entry["calibration_error"] = failed ? json(run.calibrationErrors[m]) : json(nullptr);
+            const bool saidMode = m < run.calibrationModes.size() && !run.calibrationModes[m].empty();
+            entry["calibration_mode"] = saidMode ? json(run.calibrationModes[m]) : json(nullptr);
             if (i < report.heights.size() && m < report.heights[i].size()) {
                 entry["height_error"] = heightJson(report.heights[i][m]);
             }

@@ -29,6 +29,42 @@ Status Detector::setRigCalibration(const RigCalibration& /*rig*/)
     return Status::error("detector '" + name() + "' does not use a rig calibration");
 }
 
+CalibrationInfo Detector::calibrationInfo() const
+{
+    CalibrationInfo info;
+    if (calibrated()) {
+        info.mode = CalibrationMode::Reference;
+        info.summary = "'" + name() + "': reference pattern learned from the calibration frames";
+    } else {
+        info.summary = "not calibrated";
+    }
+    return info;
+}
+
+std::string_view calibrationModeName(CalibrationMode mode)
+{
+    switch (mode) {
+    case CalibrationMode::None:
+        return "none";
+    case CalibrationMode::Reference:
+        return "reference";
+    case CalibrationMode::SpotLattice:
+        return "spot_lattice";
+    case CalibrationMode::RigLattice:
+        return "rig_lattice";
+    case CalibrationMode::BlockCoded:
+        return "block_coded";
+    case CalibrationMode::WeakPattern:
+        return "weak_pattern";
+    }
+    return "none";
+}
+
+bool degradedCalibration(CalibrationMode mode)
+{
+    return mode == CalibrationMode::BlockCoded || mode == CalibrationMode::WeakPattern;
+}
+
 std::vector<std::string> detectorNames()
 {
     std::vector<std::string> names;

@@ -1323,6 +1323,7 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     if (!placed) {
         return Status::error(placed.status().message() + "; spot indexing: " + result.status().message());
     }
+    placed->rigPlaced = true;
     if (placed->weak) {
         CalibrationResult weak;
         weak.model = std::move(*placed);

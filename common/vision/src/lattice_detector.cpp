@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <string>
 #include <utility>
 
 namespace activelight::vision {
@@ -32,6 +33,10 @@ constexpr float kRetryFraction = 0.75F;
 // threshold alarms at once; weaker evidence must persist one frame (as the
 // hazard rules' strong evidence on matched frames).
 constexpr float kStrongWeakEvidence = 1.5F;
+
+// Calibration detection rate of a dot calibrationInfo() counts as reliable
+// (the pipeline's reliable dots).
+constexpr float kReliableDetectRate = 0.9F;
 
 double msSince(Clock::time_point start)
 {
@@ -114,6 +119,8 @@ public:
         rig_ = rig;
         return Status::ok();
     }
+
+    CalibrationInfo calibrationInfo() const override;
 
 private:
     const HazardParams& hazardParams() const { return model_.metric ? settings_.metric : settings_.uncalibrated; }
@@ -328,6 +335,46 @@ Detection LatticeDetector::detectWeak(const cv::Mat& frameBgr, Clock::time_point
     frameBgr(lastPatchRect_).copyTo(lastPatch_);
     out.detectMs = msSince(start);
     return out;
+}
+
+CalibrationInfo LatticeDetector::calibrationInfo() const
+{
+    CalibrationInfo info;
+    if (!calibrated_) {
+        info.summary = "not calibrated";
+        return info;
+    }
+    info.patternDots = model_.rows * model_.cols;
+    for (const DotModel& dot : model_.dots) {
+        info.validDots += dot.valid ? 1 : 0;
+        info.reliableDots += dot.valid && !model_.weak && dot.detectRate >= kReliableDetectRate ? 1 : 0;
+    }
+    const std::string of = " of " + std::to_string(info.patternDots) + " dots";
+    if (model_.weak) {
+        info.mode = CalibrationMode::WeakPattern;
+        std::string sides;
+        for (const WeakGroup& group : model_.weak->groups) {
+            sides += (sides.empty() ? "" : " / ") + std::to_string(group.side) + "x" + std::to_string(group.side);
+        }
+        info.summary = "weak pattern: the dots stand out only in the mean of the calibration frames (" +
+                       std::to_string(info.validDots) + of + " in view); only light lost from blocks of " + sides +
+                       " dots is seen: no heights, no distance, no kind, a slower reaction, trenches mostly missed";
+        return info;
+    }
+    const std::string placed = model_.rigPlaced ? "the rig's pattern placed on the frames" : "indexed from the spots";
+    const std::string watched = std::to_string(info.validDots) + of + " watched, " + std::to_string(info.reliableDots) +
+                                " found in at least 90 % of the calibration frames";
+    const std::string measures = model_.metric ? "heights in metres, distance and kind"
+                                               : "heights in lattice units (no rig calibration), kind, no distance";
+    if (model_.blockStep > 0.0F) {
+        info.mode = CalibrationMode::BlockCoded;
+        info.summary = "heavily block-coded frames: a lost spot is judged by its 8x8 cell's light, not its height (" +
+                       placed + "; " + watched + "); " + measures + " where spots are found";
+        return info;
+    }
+    info.mode = model_.rigPlaced ? CalibrationMode::RigLattice : CalibrationMode::SpotLattice;
+    info.summary = "spot lattice matched dot by dot (" + placed + "; " + watched + "): " + measures;
+    return info;
 }
 
 void LatticeDetector::fillDetection(const HazardGrid& grid, const HazardResult& result, Detection& out) const

@@ -185,6 +185,9 @@ struct LatticeModel {
     float blockStep = 0.0F;
     // Set when the dots stand out only in the mean of the calibration frames.
     std::optional<WeakPattern> weak;
+    // The rig's pattern was placed on the frames (the spot indexing failed);
+    // false when the lattice was indexed from the spots.
+    bool rigPlaced = false;
 };
 
 struct MatchParams {

@@ -7,6 +7,7 @@
 #include "activelight/console/gamepad_input.h"
 #include "activelight/console/obstacle_alert.h"
 #include "activelight/console/recording_panel.h"
+#include "activelight/console/stop_reasons.h"
 #include "activelight/console/telemetry_panel.h"
 #include "activelight/console/teleop_controller.h"
 #include "activelight/console/teleop_panel.h"
@@ -431,6 +432,16 @@ void MainWindow::onStatus(const proto::Status& status)
 {
     telemetry_->applyStatus(status);
     teleopPanel_->applyDriveState(status.drive());
+    const bool degraded = status.detector_ready() && status.has_calibration() && calibrationDegraded(status.calibration());
+    const QString warning =
+        degraded ? tr("%1 calibration — not the full obstacle detection").arg(calibrationModeText(status.calibration()))
+                 : QString();
+    const QString summary = degraded ? QString::fromStdString(status.calibration().summary()) : QString();
+    if (warning != calibrationWarning_ || summary != calibrationSummary_) {
+        calibrationWarning_ = warning;
+        calibrationSummary_ = summary;
+        refreshWarning();
+    }
     if (agentEstop_ != status.drive().estop_latched()) {
         agentEstop_ = status.drive().estop_latched();
         refreshEstop();
@@ -445,6 +456,8 @@ void MainWindow::onSessionLost()
     teleop_->setControlling(false);
     teleop_->releaseAll();
     alert_->clear();
+    calibrationWarning_.clear();
+    calibrationSummary_.clear();
     tuning_->clear();
     recording_->setControlling(false);
     telemetry_->clear();
@@ -471,10 +484,18 @@ void MainWindow::refreshWarning()
                                               "color: %1; background: %2;")
                                    .arg(on ? QStringLiteral("white") : QStringLiteral("#ffdddd"),
                                         on ? QStringLiteral("#d01818") : QStringLiteral("#6a0a0a")));
+    } else if (connection_->isReady() && !calibrationWarning_.isEmpty()) {
+        // No obstacle seen, but by a detector that sees less than usual: the
+        // operator must not read it as "path clear".
+        banner_->setText(QStringLiteral("⚠  %1 — no obstacle seen; %2")
+                             .arg(calibrationWarning_, calibrationSummary_));
+        banner_->setStyleSheet(QStringLiteral("font-size: 16px; font-weight: bold; color: #1a1200; background: #f0c040; "
+                                              "border-radius: 4px;"));
     } else {
         banner_->setText(connection_->isReady() ? tr("Path clear — no obstacle detected") : tr("No detections"));
         banner_->setStyleSheet(QStringLiteral("font-size: 16px; color: #9fd8a8; background: #17331d; border-radius: 4px;"));
     }
+    banner_->setToolTip(calibrationSummary_);
 }
 
 QString MainWindow::bannerText() const { return banner_->text(); }

@@ -1,4 +1,4 @@
-// Stop reason and link state texts.
+// Stop reason, link state and calibration mode texts.
 #include "activelight/console/stop_reasons.h"
 
 #include "activelight.pb.h"
@@ -46,6 +46,36 @@ QString linkStateText(int state)
     case proto::LINK_STATE_UP: return QStringLiteral("up");
     default: return QStringLiteral("unknown");
     }
+}
+
+QString calibrationModeText(const proto::DetectorCalibration& calibration)
+{
+    auto tr = [](const char* s) { return QCoreApplication::translate("CalibrationMode", s); };
+    const std::string& mode = calibration.mode();
+    if (mode == "none") {
+        return tr("not calibrated");
+    }
+    if (mode == "reference") {
+        return tr("reference pattern");
+    }
+    if (mode == "spot_lattice") {
+        return tr("spot lattice, indexed from the spots");
+    }
+    if (mode == "rig_lattice") {
+        return tr("spot lattice, placed by the rig");
+    }
+    if (mode == "block_coded") {
+        return tr("HEAVILY BLOCK-CODED frames");
+    }
+    if (mode == "weak_pattern") {
+        return tr("WEAK PATTERN");
+    }
+    return QString::fromStdString(mode);
+}
+
+bool calibrationDegraded(const proto::DetectorCalibration& calibration)
+{
+    return calibration.degraded() || calibration.mode() == "weak_pattern" || calibration.mode() == "block_coded";
 }
 
 }  // namespace activelight::console

@@ -51,6 +51,8 @@ TelemetryPanel::TelemetryPanel(QWidget* parent) : QWidget(parent)
     camera_ = addRow(systemForm, tr("Camera"));
     link_ = addRow(systemForm, tr("MERLIN link"));
     detector_ = addRow(systemForm, tr("Detector"));
+    calibration_ = addRow(systemForm, tr("Calibration"));
+    calibration_->setObjectName(QStringLiteral("detectorCalibration"));
     agent_ = addRow(systemForm, tr("Process"));
     layout->addWidget(system);
 
@@ -90,10 +92,11 @@ QLabel* TelemetryPanel::addRow(QFormLayout* form, const QString& name)
 
 void TelemetryPanel::clear()
 {
-    for (QLabel* l : {speed_, steering_, heading_, battery_, odometry_, ultrasonic_, motors_, camera_, link_, detector_, agent_,
-                      sessions_, logins_, messages_, tls_, frames_}) {
+    for (QLabel* l : {speed_, steering_, heading_, battery_, odometry_, ultrasonic_, motors_, camera_, link_, detector_,
+                      calibration_, agent_, sessions_, logins_, messages_, tls_, frames_}) {
         l->setText(QStringLiteral("—"));
     }
+    calibration_->setToolTip(QString());
 }
 
 void TelemetryPanel::applyStatus(const proto::Status& status)
@@ -110,12 +113,20 @@ void TelemetryPanel::applyStatus(const proto::Status& status)
     }
     camera_->setText(camera);
     link_->setText(stateColour(status.merlin_link(), linkStateText(status.merlin_link())));
-    const QString ready = status.detector_ready() ? QStringLiteral("ready") : QStringLiteral("calibrating");
+    // Ready on a degraded calibration is not the green "ready" of the full
+    // obstacle detection.
+    const bool degraded = status.detector_ready() && status.has_calibration() && calibrationDegraded(status.calibration());
+    const QString ready = !status.detector_ready() ? QStringLiteral("calibrating")
+                          : degraded ? tr("ready, %1 only").arg(calibrationModeText(status.calibration()).toHtmlEscaped())
+                                     : QStringLiteral("ready");
     detector_->setText(QStringLiteral("<b>%1</b> %2, %3 det/s, median %4 ms")
                            .arg(QString::fromStdString(status.detector()).toHtmlEscaped(),
-                                stateColour(status.detector_ready() ? proto::LINK_STATE_UP : proto::LINK_STATE_CONNECTING, ready))
+                                stateColour(status.detector_ready() && !degraded ? proto::LINK_STATE_UP
+                                                                                  : proto::LINK_STATE_CONNECTING,
+                                            ready))
                            .arg(status.detect_fps(), 0, 'f', 1)
                            .arg(status.detect_latency_ms_median(), 0, 'f', 2));
+    applyCalibration(status);
     agent_->setText(tr("CPU %1 %, RSS %2 MB, capture→send %3 ms, %4 rejected msgs")
                         .arg(status.cpu_percent(), 0, 'f', 1)
                         .arg(double(status.rss_bytes()) / (1024.0 * 1024.0), 0, 'f', 1)
@@ -143,6 +154,38 @@ void TelemetryPanel::applyStatus(const proto::Status& status)
                   QStringLiteral(", ") +
                   alarm(s.tls_session_errors(), tr("%1 session errors").arg(s.tls_session_errors())));
     frames_->setText(tr("%1 sent, %2 skipped (a console behind)").arg(s.bundles_sent()).arg(s.bundles_skipped()));
+}
+
+void TelemetryPanel::applyCalibration(const proto::Status& status)
+{
+    if (!status.has_calibration()) {
+        // An agent from before the calibration modes.
+        calibration_->setText(QStringLiteral("—"));
+        calibration_->setToolTip(QString());
+        return;
+    }
+    const proto::DetectorCalibration& c = status.calibration();
+    const QString mode = calibrationModeText(c).toHtmlEscaped();
+    const QString summary = QString::fromStdString(c.summary());
+    calibration_->setToolTip(summary);
+    QString dots;
+    if (c.pattern_dots() > 0) {
+        dots = tr(", %1 watched / %2 reliable of %3 dots").arg(c.valid_dots()).arg(c.reliable_dots()).arg(c.pattern_dots());
+    }
+    if (calibrationDegraded(c)) {
+        // In the style of the console's other warnings, with what the mode
+        // cannot see spelled out.
+        calibration_->setText(
+            QStringLiteral("<span style='color:#ff5050; font-weight:bold'>⚠ %1 — not the full obstacle detection</span>%2"
+                           "<br><span style='color:#f0c040'>%3</span>")
+                .arg(mode, dots, summary.toHtmlEscaped()));
+        return;
+    }
+    if (c.mode() == "none" || c.mode().empty()) {
+        calibration_->setText(mode.isEmpty() ? tr("not calibrated") : mode);
+        return;
+    }
+    calibration_->setText(QStringLiteral("<span style='color:#50e070'>%1</span>%2").arg(mode, dots));
 }
 
 void TelemetryPanel::applyTelemetry(const proto::RoverTelemetry& t)

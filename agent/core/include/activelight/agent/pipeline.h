@@ -34,6 +34,7 @@ struct PipelineSnapshot {
     std::vector<vision::ParamDescriptor> descriptors;
     vision::ParamValues values;
     bool ready = false;                            // calibrated
+    vision::CalibrationInfo calibration;           // how it calibrated (mode None before)
     std::string error;                             // detector creation / calibration problem
     double detectFps = 0.0;
     double detectMedianMs = 0.0;
@@ -76,6 +77,9 @@ private:
     void process(CapturedFrame& frame);
     void publishSnapshot();
     void calibrateNow();
+    // Takes the detector's calibration info and logs it (warning for a
+    // degraded mode).
+    void noteCalibration(const char* why);
     bool recorderActive() const;
 
     DetectorConfig config_;
@@ -96,6 +100,7 @@ private:
     cv::Size frameSize_;
     cv::Size calibratedSize_;
     bool needCalibration_ = true;
+    vision::CalibrationInfo calibrationInfo_;  // of the last calibration (or rig change)
     std::shared_ptr<const vision::RigCalibration> rigApplied_;
     std::vector<std::int64_t> detectTimesUs_;
     std::vector<double> detectMs_;

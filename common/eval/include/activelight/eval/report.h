@@ -10,6 +10,7 @@
 #include "activelight/eval/scoring.h"
 #include "activelight/media/clip.h"
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,10 @@ struct ClipRun {
     // Per method (same order, or empty): why calibration failed, "" when it
     // succeeded. A method that could not calibrate flags nothing on the clip.
     std::vector<std::string> calibrationErrors;
+    // Per method (same order, or empty): how the detector calibrated
+    // (vision::calibrationModeName: "spot_lattice", "weak_pattern", ...;
+    // "none" when it could not).
+    std::vector<std::string> calibrationModes;
 };
 
 // Detection counts of one method over a group of clips.
@@ -122,6 +127,9 @@ struct Report {
     // scores[clip][method], clips in input order; heights[clip][method] alike.
     std::vector<std::vector<ClipScore>> scores;
     std::vector<std::vector<HeightStats>> heights;
+    // Per method: clips per calibration mode (ClipRun::calibrationModes;
+    // clips without one are not counted).
+    std::vector<std::map<std::string, int>> calibrationModes;
 };
 
 // Scores every clip and builds the tables. A clip whose scenario lists the

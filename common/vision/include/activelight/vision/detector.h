@@ -11,6 +11,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace activelight::vision {
@@ -18,6 +19,36 @@ namespace activelight::vision {
 // Optional knowledge of the rig (the simulator writes it): lets the lattice
 // detector measure heights in metres and distances from the rover front.
 struct RigCalibration;
+
+// How a detector calibrated, which decides what it can see.
+enum class CalibrationMode {
+    None,         // not calibrated
+    Reference,    // a thesis detector's reference pattern from the calibration frames
+    SpotLattice,  // lattice matched dot by dot, indexed from the spots found in the frames
+    RigLattice,   // lattice matched dot by dot, the rig's pattern placed on the frames
+    // Lattice on heavily block-coded frames (JPEG quality 1): a lost spot is
+    // judged by the light of its 8x8 cell.
+    BlockCoded,
+    // Dots visible only in the mean of the calibration frames (daylight):
+    // only light lost from blocks of dots is seen; no heights, distance or kind.
+    WeakPattern,
+};
+
+// Wire and log name: "none", "reference", "spot_lattice", "rig_lattice",
+// "block_coded", "weak_pattern".
+std::string_view calibrationModeName(CalibrationMode mode);
+
+// The modes that see less than the full obstacle detection (block_coded,
+// weak_pattern): the operator must be told.
+bool degradedCalibration(CalibrationMode mode);
+
+struct CalibrationInfo {
+    CalibrationMode mode = CalibrationMode::None;
+    std::string summary;   // one line for the operator: what the mode can and cannot see
+    int patternDots = 0;   // dots of the lattice's pattern (rows x cols), 0 for a thesis detector
+    int validDots = 0;     // dots the calibration watches (lattice)
+    int reliableDots = 0;  // of those, found in at least 90 % of the calibration frames (0 for a weak pattern)
+};
 
 class Detector {
 public:
@@ -57,6 +88,10 @@ public:
     // the calibration does not carry over (the lattice's weak-pattern mode),
     // becomes uncalibrated and must be calibrated again.
     virtual Status setRigCalibration(const RigCalibration& rig);
+
+    // What the current calibration is (mode None before calibration). The
+    // default: Reference once calibrated, with the detector's name.
+    virtual CalibrationInfo calibrationInfo() const;
 
 protected:
     Detector() = default;

@@ -75,6 +75,9 @@ public:
     QString connectionText() const;
     QString bannerText() const;
     bool bannerWarning() const;
+    // The banner's warning that the detector runs on a degraded calibration
+    // (weak pattern, block-coded frames), "" when it does not.
+    QString calibrationWarning() const { return calibrationWarning_; }
     std::uint64_t framesShown() const { return framesShown_; }
     std::uint64_t framesDropped() const;
     // Median capture-to-display latency over the last 300 frames, ms; -1 if unknown.
@@ -121,6 +124,8 @@ private:
     QLabel* connectionBadge_ = nullptr;
     QLabel* controlLabel_ = nullptr;
     QLabel* banner_ = nullptr;
+    QString calibrationWarning_;  // Status.calibration when degraded, else ""
+    QString calibrationSummary_;
     QLabel* frameInfo_ = nullptr;
     QPushButton* takeControl_ = nullptr;
     QPushButton* estop_ = nullptr;

@@ -1,5 +1,6 @@
 // Telemetry panel: rover state (speed, steering, heading, battery, ultrasonic
-// ranges), camera / link / detector state, the console server's counters
+// ranges), camera / link / detector state (and how the detector calibrated:
+// a degraded mode stands out as a warning), the console server's counters
 // (sessions, failed logins, refused connections, rejected messages, TLS
 // errors, skipped frames), and strip charts of fps, detection latency,
 // capture-to-display latency and detector confidence.
@@ -39,6 +40,7 @@ public:
 
 private:
     QLabel* addRow(QFormLayout* form, const QString& name);
+    void applyCalibration(const proto::Status& status);
 
     QLabel* speed_ = nullptr;
     QLabel* steering_ = nullptr;
@@ -50,6 +52,7 @@ private:
     QLabel* camera_ = nullptr;
     QLabel* link_ = nullptr;
     QLabel* detector_ = nullptr;
+    QLabel* calibration_ = nullptr;  // Status.calibration; objectName "detectorCalibration"
     QLabel* agent_ = nullptr;
     // Console server counters (Status.server).
     QLabel* sessions_ = nullptr;
