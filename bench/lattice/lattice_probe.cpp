@@ -8,7 +8,8 @@
 // how many lie on their own beam's spot and the height RMS of those on it and
 // of those off it (a wrong spot, not centroid noise), and how many frames
 // were matched as a whole a row or column off (a lattice alias). With
-// LATTICE_PROBE_REFS=1 only the calibration runs, and its reference lattice
+// LATTICE_PROBE_REFS=1 only the calibration runs (with the key=value
+// settings given), and its reference lattice
 // is set against the simulator's beams (checkReferences).
 #include "activelight/media/clip.h"
 #include "activelight/sim/renderer.h"
@@ -302,7 +303,7 @@ void describeReferences(const vision::LatticeModel& model, const TruthBeams& t)
 // per column over three or more columns), block (a run of columns at one
 // edge off), mixed.
 int checkReferences(const std::string& clip, std::span<const cv::Mat> calibration,
-                    const vision::RigCalibration* rig)
+                    const vision::RigCalibration* rig, const vision::ParamValues& overrides)
 {
     auto scenario = sim::loadScenario(clip + "/scenario.yaml");
     if (!scenario) {
@@ -325,8 +326,11 @@ int checkReferences(const std::string& clip, std::span<const cv::Mat> calibratio
     for (size_t b = 0; b < t.mean.size(); ++b) {
         t.mean[b] /= std::max(1, t.seen[b]);
     }
-    const vision::LatticeSettings settings =
-        vision::parseLatticeSettings(vision::defaultValues(vision::latticeDescriptors()));
+    vision::ParamValues values = vision::defaultValues(vision::latticeDescriptors());
+    for (const auto& [name, value] : overrides) {
+        values[name] = value;
+    }
+    const vision::LatticeSettings settings = vision::parseLatticeSettings(values);
     const vision::CalibrationInput input{calibration, settings, rig};
     auto result = vision::calibrateLattice(input);
     if (!result) {
@@ -357,6 +361,7 @@ int main(int argc, char** argv)
         return 1;
     }
     auto detector = vision::createDetector("lattice").value();
+    vision::ParamValues overrides;
     for (int a = 3; a < argc; ++a) {
         const std::string kv = argv[a];
         const auto eq = kv.find('=');
@@ -371,6 +376,7 @@ int main(int argc, char** argv)
                 v = value;
             }
         }
+        overrides[kv.substr(0, eq)] = v;
         for (const auto& e : detector->setParams({{kv.substr(0, eq), v}})) {
             std::fprintf(stderr, "param %s: %s\n", e.name.c_str(), e.message.c_str());
         }
@@ -390,7 +396,7 @@ int main(int argc, char** argv)
     const int nc = (*reader)->meta().calibrationFrames;
     if (const char* r = std::getenv("LATTICE_PROBE_REFS"); r != nullptr && std::string(r) == "1") {
         return checkReferences(clip, std::span<const cv::Mat>(frames.data(), static_cast<size_t>(nc)),
-                               rigCalibration ? &*rigCalibration : nullptr);
+                               rigCalibration ? &*rigCalibration : nullptr, overrides);
     }
     const Status cal = detector->calibrate(std::span<const cv::Mat>(frames.data(), static_cast<size_t>(nc)));
     std::printf("calibration: %s\n", cal.isOk() ? "ok" : cal.message().c_str());

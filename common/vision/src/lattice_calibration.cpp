@@ -122,19 +122,106 @@ Expected<LatticeIndex> indexFrame(const cv::Mat& frame, int maxRows, int maxCols
     return indexLattice(centres, maxRows, maxCols);
 }
 
+// The links of `index` against the rig's projected pattern: per spot, how
+// many rows further than the index has it its right-hand neighbour lies
+// (`across`) and its upper neighbour (`along`), measured as the step
+// between the two spots minus the rig's step between the beams nearest
+// them, along the rig's row step there (NaN where a spot is missing). A
+// step between neighbours does not change with the pattern's translation
+// (vibration, a bent bracket) and barely with its pose, so it tells a link
+// indexed a row off from a right one wherever the whole lattice lies.
+LatticeLinks rigLinkOffsets(const LatticeIndex& index, const RigCalibration& rig, cv::Size frameSize)
+{
+    const auto n = static_cast<size_t>(index.rows * index.cols);
+    LatticeLinks out{std::vector<float>(n, std::numeric_limits<float>::quiet_NaN()),
+                     std::vector<float>(n, std::numeric_limits<float>::quiet_NaN())};
+    auto beams = rigGroundPoints(rig, frameSize);
+    if (!beams || beams->size() != static_cast<size_t>(rig.rows * rig.cols) || rig.rows < 2 || rig.cols < 2) {
+        return out;
+    }
+    const auto beam = [&](int r, int c) { return (*beams)[static_cast<size_t>(r * rig.cols + c)]; };
+    const auto projected = [](cv::Point2f p) { return p.x > -1e5F; };
+    for (int r = 0; r < index.rows; ++r) {
+        for (int c = 0; c < index.cols; ++c) {
+            const auto a = static_cast<size_t>(r * index.cols + c);
+            if (index.found[a] == 0) {
+                continue;
+            }
+            const cv::Point2f p = index.position[a];
+            int br = -1;
+            int bc = -1;
+            float best = std::numeric_limits<float>::max();
+            for (int i = 0; i + 1 < rig.rows; ++i) {
+                for (int j = 0; j + 1 < rig.cols; ++j) {
+                    const cv::Point2f q = beam(i, j);
+                    const float d = std::hypot(q.x - p.x, q.y - p.y);
+                    if (projected(q) && d < best) {
+                        best = d;
+                        br = i;
+                        bc = j;
+                    }
+                }
+            }
+            if (br < 0 || !projected(beam(br, bc + 1)) || !projected(beam(br + 1, bc))) {
+                continue;
+            }
+            const cv::Point2f rowStep = beam(br + 1, bc) - beam(br, bc);
+            const float len2 = rowStep.dot(rowStep);
+            if (len2 < 1e-6F) {
+                continue;
+            }
+            if (c + 1 < index.cols && index.found[a + 1] != 0) {
+                const cv::Point2f d = (index.position[a + 1] - p) - (beam(br, bc + 1) - beam(br, bc));
+                out.across[a] = d.dot(rowStep) / len2;
+            }
+            const size_t up = a + static_cast<size_t>(index.cols);
+            if (r + 1 < index.rows && index.found[up] != 0) {
+                const cv::Point2f d = (index.position[up] - p) - rowStep;
+                out.along[a] = d.dot(rowStep) / len2;
+            }
+        }
+    }
+    return out;
+}
+
+LatticeModel modelFromIndex(const LatticeIndex& index, const SpotScorer& scorer)
+{
+    LatticeModel model;
+    model.rows = index.rows;
+    model.cols = index.cols;
+    model.scorer = scorer;
+    model.dots.resize(index.position.size());
+    for (size_t i = 0; i < model.dots.size(); ++i) {
+        model.dots[i].ref = index.position[i];
+        model.dots[i].detectRate = 1.0F;
+    }
+    predictMissing(model, index.found);
+    return model;
+}
+
 // The lattice from whichever of the first few frames shows most of it, so
 // one frame with a merged far row or a missed border dot does not shrink it.
+// With a rig and `settings.voteIdentities`, `voted` receives the same
+// lattice with its links voted over every calibration frame's own indexing
+// where that relabelled any spot (voteLatticeIdentities, each changed link
+// also shown by the rig's geometry: rigLinkOffsets).
 Expected<LatticeModel> initialModel(std::span<const cv::Mat> frames, const LatticeSettings& settings,
-                                    const RigCalibration* rig, size_t& chosen)
+                                    const RigCalibration* rig, size_t& chosen, std::optional<LatticeModel>& voted)
 {
     const int maxRows = rig != nullptr ? rig->rows : settings.rows;
     const int maxCols = rig != nullptr ? rig->cols : settings.cols;
+    std::vector<std::optional<LatticeIndex>> indexed(frames.size());
     std::optional<Expected<LatticeIndex>> best;
     SpotScorer scorer;
     long bestScore = -1;
+    size_t tried = 0;
     for (size_t f = 0; f < std::min<size_t>(frames.size(), 4); ++f) {
         SpotScorer candidateScorer;
         auto index = indexFrame(frames[f], maxRows, maxCols, candidateScorer);
+        tried = f + 1;
+        if (index && settings.voteIdentities && rig != nullptr) {
+            indexed[f] = *index;
+        }
         const long score = index ? static_cast<long>(index->rows * index->cols) * 10000 +
                                        std::count(index->found.begin(), index->found.end(), 1)
                                  : -1;
@@ -156,17 +243,32 @@ Expected<LatticeModel> initialModel(std::span<const cv::Mat> frames, const Latti
         return Status::error("lattice: only a " + std::to_string(index->rows) + "x" + std::to_string(index->cols) +
                              " lattice of laser dots was found in the reference frames");
     }
-    LatticeModel model;
-    model.rows = index->rows;
-    model.cols = index->cols;
-    model.scorer = scorer;
-    model.dots.resize(index->position.size());
-    for (size_t i = 0; i < model.dots.size(); ++i) {
-        model.dots[i].ref = index->position[i];
-        model.dots[i].detectRate = 1.0F;
+    if (settings.voteIdentities && rig != nullptr) {
+        // The identities voted over every calibration frame's own indexing:
+        // one frame's walk may have taken a wrong link.
+        std::vector<LatticeIndex> others;
+        for (size_t f = 0; f < frames.size(); ++f) {
+            if (f == chosen) {
+                continue;
+            }
+            if (f >= tried) {
+                SpotScorer frameScorer;
+                if (auto other = indexFrame(frames[f], maxRows, maxCols, frameScorer)) {
+                    indexed[f] = std::move(*other);
+                }
+            }
+            if (indexed[f]) {
+                others.push_back(std::move(*indexed[f]));
+            }
+        }
+        const LatticeLinks geometry = rigLinkOffsets(*index, *rig, frames[0].size());
+        LatticeIndex changed = *index;
+        if (voteLatticeIdentities(changed, others, maxRows, maxCols, &geometry) > 0 && changed.rows >= 3 &&
+            changed.cols >= 3) {
+            voted = modelFromIndex(changed, scorer);
+        }
     }
-    predictMissing(model, index->found);
-    return model;
+    return modelFromIndex(*index, scorer);
 }
 
 // Where the rig's flat-ground pattern lies in the calibration frames, and
@@ -1303,12 +1405,29 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
         return status;
     }
     size_t chosen = 0;
-    auto indexed = initialModel(input.frames, input.settings, input.rig, chosen);
+    std::optional<LatticeModel> voted;
+    auto indexed = initialModel(input.frames, input.settings, input.rig, chosen, voted);
     Expected<CalibrationResult> result = indexed ? calibrateFrom(input, std::move(*indexed), chosen, nullptr)
                                                  : Expected<CalibrationResult>(indexed.status());
     if (result) {
         if (std::string blind = tooFewExpected(result->model, input); !blind.empty()) {
             result = Status::error(blind + " (spot indexing)");
+        }
+    }
+    if (voted && result && input.rig != nullptr) {
+        // The lattice with the voted links, measured the same way, is kept
+        // where clearly more of its references (half a row of dots) end on
+        // the rig's beams: both start from the same frame's spots, and the
+        // passes after the indexing repair some wrong links on their own.
+        // Where the indexed lattice does not calibrate at all, the rig's
+        // placement below decides as before.
+        auto alternative = calibrateFrom(input, std::move(*voted), chosen, nullptr);
+        if (alternative && tooFewExpected(alternative->model, input).empty()) {
+            const cv::Size size = input.frames[0].size();
+            const float need = 0.5F * static_cast<float>(input.rig->cols);
+            if (referencesOnRig(alternative->model, *input.rig, size) >= referencesOnRig(result->model, *input.rig, size) + need) {
+                result = std::move(alternative);
+            }
         }
     }
     if (result || input.rig == nullptr) {

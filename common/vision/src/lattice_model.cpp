@@ -559,6 +559,72 @@ int checkReferencesAgainstRig(LatticeModel& model, const RigCalibration& origina
     return moved;
 }
 
+float referencesOnRig(const LatticeModel& model, const RigCalibration& original, cv::Size frameSize)
+{
+    const auto projection = projectRig(original, frameSize, model);
+    if (!projection) {
+        return 0.0F;
+    }
+    const RigCalibration& rig = projection->rig;
+    const BeamOffset offset = findBeamOffset(model, *projection, false);
+    if (!(offset.error < 0.5F * model.colSpacing)) {
+        return 0.0F;
+    }
+    struct Seen {
+        cv::Point2f off;
+        float gap;
+        float weight;
+    };
+    std::vector<Seen> seen;
+    for (int r = 0; r < model.rows; ++r) {
+        for (int c = 0; c < model.cols; ++c) {
+            const DotModel& dot = model.dots[static_cast<size_t>(r * model.cols + c)];
+            const int br = r + offset.dr;
+            const int bc = c + offset.dc;
+            if (!dot.valid || br < 0 || br >= rig.rows || bc < 0 || bc >= rig.cols) {
+                continue;
+            }
+            const int nr = br + 1 < rig.rows ? br + 1 : br - 1;
+            const cv::Point2f p = projection->projected[static_cast<size_t>(br * rig.cols + bc)];
+            const cv::Point2f q = projection->projected[static_cast<size_t>(nr * rig.cols + bc)];
+            if (p.x < -1e5F || q.x < -1e5F) {
+                continue;
+            }
+            seen.push_back({dot.ref - p, length(q - p), dot.detectRate});
+        }
+    }
+    if (seen.size() < 9) {
+        return 0.0F;
+    }
+    // reference - projection = the mounting's error and the frames' mean
+    // pose, a translation, grown from none on the dots within half a row
+    // gap of it: a lattice one or more whole rows off its beams is not
+    // moved onto them (the median offset would), and no linear terms (a
+    // field that stretches with the rows would take a lattice a row or two
+    // off for one on its beams).
+    cv::Point2f shift(0.0F, 0.0F);
+    const auto residual = [&](const Seen& d) { return length(d.off - shift); };
+    for (int iteration = 0; iteration < 3; ++iteration) {
+        cv::Point2f sum(0.0F, 0.0F);
+        float weight = 0.0F;
+        for (const Seen& d : seen) {
+            if (residual(d) < 0.5F * d.gap) {
+                sum += d.weight * d.off;
+                weight += d.weight;
+            }
+        }
+        if (weight <= 0.0F) {
+            break;
+        }
+        shift = sum * (1.0F / weight);
+    }
+    float on = 0.0F;
+    for (const Seen& d : seen) {
+        on += residual(d) < 0.3F * d.gap ? d.weight : 0.0F;
+    }
+    return on;
+}
+
 Expected<std::vector<cv::Point2f>> rigGroundPoints(const RigCalibration& rig, cv::Size frameSize)
 {
     auto projection = projectRig(rig, frameSize, LatticeModel{});

@@ -259,6 +259,14 @@ bool extendToRig(LatticeModel& model, const RigCalibration& rig, cv::Size frameS
 // many moved.
 int checkReferencesAgainstRig(LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
 
+// How many of the references lie on the rig's beams: the valid dots
+// (weighted by detection rate) within 0.3 row gaps of their beams'
+// projections moved by the mounting's error and the frames' mean pose (a
+// translation grown from none over the dots within half a row gap of it,
+// so a lattice whole rows off its beams is not counted on them), at the
+// identities that fit the rig best. 0 when the lattice does not fit the rig at all.
+float referencesOnRig(const LatticeModel& model, const RigCalibration& rig, cv::Size frameSize);
+
 // Each beam's flat-ground point projected into frames of `frameSize` (the
 // rig's intrinsics scaled to it), row-major rig.rows x rig.cols; beams
 // without a ground point or behind the camera are far off the image.

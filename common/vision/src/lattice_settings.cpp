@@ -61,6 +61,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         flag("lattice.beside_line", L, "Matches beside the line are no evidence", true, "A dot matched to a peak further off its epipolar line than three times the scatter flat-ground spots show across it, and more than half a row spacing along it from its place (ground texture, a stone or a block beside the line, taken where the dot's own spot was too faint), is neither a height nor a missing dot; it counts among the frame's outliers"),
         flag("lattice.face_match", L, "Count spots stacked on a face", true, "With a rig calibration, after the match: where a column holds a run of at least three consecutive spots, each where its beam meets a vertical face at the range the one before gave, and the match left one of them over, the run's rows take those spots in order (the beams striking a face stack closer than the ground rows; matched one by one, each dot takes a farther beam's spot)"),
         flag("lattice.references_from_rig", L, "Check references against the rig", true, "With a rig calibration, reference dots off the smooth field of the projected beams by a row spacing or so (blocks of columns indexed a row off) take the fitted projection as candidate for the next reference pass (next calibration)"),
+        flag("lattice.vote_identities", L, "Vote identities over the calibration frames", false, "With a rig calibration: the links between neighbouring spots of the indexed frame are also voted over every calibration frame's own indexing (a link changes where the frames and the rig's geometry agree), and that lattice is kept where clearly more of its references end on the rig's beams (next calibration)"),
         flag("lattice.fit_plane", L, "Fit ground plane", true, "Judge heights against a robust ground plane (slopes and rig pitch do not alarm)"),
         flag("lattice.confirm_weak", L, "Confirm weak evidence", true, "Evidence just above threshold must persist for two frames; strong evidence alarms at once"),
         choice("lattice.height_sign", L, "Raised dots move", {"toward_near", "toward_far"}, "toward_near", "Without a rig calibration: image direction of a rising surface (laser below camera: toward_near)"),
@@ -87,6 +88,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.refine = asBool(v.at("vibration.refine"));
     s.previousCheck = asBool(v.at("vibration.previous_check"));
     s.referencesFromRig = asBool(v.at("lattice.references_from_rig"));
+    s.voteIdentities = asBool(v.at("lattice.vote_identities"));
     s.besideLineNoEvidence = asBool(v.at("lattice.beside_line"));
     s.faceMatch = asBool(v.at("lattice.face_match"));
     s.robustScalePx = d("vibration.robust_scale_px");

@@ -29,6 +29,13 @@ struct LatticeSettings {
     // projected beams by about a row spacing (blocks of columns indexed a
     // row off) are moved onto it between the reference passes.
     bool referencesFromRig = true;
+    // With a rig: the spot indexing's links also voted over every
+    // calibration frame's own indexing, and that lattice kept where clearly
+    // more of its references end on the rig's beams (off: right by the
+    // beams on rough ground, but it raises the matrix's false alarms;
+    // docs/lattice.md "Reference identities voted over the calibration
+    // frames").
+    bool voteIdentities = false;
     // A dot matched to a peak beside its epipolar line (further off it than
     // kBesideLineSigmas x the flat-ground scatter across it) and more than
     // half a row spacing along it from its place is no evidence (heightGrid).

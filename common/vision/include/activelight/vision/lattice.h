@@ -93,6 +93,37 @@ struct LatticeIndex {
 };
 Expected<LatticeIndex> indexLattice(std::span<const cv::Point2f> spots, int maxRows, int maxCols);
 
+// Row offsets of the links between neighbouring spots of a lattice: per
+// dot (rows*cols, row-major), how many rows further than `base` has it the
+// spot to its right (`across`) and the spot above it (`along`) lie; NaN
+// where unknown.
+struct LatticeLinks {
+    std::vector<float> across;
+    std::vector<float> along;
+};
+
+// Identities chosen over several frames of the same pattern. One frame's
+// walk can take a wrong link (a stray spot where a dot is missing, a spot
+// on a stone a fraction of a row up, a step bridged onto the neighbouring
+// row) and index everything it reaches through it a row off: a block of
+// columns, a staircase. Other frames miss other dots and lie on other
+// ground, so their walks go wrong elsewhere if at all. Each link between
+// neighbouring spots of `base` (along its rows and along its columns)
+// takes the row offset most frames give the spots at its place (each frame
+// aligned by the translation most spot pairs agree on; `base` itself votes
+// for its own links): a frame's wrong link disagrees only there. The spots
+// are then indexed again along the links most frames agree on (a spanning
+// tree from the best agreed links), each relabelled by the offsets summed
+// along it. Only relative identities can be told from the spots; the
+// whole lattice's offset is left to the rig. At most `maxRows` rows (the
+// window holding most spots). With `geometry` (the offsets the pattern's
+// own geometry shows, e.g. against a rig), a link the frames vote off is
+// changed only where the geometry shows that offset too (within about a
+// third of a row), and not used at all where it does not. Returns the
+// number of spots relabelled.
+int voteLatticeIdentities(LatticeIndex& base, std::span<const LatticeIndex> others, int maxRows, int maxCols,
+                          const LatticeLinks* geometry = nullptr);
+
 // Robust 2D translation (Cauchy-weighted IRLS with scale `scalePx`, seeded
 // by the component-wise median) of `measured` against `reference`; entries
 // with weight 0 are ignored. Obstacle dots are outliers and do not drag it.
