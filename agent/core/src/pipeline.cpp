@@ -284,7 +284,7 @@ void Pipeline::process(CapturedFrame& frame)
             needCalibration_ = true;
         } else if (wasCalibrated && applied) {
             // The calibration carried over, now with the new rig (metric).
-            noteCalibration("with the new rig calibration");
+            noteCalibration("keeps its calibration with the new rig, as");
         }
     }
 
