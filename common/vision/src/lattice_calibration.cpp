@@ -449,18 +449,11 @@ public:
     {
         PlacementCounts out;
         const cv::Point2f t(placement.shift);
-        std::vector<float> between;
-        for (const cv::Point2f& q : cells_) {
-            const float v = contrastAt(contrast, q + t);
-            if (!std::isnan(v)) {
-                between.push_back(v);
-            }
-        }
-        if (between.size() < 9) {
+        float level = 0.0F;
+        float sigma = 0.0F;
+        if (!groundBetweenDots(contrast, t, level, sigma)) {
             return out;
         }
-        float level = 0.0F;
-        const float sigma = std::max(robustSpread(std::move(between), level), 1e-6F);
         auto tally = [&](const std::vector<cv::Point2f>& at, size_t& inside, size_t& standing) {
             for (const cv::Point2f& p : at) {
                 const float v = contrastAt(contrast, p + t);
@@ -496,20 +489,13 @@ private:
     void measure(const cv::Mat& contrast, RigPlacement& placement) const
     {
         const cv::Point2f t(placement.shift);
-        std::vector<float> between;
-        for (const cv::Point2f& q : cells_) {
-            const float v = contrastAt(contrast, q + t);
-            if (!std::isnan(v)) {
-                between.push_back(v);
-            }
-        }
         placement.z.assign(beams_.size(), std::numeric_limits<float>::quiet_NaN());
-        if (between.size() < 9) {
+        float level = 0.0F;
+        float sigma = 0.0F;
+        if (!groundBetweenDots(contrast, t, level, sigma)) {
             placement.visible = 0.0F;
             return;
         }
-        float level = 0.0F;
-        const float sigma = std::max(robustSpread(std::move(between), level), 1e-6F);
         size_t inside = 0;
         size_t visible = 0;
         for (size_t b = 0; b < beams_.size(); ++b) {
@@ -521,6 +507,25 @@ private:
             }
         }
         placement.visible = inside > 0 ? static_cast<float>(visible) / static_cast<float>(inside) : 0.0F;
+    }
+
+    // The ground between the dots at shift `t`: median (`level`) and robust
+    // spread (`sigma`) of the contrast midway between four dots; false when
+    // fewer than nine such places are in view.
+    bool groundBetweenDots(const cv::Mat& contrast, cv::Point2f t, float& level, float& sigma) const
+    {
+        std::vector<float> between;
+        for (const cv::Point2f& q : cells_) {
+            const float v = contrastAt(contrast, q + t);
+            if (!std::isnan(v)) {
+                between.push_back(v);
+            }
+        }
+        if (between.size() < 9) {
+            return false;
+        }
+        sigma = std::max(robustSpread(std::move(between), level), 1e-6F);
+        return true;
     }
 
     static float distance(cv::Point2f a, cv::Point2f b) { return std::hypot(a.x - b.x, a.y - b.y); }
