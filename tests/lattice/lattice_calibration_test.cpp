@@ -243,6 +243,66 @@ TEST(LatticeCalibration, RigOfAnotherPatternIsRefused)
     EXPECT_TRUE(detectorWithRig(rig)->calibrate(frames).isOk());
 }
 
+// Ten flat calibration frames whose first shows the spots at `first` of the
+// normal brightness and the other nine at `rest` (the daylight on the
+// ground changing while the rover drives).
+std::vector<cv::Mat> unevenCalibrationFrames(const RigCalibration& rig, double first, double rest)
+{
+    std::vector<cv::Mat> frames;
+    for (int i = 0; i < 10; ++i) {
+        RenderOptions o = weakLight(i == 0 ? first : rest, 300U + static_cast<unsigned>(i));
+        o.shift = cv::Point2f(0.7F * std::sin(1.1F * static_cast<float>(i)), 0.9F * std::cos(0.6F * static_cast<float>(i)));
+        frames.push_back(test::renderScene(rig, test::flatGround(), o));
+    }
+    return frames;
+}
+
+TEST(LatticeCalibration, ARigPlacementThatMatchesTooFewDotsIsJudgedInGroups)
+{
+    // One frame at three tenths of the normal brightness puts the rig's
+    // pattern where half its dots stand out, but matched frame by frame in
+    // the other nine (a tenth) the lattice keeps two or three valid dots: a
+    // detector watching almost nothing (it answered clear on everything).
+    // The pattern is judged as a weak one instead, by groups of dots
+    // against the mean of the frames, which shows the dots: quiet on flat
+    // frames, the 30 cm box seen (in 1 of its 5 frames: the bright frame
+    // widens the spread the groups are judged against; none before).
+    const RigCalibration rig = test::makeRig(320, 240);
+    auto detector = detectorWithRig(rig);
+    const Status status = detector->calibrate(unevenCalibrationFrames(rig, 0.3, 0.1));
+    ASSERT_TRUE(status.isOk()) << status.message();
+    const CalibrationInfo info = detector->calibrationInfo();
+    EXPECT_EQ(info.mode, CalibrationMode::WeakPattern) << info.summary;
+    EXPECT_EQ(flatFrameAlarms(*detector, rig, 0.1), 0);
+    const auto box = test::withBox(test::flatGround(), 2.4, 2.9, -0.2, 0.2, 0.3);
+    int boxFrames = 0;
+    for (unsigned s = 0; s < 5; ++s) {
+        boxFrames += detector->detect(test::renderScene(rig, box, weakLight(0.1, 70U + s))).obstacle ? 1 : 0;
+    }
+    EXPECT_GE(boxFrames, 1);
+}
+
+TEST(LatticeCalibration, ALatticeWithNoValidDotInViewIsRefusedWithoutThrowing)
+{
+    // Nine frames at under a tenth of the brightness after one at a
+    // quarter: the matched lattice ends without a valid dot in the frame.
+    // Calibration fails with a reason (it threw from the phase correlation
+    // set-up on an empty patch before) and the detector answers not ready.
+    const RigCalibration rig = test::makeRig(320, 240);
+    for (double first : {0.2, 0.25}) {
+        auto detector = detectorWithRig(rig);
+        const auto frames = unevenCalibrationFrames(rig, first, 0.08);
+        Status status = Status::ok();
+        EXPECT_NO_THROW(status = detector->calibrate(frames)) << first;
+        EXPECT_FALSE(status.isOk()) << first;
+        EXPECT_FALSE(status.message().empty());
+        Detection d;
+        EXPECT_NO_THROW(d = detector->detect(frames[1]));
+        EXPECT_FALSE(d.ready);
+        EXPECT_FALSE(d.obstacle);
+    }
+}
+
 // The thesis rig's pattern cut to its 6x6 beams nearest the rover's left.
 RigCalibration cornerRig()
 {

@@ -883,9 +883,11 @@ WeakPattern weakPattern(std::span<const cv::Mat> frames, const RigPatternFit& fi
 // With a rig calibration: the rig's pattern placed on the calibration frame
 // where its dots stand out most, the spot score learned from the dots that
 // do. Fails with the measured visibility when the dots cannot be told from
-// the ground in any frame.
+// the ground in any frame. With `weakOnly` the pattern is judged as a weak
+// one (groups of dots against the calibration mean) whatever its best
+// frame shows, or not at all: the error then says why.
 Expected<LatticeModel> rigInitialModel(std::span<const cv::Mat> frames, const RigCalibration& rig, size_t& chosen,
-                                       std::vector<float>& visibleRate)
+                                       std::vector<float>& visibleRate, bool weakOnly = false)
 {
     auto beams = rigGroundPoints(rig, frames[0].size());
     if (!beams) {
@@ -933,7 +935,7 @@ Expected<LatticeModel> rigInitialModel(std::span<const cv::Mat> frames, const Ri
     }
     const SpotScorer learned = learnSpotScorer(frames[coarse.frame], clearest);
     const RigPlacement best = bestPlacement(learned);
-    if (best.visible < kMinVisibleDots) {
+    if (best.visible < kMinVisibleDots || weakOnly) {
         const MeanVisibility mean = meanFrameVisibility(frames, fit, all, best, learned, groundSize);
         std::string reason = "lattice: the laser dots are not visible in the reference frames (at the rig's dot positions " +
                              percent(best.visible) + " % of the dots stand out of the ground between them, at least " +
@@ -1457,6 +1459,23 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     if (!fallback) {
         return Status::error(fallback.status().message() + " (the rig's pattern placed on the frames); spot indexing: " +
                              result.status().message());
+    }
+    if (!tooFewExpected(fallback->model, input).empty()) {
+        // Placed where half the dots stand out of one frame, but matched
+        // frame by frame the lattice finds too few of them to watch the
+        // pattern (the same bar as for the spot indexing): the dots are
+        // judged in groups against the calibration mean instead, where the
+        // mean of the frames shows them. Where it does not, the matched
+        // lattice stays.
+        size_t weakChosen = 0;
+        std::vector<float> unused;
+        auto weak = rigInitialModel(input.frames, *input.rig, weakChosen, unused, true);
+        if (weak && weak->weak) {
+            weak->rigPlaced = true;
+            CalibrationResult judged;
+            judged.model = std::move(*weak);
+            return judged;
+        }
     }
     return fallback;
 }

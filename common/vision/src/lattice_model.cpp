@@ -828,10 +828,18 @@ void buildMotionReferences(LatticeModel& model, const cv::Mat& referenceBgr, cv:
     phaseBox.width = cv::getOptimalDFTSize(phaseBox.width);
     phaseBox.height = cv::getOptimalDFTSize(phaseBox.height);
     phaseBox &= cv::Rect(0, 0, referenceBgr.cols, referenceBgr.rows);
-    model.phaseRef = scoreImage(referenceBgr(phaseBox), model.scorer);
-    cv::createHanningWindow(model.phaseWindow, model.phaseRef.size(), CV_32F);
     model.phaseOffset = referenceMotion;
     model.phaseBox = phaseBox;
+    model.phaseRef.release();
+    model.phaseWindow.release();
+    if (phaseBox.width < 2 || phaseBox.height < 2) {
+        // A lattice whose valid dots lie (almost) outside the frame has no
+        // patch to correlate; the detector then uses its other motion
+        // estimates (and the calibration's checks refuse such a lattice).
+        return;
+    }
+    model.phaseRef = scoreImage(referenceBgr(phaseBox), model.scorer);
+    cv::createHanningWindow(model.phaseWindow, model.phaseRef.size(), CV_32F);
 }
 
 }  // namespace activelight::vision
