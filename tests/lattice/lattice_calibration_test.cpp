@@ -296,6 +296,7 @@ TEST(LatticeCalibration, ALatticeWithNoValidDotInViewIsRefusedWithoutThrowing)
         EXPECT_NO_THROW(status = detector->calibrate(frames)) << first;
         EXPECT_FALSE(status.isOk()) << first;
         EXPECT_FALSE(status.message().empty());
+        EXPECT_EQ(status.message().find("340282"), std::string::npos) << status.message();
         Detection d;
         EXPECT_NO_THROW(d = detector->detect(frames[1]));
         EXPECT_FALSE(d.ready);

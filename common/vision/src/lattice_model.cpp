@@ -646,6 +646,9 @@ Status applyRigCalibration(LatticeModel& model, const RigCalibration& original, 
     const int bestDr = offset.dr;
     const int bestDc = offset.dc;
     if (!(bestError < 0.5F * model.colSpacing)) {
+        if (!(bestError < std::numeric_limits<float>::max())) {
+            return Status::error("rig calibration does not match the observed dot pattern (no valid dot to compare)");
+        }
         return Status::error("rig calibration does not match the observed dot pattern (median error " +
                              std::to_string(bestError) + " px)");
     }
