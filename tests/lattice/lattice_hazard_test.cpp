@@ -89,6 +89,56 @@ TEST(LatticeHazard, SingleOutlierDotIsNotAnObstacle)
     EXPECT_FALSE(evaluateHazards(g, HazardParams{}).obstacle);
 }
 
+// A step finding is weighed against the frame's own steps: a small cluster
+// of dots each within the height threshold but a step above their
+// neighbours alarms on clean ground, and not where a dozen neighbour pairs
+// elsewhere in the frame differ by as much (far-row matches a fraction of
+// a row off on rough ground), whose heights are all within the height
+// threshold, so the height outlier rate does not see them.
+TEST(LatticeHazard, StepFindingsAreWeighedAgainstTheFrameOwnSteps)
+{
+    HazardParams p;
+    p.heightThreshold = 0.065F;
+    p.stepThreshold = 0.05F;
+    const auto withCluster = [] {
+        HazardGrid g = flatGrid();
+        for (const auto& [r, c] : {std::pair{10, 8}, std::pair{10, 9}, std::pair{11, 9}}) {
+            g.height[at(r, c)] = 0.055F;
+        }
+        return g;
+    };
+    HazardGrid g = withCluster();
+    auto result = evaluateHazards(g, p);
+    ASSERT_TRUE(result.obstacle);
+    EXPECT_EQ(result.rule, "step");
+    // Twelve pairs of neighbours 6 cm apart (each 3 cm off the ground, on
+    // opposite sides: no finding of their own).
+    for (const int r : {2, 5, 15, 17}) {
+        for (const int c : {1, 12, 16}) {
+            g.height[at(r, c)] = 0.03F;
+            g.height[at(r, c + 1)] = -0.03F;
+        }
+    }
+    p.stepOutlierRate = false;
+    EXPECT_TRUE(evaluateHazards(g, p).obstacle);
+    p.stepOutlierRate = true;
+    result = evaluateHazards(g, p);
+    EXPECT_FALSE(result.obstacle) << result.rule;
+    // Only with the frame's own outlier rate.
+    p.frameOutlierRate = false;
+    EXPECT_TRUE(evaluateHazards(g, p).obstacle);
+    p.frameOutlierRate = true;
+    // The cluster's own steps do not raise its bar.
+    EXPECT_TRUE(evaluateHazards(withCluster(), p).obstacle);
+    // A real obstacle of a dozen dots alarms among the pairs.
+    for (int r = 12; r < 15; ++r) {
+        for (int c = 4; c < 8; ++c) {
+            g.height[at(r, c)] = 0.12F;
+        }
+    }
+    EXPECT_TRUE(evaluateHazards(g, p).obstacle);
+}
+
 TEST(LatticeHazard, MissingNearDotsAlarmAsNegative)
 {
     HazardGrid g = flatGrid(0.005F);

@@ -332,10 +332,22 @@ void frameOutliers(const HazardGrid& g, const HazardParams& p, const HazardResul
 // (weaker contrast, more stray light), and its other dots tell by how much.
 // The finding's own dots are left out, so relief does not raise its own bar,
 // and so are the dots matched beside their line in and next to it (spots on
-// relief are split by its edges and smeared on its faces).
-int supportNeeded(const HazardGrid& g, const HazardParams& p, const FrameOutliers& frame, const std::vector<int>& comp)
+// relief are split by its edges and smeared on its faces). A step finding
+// is also weighed against the frame's own steps (`frameSteps`: found valid
+// dots a step beyond their threshold above or below a neighbour, the
+// finding's included; HazardParams::stepOutlierRate): on rough ground the
+// far rows' dots are matched a fraction of a row off here and there, each
+// within the height threshold, and neighbouring dots read a step apart all
+// over those rows without any dot beyond its height threshold.
+int supportNeeded(const HazardGrid& g, const HazardParams& p, const FrameOutliers& frame, const std::vector<int>& comp,
+                  int frameSteps = 0)
 {
     float rate = g.outlierRate;
+    if (p.frameOutlierRate && p.stepOutlierRate && frameSteps > 0 && frame.found > 0) {
+        // Every dot of a step finding is one of the frame's steps.
+        const int outside = frameSteps - static_cast<int>(comp.size());
+        rate = std::max(rate, static_cast<float>(outside) / static_cast<float>(frame.found));
+    }
     if (p.frameOutlierRate && frame.found > 0) {
         int own = 0;
         for (int i : comp) {
@@ -498,9 +510,18 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, const FrameO
             }
         }
     }
-    auto apply = [&](const std::vector<float>& rs, const char* rule) {
+    auto apply = [&](const std::vector<float>& rs, const char* rule, bool steps) {
+        // The frame's own steps (supportNeeded): found valid dots marked by
+        // a step, counted once there is a finding to weigh.
+        int frameSteps = -1;
         for (const auto& comp : components(g.rows, g.cols, [&](int i) { return rs[static_cast<size_t>(i)] > 1.0F; })) {
-            const int needed = supportNeeded(g, p, frame, comp);
+            if (steps && frameSteps < 0) {
+                frameSteps = 0;
+                for (size_t i = 0; i < n; ++i) {
+                    frameSteps += fv[i] != 0 && rs[i] > 1.0F ? 1 : 0;
+                }
+            }
+            const int needed = supportNeeded(g, p, frame, comp, std::max(0, frameSteps));
             // A run confined to one column (or columns displaced opposite
             // ways) is the signature of columns matched a row off (stray
             // light, JPEG blocks), not of an obstacle, which displaces
@@ -523,8 +544,8 @@ void heightAndStepRules(const HazardGrid& g, const HazardParams& p, const FrameO
             }
         }
     };
-    apply(ratio, "height");
-    apply(stepRatio, "step");
+    apply(ratio, "height", false);
+    apply(stepRatio, "step", true);
 }
 
 // The trim-th smallest and largest of `values` (the values a full sort puts

@@ -57,6 +57,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         integer("lattice.min_hazard_dots", L, "Hazard support", 1, 20, 2, "Connected dots a height or step finding needs"),
         flag("lattice.follow_runs", L, "Follow displaced runs", false, "Matching: a dot displaced like its neighbour on the column is cheap (right heights on extended relief, more false alarms on textured ground)"),
         flag("lattice.frame_outlier_rate", L, "Frame's own outlier rate", true, "Height, step and max-min findings need as many connected dots as chance clusters of the frame's own outliers (outside the finding) make unlikely, when those are more than the calibration frames showed"),
+        flag("lattice.step_outlier_rate", L, "Frame's own steps", true, "With the frame's own outlier rate: a step finding needs as many connected dots as chance clusters of the frame's own steps (found dots beyond their step threshold outside the finding) make unlikely"),
         flag("lattice.relief_across_columns", L, "Relief across columns", true, "Height, step and max-min findings need two dots in neighbouring columns displaced the same way (relief displaces neighbouring beams together; a column slid onto stray light does not)"),
         flag("lattice.beside_line", L, "Matches beside the line are no evidence", true, "A dot matched to a peak further off its epipolar line than three times the scatter flat-ground spots show across it, and more than half a row spacing along it from its place (ground texture, a stone or a block beside the line, taken where the dot's own spot was too faint), is neither a height nor a missing dot; it counts among the frame's outliers"),
         flag("lattice.face_match", L, "Count spots stacked on a face", true, "With a rig calibration, after the match: where a column holds a run of at least three consecutive spots, each where its beam meets a vertical face at the range the one before gave, and the match left one of them over, the run's rows take those spots in order (the beams striking a face stack closer than the ground rows; matched one by one, each dot takes a farther beam's spot)"),
@@ -106,6 +107,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     common.minHazardDots = i("lattice.min_hazard_dots");
     common.fitPlane = asBool(v.at("lattice.fit_plane"));
     common.frameOutlierRate = asBool(v.at("lattice.frame_outlier_rate"));
+    common.stepOutlierRate = asBool(v.at("lattice.step_outlier_rate"));
     common.reliefAcrossColumns = asBool(v.at("lattice.relief_across_columns"));
     s.metric = common;
     s.metric.heightThreshold = d("lattice.height_threshold");

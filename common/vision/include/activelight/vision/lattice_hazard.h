@@ -27,6 +27,12 @@ struct HazardParams {
     // (its found dots beyond their height threshold outside the finding),
     // when that exceeds the calibration frames' (HazardGrid::outlierRate).
     bool frameOutlierRate = true;
+    // With frameOutlierRate, a step finding's support also from the
+    // frame's own steps: its found valid dots a step beyond their
+    // threshold above or below a neighbour, outside the finding (on rough
+    // ground far-row dots matched a fraction of a row off read such steps
+    // all over the far rows while each stays within the height threshold).
+    bool stepOutlierRate = true;
     // Height, step and max-min findings need two dots in neighbouring
     // columns on the same side of the plane (relief displaces neighbouring
     // beams together); false: any two neighbouring columns.
