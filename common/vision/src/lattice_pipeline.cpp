@@ -73,10 +73,15 @@ ReliableCount countReliable(const LatticeModel& model, int row, const Counts& co
 
 // Dot i found within half a row spacing of where the motion puts it along
 // its epipolar line (a dot matched further off lies nearer its
-// neighbour's spot than its own).
-bool onOwnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, size_t i)
+// neighbour's spot than its own), at a peak of at least `minStrength` x
+// its calibration peak.
+bool onOwnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, size_t i,
+               float minStrength = 0.0F)
 {
     const DotModel& dot = model.dots[i];
+    if (match.peak[i] < minStrength * dot.peak) {
+        return false;
+    }
     const float shift = (match.measured[i] - expectedPosition(model, i, motion, match.deform)).dot(dot.raised);
     return std::abs(shift) <= 0.5F * dot.rowSpacing;
 }
@@ -101,9 +106,12 @@ bool laserAt(ScorePlane& plane, cv::Point2f p, float level)
 
 // Reliable dots of one row (row >= 0) or of the whole lattice (row < 0)
 // that the match put on their own spots (onOwnSpot).
-ReliableCount reliableOnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, int row)
+ReliableCount reliableOnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, int row,
+                            float minStrength = 0.0F)
 {
-    return countReliable(model, row, [&](size_t i) { return match.found[i] != 0 && onOwnSpot(model, match, motion, i); });
+    return countReliable(model, row, [&](size_t i) {
+        return match.found[i] != 0 && onOwnSpot(model, match, motion, i, minStrength);
+    });
 }
 
 // The valid dots of one row (row >= 0) or of the whole lattice (row < 0),
@@ -118,12 +126,12 @@ struct WeightedCount {
 };
 
 WeightedCount weightedOnSpot(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, int row,
-                             bool onSpot)
+                             bool onSpot, float minStrength = 0.0F)
 {
     WeightedCount count;
     forEachValidDot(model, row, [&](size_t i, const DotModel& dot) {
         count.reliable += dot.detectRate;
-        if (match.found[i] && (!onSpot || onOwnSpot(model, match, motion, i))) {
+        if (match.found[i] && (!onSpot || onOwnSpot(model, match, motion, i, minStrength))) {
             count.found += dot.detectRate;
         }
     });
@@ -157,6 +165,14 @@ WeightedCount weightedOnSpot(const LatticeModel& model, const FrameMatch& match,
 void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                    cv::Point2f& motion, FrameMatch& match)
 {
+    // Live frames: a dot on its spot also at a peak of at least
+    // aliasSpotStrength x its calibration peak. Where a motion a row short
+    // leaves an end row's predictions on bare ground, the matching still
+    // takes texture peaks near half of them (rough ground at dusk: 0.3-0.7
+    // of the dots' calibration peaks, where the same row's spots read
+    // 0.85-2), so the row did not count as lost, and a move that puts the
+    // real row on its spots gained too little over them.
+    const float strong = settings.displacedEndRows ? settings.aliasSpotStrength : 0.0F;
     for (int attempt = 0; attempt < std::max(2, model.rows / 4); ++attempt) {
         bool moved = false;
         for (const int row : {0, model.rows - 1}) {
@@ -172,10 +188,11 @@ void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSe
             const bool weighted = settings.displacedEndRows && row == 0;
             WeightedCount end;
             if (weighted) {
-                end = weightedOnSpot(model, match, motion, row, true);
+                end = weightedOnSpot(model, match, motion, row, true, strong);
             } else {
-                const ReliableCount counted = settings.displacedEndRows ? reliableOnSpot(model, match, motion, row)
-                                                                        : reliableFound(model, match, row);
+                const ReliableCount counted = settings.displacedEndRows
+                                                  ? reliableOnSpot(model, match, motion, row, strong)
+                                                  : reliableFound(model, match, row);
                 end = {static_cast<float>(counted.reliable), static_cast<float>(counted.found)};
             }
             if (end.reliable < 3.0F || 2.0F * (end.reliable - end.found) < end.reliable) {
@@ -226,8 +243,8 @@ void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSe
                                 : static_cast<float>(reliableFound(model, m, -1).found);
             };
             const auto onSpot = [&](const FrameMatch& m, cv::Point2f at) {
-                return weighted ? weightedOnSpot(model, m, at, -1, true).found
-                                : static_cast<float>(reliableOnSpot(model, m, at, -1).found);
+                return weighted ? weightedOnSpot(model, m, at, -1, true, strong).found
+                                : static_cast<float>(reliableOnSpot(model, m, at, -1, strong).found);
             };
             // More on their spots counts only if no reliable dot is lost
             // (a stretched pattern shifted a row puts its far rows on

@@ -43,6 +43,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         integer("lattice.cols", L, "Pattern columns", 2, 40, 20, "Dot columns of the pattern when no rig calibration is given (next calibration)"),
         number("lattice.spot_threshold", L, "Spot threshold", 0.05, 1.0, 0.05, "", 0.3, "A spot must score this fraction of its calibration peak"),
         integer("lattice.window", L, "Centroid window", 0, 5, 0, "Half size of the centroid window in pixels; 0 = from the dot spacing"),
+        number("lattice.alias_spot_strength", L, "Row alias: spot strength", 0.0, 1.0, 0.05, "", 0.5, "The check for a motion a whole row off counts a dot on its own spot only where its matched peak reaches this fraction of its calibration peak (ground texture matched where an aliased end row lies is weaker than the laser; 0 = any matched peak)"),
         number("lattice.max_shift_rows", L, "Largest shift", 0.5, 10.0, 0.5, "rows", 4.0, "Largest shift of a dot along its epipolar line, in row spacings"),
         number("lattice.height_threshold", L, "Height threshold", 0.01, 0.5, 0.005, "m", 0.065, "Height above the fitted ground plane that makes a dot a hazard (calibrated rig)"),
         number("lattice.step_threshold", L, "Step threshold", 0.01, 0.5, 0.005, "m", 0.065, "Height step between neighbouring dots that is a hazard (calibrated rig)"),
@@ -91,6 +92,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.referencesFromRig = asBool(v.at("lattice.references_from_rig"));
     s.voteIdentities = asBool(v.at("lattice.vote_identities"));
     s.besideLineNoEvidence = asBool(v.at("lattice.beside_line"));
+    s.aliasSpotStrength = d("lattice.alias_spot_strength");
     s.faceMatch = asBool(v.at("lattice.face_match"));
     s.robustScalePx = d("vibration.robust_scale_px");
     s.deformPx = d("vibration.deform_px");

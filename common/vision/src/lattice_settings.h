@@ -25,6 +25,11 @@ struct LatticeSettings {
     // half a row spacing off its spots (not only by one left missing);
     // false in the calibration passes.
     bool displacedEndRows = true;
+    // With displacedEndRows, the row-alias check counts a dot on its spot
+    // only where its matched peak reaches this fraction of its calibration
+    // peak (ground texture at an aliased end row is matched at its
+    // place, weaker than the laser; 0 = any matched peak).
+    float aliasSpotStrength = 0.5F;
     // With a rig calibration, references off the field of the rig's
     // projected beams by about a row spacing (blocks of columns indexed a
     // row off) are moved onto it between the reference passes.

@@ -160,6 +160,20 @@ TEST(LatticeRendered, QuietOnRoughGroundWhenNoNearDotIsReliable)
     expectQuietRun("none_mud_rock_neon_8kmh_v9953", 31, 0);
 }
 
+// Rough ground at dusk with a weak laser (3.1 mW, sensor noise 1.21): in
+// frame 29 the pattern jumps 11 px towards the rover and the motion stops a
+// row short; the near row's predictions fall on bare ground, but the
+// matching takes texture peaks near 9.5 of the row's 18.9 expected dots
+// (0.3-0.7 of their calibration peaks, where the row's spots read 0.85-2),
+// so the row did not count as lost and its two missing dots alarmed. In
+// the row-alias check a dot is on its spot only at half its calibration
+// peak or more: the row is lost, and the match one row over puts half a
+// near row more dots on their spots.
+TEST(LatticeRendered, QuietOnRoughGroundWhenTextureLiesWhereTheNearRowWas)
+{
+    expectQuietRun("none_mud_rock_dusk_6kmh_v6553", 31, 0);
+}
+
 // Rough ground under neon light at 4 km/h (the seed-1 matrix run): the spot
 // indexing of the calibration frames puts blocks of columns onto the beams
 // one row over (chance peaks of the reddish soil between faint dots), and
