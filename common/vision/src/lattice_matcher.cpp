@@ -120,11 +120,6 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     thread_local std::vector<float> floor;
     thread_local std::vector<int> where;
     thread_local std::vector<int> bandStart;
-    profile.assign(static_cast<size_t>(n), 0.0F);
-    position.assign(static_cast<size_t>(n), 0.0F);
-    floor.assign(static_cast<size_t>(n), 0.0F);
-    where.assign(static_cast<size_t>(n), kOutside);
-    bandStart.resize(static_cast<size_t>(n));
     float t = tFirst;
     // Without shear (the default: no deformation) the x term of the inverse
     // is zero and its path lookup can be skipped. The deformation and the
@@ -156,11 +151,6 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     const float oy = o.y;
     const int planeRows = plane.rows();
     const int planeCols = plane.cols();
-    float* profileOut = profile.data();
-    float* positionOut = position.data();
-    float* floorOut = floor.data();
-    int* whereOut = where.data();
-    int* bandOut = bandStart.data();
     // Without any deformation (the default) the terms below are zeros and a
     // division by one: t = y - my and xc = round(xr + mx), the same bits.
     // Then every band and centroid the column reads lies within
@@ -171,6 +161,32 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     const bool direct = plain && cvFloor(path.xMin + mx) - band - 3 >= covered.x &&
                         cvCeil(path.xMax + mx) + band + 3 < covered.x + covered.width && yFirst >= covered.y &&
                         yFirst + n <= covered.y + covered.height;
+    // Read directly with bands of at least four pixels (the SIMD reading),
+    // every sample writes all five of its entries below: their initial
+    // values are never read, and the vectors are only sized.
+    const auto size = static_cast<size_t>(n);
+#if CV_SIMD128
+    const bool overwritten = direct && 2 * band + 1 >= 4;
+#else
+    const bool overwritten = false;
+#endif
+    if (overwritten) {
+        profile.resize(size);
+        position.resize(size);
+        floor.resize(size);
+        where.resize(size);
+    } else {
+        profile.assign(size, 0.0F);
+        position.assign(size, 0.0F);
+        floor.assign(size, 0.0F);
+        where.assign(size, kOutside);
+    }
+    bandStart.resize(size);
+    float* profileOut = profile.data();
+    float* positionOut = position.data();
+    float* floorOut = floor.data();
+    int* whereOut = where.data();
+    int* bandOut = bandStart.data();
     auto sampleAll = [&](auto directTag) {
         constexpr bool kDirect = decltype(directTag)::value;
         for (int s = 0; s < n; ++s) {
