@@ -400,7 +400,7 @@ void LatticeDetector::fillDetection(const HazardGrid& grid, const HazardResult& 
     out.kind = result.kind;
     out.rule = result.rule;
     out.confidence = std::clamp(0.4F + 0.3F * result.score, 0.0F, 1.0F);
-    describeHazard(model_, grid, result, match_, hazardParams().heightThreshold, out);
+    describeHazard(model_, grid, result, match_, hazardParams().heightThreshold, settings_.distanceBeyondGround, out);
 }
 
 cv::Mat LatticeDetector::lastSegmented(int maxWidth) const

@@ -663,7 +663,7 @@ void summarisePose(const FrameMatch& match, PatternPose& pose)
 }
 
 void describeHazard(const LatticeModel& model, const HazardGrid& grid, const HazardResult& result,
-                    const FrameMatch& match, float heightThreshold, Detection& out)
+                    const FrameMatch& match, float heightThreshold, bool distanceBeyondGround, Detection& out)
 {
     const int rows = model.rows;
     const int cols = model.cols;
@@ -671,6 +671,29 @@ void describeHazard(const LatticeModel& model, const HazardGrid& grid, const Haz
     float columnSum = 0.0F;
     int hazardCount = 0;
     float nearest = std::numeric_limits<float>::max();
+    // A run of missing dots from the near end row of a column to a dot
+    // found on the ground: no edge the beams fall off (those beyond it would
+    // be lost as well) but, at a first flag, a frame whose shift moved the
+    // lattice a row onto the nearer spots (a far face outvoting the near
+    // row in the alias check: the near row has no spot left). Such dots set
+    // the distance only where no other dot of the hazard gives one.
+    float nearestBehindGround = nearest;
+    const auto groundBeyond = [&](int i) {
+        for (int j = i - cols; j >= 0; j -= cols) {
+            if (grid.state[static_cast<size_t>(j)] != DotState::Missing) {
+                return false;
+            }
+        }
+        for (int j = i + cols; j < rows * cols; j += cols) {
+            const auto uj = static_cast<size_t>(j);
+            if (grid.state[uj] == DotState::Missing) {
+                continue;
+            }
+            return grid.state[uj] == DotState::Found && !result.hazard[uj] &&
+                   std::abs(result.residual[uj]) < heightThreshold;
+        }
+        return false;
+    };
     for (int start = 0; start < rows * cols; ++start) {
         if (!result.hazard[static_cast<size_t>(start)] || label[static_cast<size_t>(start)] >= 0) {
             continue;
@@ -702,7 +725,11 @@ void describeHazard(const LatticeModel& model, const HazardGrid& grid, const Haz
                     x = rangeFromShift(dot, along);
                 }
                 if (std::isfinite(x)) {
-                    nearest = std::min(nearest, x);
+                    if (distanceBeyondGround && grid.state[ui] == DotState::Missing && groundBeyond(i)) {
+                        nearestBehindGround = std::min(nearestBehindGround, x);
+                    } else {
+                        nearest = std::min(nearest, x);
+                    }
                 }
             }
             for (int dr = -1; dr <= 1; ++dr) {
@@ -724,6 +751,9 @@ void describeHazard(const LatticeModel& model, const HazardGrid& grid, const Haz
     if (hazardCount > 0) {
         const float meanColumn = columnSum / static_cast<float>(hazardCount);
         out.side = meanColumn < cols / 3.0F ? "left" : (meanColumn > 2.0F * cols / 3.0F ? "right" : "center");
+    }
+    if (nearest == std::numeric_limits<float>::max()) {
+        nearest = nearestBehindGround;
     }
     if (model.metric && nearest < std::numeric_limits<float>::max()) {
         out.distanceM = std::max(0.0F, nearest);

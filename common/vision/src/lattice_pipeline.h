@@ -136,8 +136,10 @@ void summarisePose(const FrameMatch& match, PatternPose& pose);
 
 // Regions, side and distance of the hazard dots. The distance comes from
 // missing dots and dots at least `heightThreshold` off the plane, not from
-// ground dots a step rule marked beside them.
+// ground dots a step rule marked beside them. With `distanceBeyondGround`,
+// missing dots from a column's near end row up to a dot found on the ground
+// set the distance only where no other hazard dot gives one.
 void describeHazard(const LatticeModel& model, const HazardGrid& grid, const HazardResult& result,
-                    const FrameMatch& match, float heightThreshold, Detection& out);
+                    const FrameMatch& match, float heightThreshold, bool distanceBeyondGround, Detection& out);
 
 }  // namespace activelight::vision

@@ -62,6 +62,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         flag("lattice.relief_across_columns", L, "Relief across columns", true, "Height, step and max-min findings need two dots in neighbouring columns displaced the same way (relief displaces neighbouring beams together; a column slid onto stray light does not)"),
         flag("lattice.beside_line", L, "Matches beside the line are no evidence", true, "A dot matched to a peak further off its epipolar line than three times the scatter flat-ground spots show across it, and more than half a row spacing along it from its place (ground texture, a stone or a block beside the line, taken where the dot's own spot was too faint), is neither a height nor a missing dot; it counts among the frame's outliers"),
         flag("lattice.face_match", L, "Count spots stacked on a face", true, "With a rig calibration, after the match: where a column holds a run of at least three consecutive spots, each where its beam meets a vertical face at the range the one before gave, and the match left one of them over, the run's rows take those spots in order (the beams striking a face stack closer than the ground rows; matched one by one, each dot takes a farther beam's spot)"),
+        flag("lattice.distance_beyond_ground", L, "Distance not from lost near dots before ground", true, "With a rig calibration, the reported distance: missing dots from a column's near end row up to a dot found on the ground (no edge the beams fall off; a lattice shifted a row onto the nearer spots by a far face) set the distance only where no other dot of the hazard gives one (detection unchanged)"),
         flag("lattice.references_from_rig", L, "Check references against the rig", true, "With a rig calibration, reference dots off the smooth field of the projected beams by a row spacing or so (blocks of columns indexed a row off) take the fitted projection as candidate for the next reference pass (next calibration)"),
         flag("lattice.vote_identities", L, "Vote identities over the calibration frames", false, "With a rig calibration: the links between neighbouring spots of the indexed frame are also voted over every calibration frame's own indexing (a link changes where the frames and the rig's geometry agree), and that lattice is kept where clearly more of its references end on the rig's beams (next calibration)"),
         flag("lattice.fit_plane", L, "Fit ground plane", true, "Judge heights against a robust ground plane (slopes and rig pitch do not alarm)"),
@@ -94,6 +95,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.besideLineNoEvidence = asBool(v.at("lattice.beside_line"));
     s.aliasSpotStrength = d("lattice.alias_spot_strength");
     s.faceMatch = asBool(v.at("lattice.face_match"));
+    s.distanceBeyondGround = asBool(v.at("lattice.distance_beyond_ground"));
     s.robustScalePx = d("vibration.robust_scale_px");
     s.deformPx = d("vibration.deform_px");
     s.deformTrialPx = d("vibration.deform_trial_px");

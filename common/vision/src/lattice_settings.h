@@ -48,6 +48,10 @@ struct LatticeSettings {
     // Metric mode: runs of spots stacked on a vertical face are counted
     // onto consecutive rows after the final match (matchFaces).
     bool faceMatch = true;
+    // Metric mode: missing dots from a column's near end row up to a dot
+    // found on the ground set the distance only where no other hazard dot
+    // does (describeHazard).
+    bool distanceBeyondGround = true;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     // Prior size of a deformation the calibration fits in its frames and
