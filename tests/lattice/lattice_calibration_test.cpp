@@ -76,6 +76,18 @@ std::unique_ptr<Detector> detectorWithRig(const RigCalibration& rig)
     return detector;
 }
 
+// Five frames at `gain` with a 30 cm box filling the middle of the pattern
+// (2.4-2.9 m ahead): how many are flagged.
+int boxFramesFlagged(Detector& detector, const RigCalibration& rig, double gain)
+{
+    const auto box = test::withBox(test::flatGround(), 2.4, 2.9, -0.2, 0.2, 0.3);
+    int flagged = 0;
+    for (unsigned s = 0; s < 5; ++s) {
+        flagged += detector.detect(test::renderScene(rig, box, weakLight(gain, 70U + s))).obstacle ? 1 : 0;
+    }
+    return flagged;
+}
+
 TEST(LatticeCalibration, FaintSpotsOnTexturedGroundCalibrateFromTheRig)
 {
     // Spots at a fifth of the normal brightness on the textured ground: the
@@ -111,12 +123,7 @@ TEST(LatticeCalibration, FaintSpotsOnTexturedGroundCalibrateFromTheRig)
     // A 30 cm box filling the middle of the pattern is seen in most frames
     // (3 of 5; a 15 cm box 0.3 m deep in none: under this light its edge
     // dots are as noisy as its height, see docs/lattice.md).
-    const auto box = test::withBox(test::flatGround(), 2.4, 2.9, -0.2, 0.2, 0.3);
-    int boxFrames = 0;
-    for (unsigned s = 0; s < 5; ++s) {
-        boxFrames += detector->detect(test::renderScene(rig, box, weakLight(0.2, 70U + s))).obstacle ? 1 : 0;
-    }
-    EXPECT_GE(boxFrames, 2);
+    EXPECT_GE(boxFramesFlagged(*detector, rig, 0.2), 2);
 }
 
 TEST(LatticeCalibration, InvisibleSpotsFailWithTheReason)
@@ -274,12 +281,7 @@ TEST(LatticeCalibration, ARigPlacementThatMatchesTooFewDotsIsJudgedInGroups)
     const CalibrationInfo info = detector->calibrationInfo();
     EXPECT_EQ(info.mode, CalibrationMode::WeakPattern) << info.summary;
     EXPECT_EQ(flatFrameAlarms(*detector, rig, 0.1), 0);
-    const auto box = test::withBox(test::flatGround(), 2.4, 2.9, -0.2, 0.2, 0.3);
-    int boxFrames = 0;
-    for (unsigned s = 0; s < 5; ++s) {
-        boxFrames += detector->detect(test::renderScene(rig, box, weakLight(0.1, 70U + s))).obstacle ? 1 : 0;
-    }
-    EXPECT_GE(boxFrames, 1);
+    EXPECT_GE(boxFramesFlagged(*detector, rig, 0.1), 1);
 }
 
 TEST(LatticeCalibration, ALatticeWithNoValidDotInViewIsRefusedWithoutThrowing)
