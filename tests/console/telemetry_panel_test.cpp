@@ -156,7 +156,7 @@ TEST_F(Telemetry, DegradedCalibrationIsAWarningTheOperatorCannotMiss)
     EXPECT_TRUE(window_->bannerText().contains(QStringLiteral("Path clear"))) << window_->bannerText().toStdString();
 
     // A weak pattern: a red warning with what it cannot see, in the panel and in the banner.
-    const std::string weak = "weak pattern: only light lost from blocks of 3x3 / 6x6 dots is seen: no heights";
+    const std::string weak = "weak pattern: only light lost or gained from blocks of 3x3 / 6x6 dots is seen: no heights";
     send("weak_pattern", true, weak);
     ASSERT_TRUE(shows(QStringLiteral("not the full obstacle detection"))) << label()->text().toStdString();
     EXPECT_TRUE(label()->text().contains(QStringLiteral("WEAK PATTERN")));

@@ -199,6 +199,53 @@ TEST(LatticeCalibration, SpotsOnlyTheMeanOfTheFramesShowAreJudgedInGroups)
     EXPECT_GE(boxFrames, 3);
 }
 
+// Five frames at `gain` whose beams from `fromRow` on land with their spots
+// `brighter` times as bright (a face turned to the laser takes its light at
+// near-normal incidence, the ground at a grazing one), every spot at its
+// ground place: how many are flagged, each flag on light gained.
+int brightBandFramesFlagged(Detector& detector, const RigCalibration& rig, double gain, int fromRow, double brighter)
+{
+    int flagged = 0;
+    for (unsigned s = 0; s < 5; ++s) {
+        RenderOptions o = weakLight(gain, 80U + s);
+        o.dimFromRow = fromRow;
+        o.dimGain = brighter;
+        const Detection d = detector.detect(test::renderScene(rig, test::flatGround(), o));
+        EXPECT_TRUE(d.ready);
+        if (d.obstacle) {
+            ++flagged;
+            EXPECT_EQ(d.rule, "light_gained");
+            EXPECT_EQ(d.kind, ObstacleKind::Positive);
+            EXPECT_FALSE(d.regions.empty());
+        }
+    }
+    return flagged;
+}
+
+TEST(LatticeCalibration, AWeakPatternSeesLightGainedByABlockOfDots)
+{
+    // At a tenth of the normal brightness the dots stand out only in the
+    // mean of the calibration frames. Spots three times as bright over the
+    // far four rows (80 dots, each at its place: no light lost anywhere)
+    // are judged against the calibration mean as blocks of dots gaining
+    // light (5 of 5 frames); judged on light lost alone
+    // (lattice.weak_light_gained off, as before) none is flagged. Flat
+    // frames stay quiet either way.
+    const RigCalibration rig = test::makeRig(320, 240);
+    auto detector = detectorWithRig(rig);
+    const auto frames = calibrationFrames(rig, 0.1);
+    ASSERT_TRUE(detector->calibrate(frames).isOk());
+    EXPECT_NE(detector->calibrationInfo().summary.find("light lost or gained"), std::string::npos)
+        << detector->calibrationInfo().summary;
+    EXPECT_EQ(flatFrameAlarms(*detector, rig, 0.1), 0);
+    EXPECT_GE(brightBandFramesFlagged(*detector, rig, 0.1, 16, 3.0), 4);
+    auto lostOnly = detectorWithRig(rig);
+    ASSERT_TRUE(lostOnly->setParams({{"lattice.weak_light_gained", false}}).empty());
+    ASSERT_TRUE(lostOnly->calibrate(frames).isOk());
+    EXPECT_EQ(brightBandFramesFlagged(*lostOnly, rig, 0.1, 16, 3.0), 0);
+    EXPECT_EQ(flatFrameAlarms(*lostOnly, rig, 0.1), 0);
+}
+
 TEST(LatticeCalibration, ANewRigAfterAWeakPatternCalibrationNeedsANewCalibration)
 {
     // The weak pattern's references are the rig's dots placed on the mean of

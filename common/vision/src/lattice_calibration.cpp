@@ -699,11 +699,12 @@ float weakContrastAt(const cv::Mat& z, cv::Point2f p)
 }
 
 // The group of `side` x `side` neighbouring dots whose deviations `d` (one
-// per dot, NaN = out of view; a group needs all of its dots) sum lowest, in
-// units of the sum's spread (the square root of the group's dots).
-float worstWeakGroup(const std::vector<float>& d, int rows, int cols, int side, int& atRow, int& atCol)
+// per dot, NaN = out of view; a group needs all of its dots) sum lowest
+// (highest with `highest`), in units of the sum's spread (the square root
+// of the group's dots).
+float extremeWeakGroup(const std::vector<float>& d, int rows, int cols, int side, bool highest, int& atRow, int& atCol)
 {
-    float worst = std::numeric_limits<float>::max();
+    float extreme = highest ? -std::numeric_limits<float>::max() : std::numeric_limits<float>::max();
     atRow = -1;
     atCol = -1;
     for (int r = 0; r + side <= rows; ++r) {
@@ -721,20 +722,49 @@ float worstWeakGroup(const std::vector<float>& d, int rows, int cols, int side, 
                 }
             }
             const float z = sum / static_cast<float>(side);
-            if (complete && z < worst) {
-                worst = z;
+            if (complete && (highest ? z > extreme : z < extreme)) {
+                extreme = z;
                 atRow = r;
                 atCol = c;
             }
         }
     }
-    return atRow < 0 ? 0.0F : worst;
+    return atRow < 0 ? 0.0F : extreme;
+}
+
+// Light gained is judged on the deviations capped at this many spreads
+// either way: a face turned to the laser (a raised object's front, a
+// trench's far wall) brightens the spots over many beams at once, each by
+// a spread or two, while a bright stone or a tile edge lifts a few dots by
+// many spreads; capped, such a few cannot make a group's sum on their own.
+// Light lost needs no cap: a dot can lose no more than its own light (its
+// contrast is clipped at -4 sigma).
+constexpr float kWeakGainCap = 3.0F;
+
+// `d` with every deviation capped at kWeakGainCap spreads either way.
+std::vector<float> cappedForGain(std::vector<float> d)
+{
+    for (float& v : d) {
+        if (!std::isnan(v)) {
+            v = std::clamp(v, -kWeakGainCap, kWeakGainCap);
+        }
+    }
+    return d;
+}
+
+// The group's extreme deviation of `d` (the capped deviations for a group
+// judged on light gained).
+float weakGroupDeviation(const std::vector<float>& d, const std::vector<float>& capped, int rows, int cols,
+                         const WeakGroup& group, int& atRow, int& atCol)
+{
+    return group.gained ? extremeWeakGroup(capped, rows, cols, group.side, true, atRow, atCol)
+                        : extremeWeakGroup(d, rows, cols, group.side, false, atRow, atCol);
 }
 
 // The frame's common deviation (the median over the dots in view: the
 // camera's gain, the laser's power, the light on the ground under the whole
-// pattern) taken out of every dot's: only light lost from some dots and not
-// from the others is evidence.
+// pattern) taken out of every dot's: only light lost or gained by some dots
+// and not by the others is evidence.
 void removeCommonDeviation(std::vector<float>& d)
 {
     std::vector<float> seen;
@@ -754,29 +784,37 @@ void removeCommonDeviation(std::vector<float>& d)
 
 // Blocks of 3x3 dots (an obstacle hiding about three beams by three) and of
 // 6x6 (one spanning more of the pattern: a trench, a drop-off or a wall
-// gathers twice the evidence there).
+// gathers twice the evidence there), each judged on light lost and on light
+// gained.
 std::vector<WeakGroup> weakGroupSizes(int rows, int cols)
 {
     std::vector<WeakGroup> groups;
-    for (int side : {3, 6}) {
-        if (side <= rows && side <= cols) {
-            groups.push_back({side, -1.0F});
+    for (bool gained : {false, true}) {
+        for (int side : {3, 6}) {
+            if (side <= rows && side <= cols) {
+                groups.push_back({side, gained ? 1.0F : -1.0F, gained});
+            }
         }
     }
     return groups;
 }
 
-// The group deviating furthest relative to its size's threshold, after the
-// frame's common deviation is taken out of `d`.
-WeakFrame worstWeakFrame(std::vector<float> d, int rows, int cols, const std::vector<WeakGroup>& groups)
+// The group departing furthest relative to its threshold, after the frame's
+// common deviation is taken out of `d`; groups judged on light gained only
+// with `lightGained`.
+WeakFrame worstWeakFrame(std::vector<float> d, int rows, int cols, const std::vector<WeakGroup>& groups, bool lightGained)
 {
     WeakFrame out;
     removeCommonDeviation(d);
+    const std::vector<float> capped = lightGained ? cappedForGain(d) : std::vector<float>();
     float worstRatio = 0.0F;
     for (const WeakGroup& g : groups) {
+        if (g.gained && !lightGained) {
+            continue;
+        }
         int r = -1;
         int c = -1;
-        const float deficit = worstWeakGroup(d, rows, cols, g.side, r, c);
+        const float deficit = weakGroupDeviation(d, capped, rows, cols, g, r, c);
         const float ratio = deficit / g.threshold;
         if (r >= 0 && (out.row < 0 || ratio > worstRatio)) {
             worstRatio = ratio;
@@ -785,6 +823,7 @@ WeakFrame worstWeakFrame(std::vector<float> d, int rows, int cols, const std::ve
             out.row = r;
             out.col = c;
             out.side = g.side;
+            out.gained = g.gained;
         }
     }
     return out;
@@ -792,10 +831,11 @@ WeakFrame worstWeakFrame(std::vector<float> d, int rows, int cols, const std::ve
 
 // The pattern of dots visible only in the mean of the calibration frames:
 // per dot the mean and spread of its contrast over the frames (each at its
-// own placement), and the group deficit that is evidence: twice the median,
-// over the frames, of the worst group deficit of a frame against the mean of
-// the other frames (what chance gives on flat ground, measured on the
-// rig's own frames).
+// own placement), and per group the deviation that is evidence: twice the
+// median, over the frames, of the worst group deviation (lowest for light
+// lost, highest of the capped deviations for light gained) of a frame
+// against the mean of the other frames (what chance gives on flat ground,
+// measured on the rig's own frames).
 WeakPattern weakPattern(std::span<const cv::Mat> frames, const RigPatternFit& fit, const std::vector<RigPlacement>& placements,
                         const RigPlacement& best, const SpotScorer& scorer, int groundSize, int rows, int cols)
 {
@@ -867,14 +907,16 @@ WeakPattern weakPattern(std::span<const cv::Mat> frames, const RigPatternFit& fi
             }
         }
         removeCommonDeviation(d);
+        const std::vector<float> capped = cappedForGain(d);
         for (size_t g = 0; g < weak.groups.size(); ++g) {
             int r = 0;
             int c = 0;
-            worst[g].push_back(worstWeakGroup(d, rows, cols, weak.groups[g].side, r, c));
+            worst[g].push_back(weakGroupDeviation(d, capped, rows, cols, weak.groups[g], r, c));
         }
     }
     for (size_t g = 0; g < weak.groups.size(); ++g) {
-        weak.groups[g].threshold = std::min(2.0F * medianOf(worst[g]), -1.0F);
+        const float twice = 2.0F * medianOf(worst[g]);
+        weak.groups[g].threshold = weak.groups[g].gained ? std::max(twice, 1.0F) : std::min(twice, -1.0F);
     }
     weak.reach = std::max(1, static_cast<int>(0.5F * fit.rowSpacing()));
     return weak;
@@ -1480,7 +1522,7 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input)
     return fallback;
 }
 
-WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model)
+WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model, bool lightGained)
 {
     WeakFrame out;
     if (!model.weak) {
@@ -1520,7 +1562,7 @@ WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model)
         }
     }
     const cv::Point2f motion = out.motion;
-    out = worstWeakFrame(std::move(d), model.rows, model.cols, weak.groups);
+    out = worstWeakFrame(std::move(d), model.rows, model.cols, weak.groups, lightGained);
     out.motion = motion;
     return out;
 }

@@ -288,7 +288,7 @@ Detection LatticeDetector::detectWeak(const cv::Mat& frameBgr, Clock::time_point
 {
     Detection out;
     const auto stageStart = Clock::now();
-    const WeakFrame frame = judgeWeakFrame(frameBgr, model_);
+    const WeakFrame frame = judgeWeakFrame(frameBgr, model_, settings_.weakLightGained);
     out.stages.push_back({"weak", msSince(stageStart)});
     const size_t n = model_.dots.size();
     DotGrid& dots = out.dots;
@@ -303,21 +303,26 @@ Detection LatticeDetector::detectWeak(const cv::Mat& frameBgr, Clock::time_point
         dots.measured.push_back(model_.dots[i].ref + frame.motion);
     }
     out.pose.shift = frame.motion;
-    out.obstacle = frame.row >= 0 && frame.deficit < frame.threshold;
+    // The group's deviation over its threshold (both negative for light
+    // lost, both positive for light gained): evidence beyond 1.
+    const float ratio = frame.row >= 0 ? frame.deficit / frame.threshold : 0.0F;
+    out.obstacle = ratio > 1.0F;
     // As on a matched frame: evidence short of 1.5x its threshold must
     // persist one frame.
     const bool evidence = out.obstacle;
-    if (out.obstacle && frame.deficit > kStrongWeakEvidence * frame.threshold && settings_.confirmWeak &&
-        !previousEvidence_) {
+    if (out.obstacle && ratio < kStrongWeakEvidence && settings_.confirmWeak && !previousEvidence_) {
         out.obstacle = false;
     }
     previousEvidence_ = evidence;
     if (out.obstacle) {
         // Light gone from the dots' places: hidden by a raised face or
-        // lost in a hole; not told apart at this resolution.
-        out.kind = ObstacleKind::Negative;
-        out.rule = "light_lost";
-        out.confidence = std::clamp(0.4F + 0.3F * (frame.deficit / frame.threshold - 1.0F), 0.0F, 1.0F);
+        // lost in a hole; light gained at them: a face turned to the laser
+        // (a raised object's front, or a trench's far wall) brightening its
+        // spots. The kind is not told apart at this resolution; the sign of
+        // the light is reported.
+        out.kind = frame.gained ? ObstacleKind::Positive : ObstacleKind::Negative;
+        out.rule = frame.gained ? "light_gained" : "light_lost";
+        out.confidence = std::clamp(0.4F + 0.3F * (ratio - 1.0F), 0.0F, 1.0F);
         cv::Rect region;
         for (int r = frame.row; r < frame.row + frame.side; ++r) {
             for (int c = frame.col; c < frame.col + frame.side; ++c) {
@@ -354,10 +359,13 @@ CalibrationInfo LatticeDetector::calibrationInfo() const
         info.mode = CalibrationMode::WeakPattern;
         std::string sides;
         for (const WeakGroup& group : model_.weak->groups) {
-            sides += (sides.empty() ? "" : " / ") + std::to_string(group.side) + "x" + std::to_string(group.side);
+            if (!group.gained) {
+                sides += (sides.empty() ? "" : " / ") + std::to_string(group.side) + "x" + std::to_string(group.side);
+            }
         }
+        const std::string seen = settings_.weakLightGained ? "only light lost or gained" : "only light lost";
         info.summary = "weak pattern: the dots stand out only in the mean of the calibration frames (" +
-                       std::to_string(info.validDots) + of + " in view); only light lost from blocks of " + sides +
+                       std::to_string(info.validDots) + of + " in view); " + seen + " from blocks of " + sides +
                        " dots is seen: no heights, no distance, no kind, a slower reaction, trenches mostly missed";
         return info;
     }

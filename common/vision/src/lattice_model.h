@@ -125,9 +125,13 @@ struct ColumnPath {
 // One size of group: `side` x `side` neighbouring dots, and the group
 // deficit (summed deviation over the square root of its dots, in spreads)
 // that is evidence for it, measured on the calibration frames.
+// Judged on light lost (`gained` false: the sum lowest, a negative
+// threshold) or on light gained (the highest sum of the deviations, each
+// capped at kWeakGainCap spreads, over a positive threshold).
 struct WeakGroup {
     int side = 3;
     float threshold = -1.0F;
+    bool gained = false;
 };
 
 struct WeakPattern {
@@ -137,8 +141,8 @@ struct WeakPattern {
     float spread = 1.0F;            // per-dot spread of that contrast over the frames (median of the dots)
     int groundSize = 5;             // spot contrast ground window, pixels
     int reach = 3;                  // motion search, pixels either way of the calibration pose
-    // The group sizes judged (blocks of 3x3 dots and of 6x6), each with its
-    // own threshold.
+    // The group sizes judged (blocks of 3x3 dots and of 6x6), on light lost
+    // and on light gained, each with its own threshold.
     std::vector<WeakGroup> groups;
 };
 

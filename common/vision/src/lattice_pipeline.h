@@ -36,10 +36,12 @@ Expected<CalibrationResult> calibrateLattice(const CalibrationInput& input);
 
 // A frame judged on a weak pattern (LatticeModel::weak): the common motion
 // that puts the most calibration-weighted contrast under the dots, and the
-// group of dots whose summed contrast fell furthest below the calibration
-// mean's relative to its size's threshold (deficit in spreads, the frame's
-// common deviation taken out; row/col of its first dot, -1 when no group is
-// in view; its side and threshold).
+// group of dots whose summed contrast departed furthest from the
+// calibration mean's relative to its group's threshold (in spreads, the
+// frame's common deviation taken out): below it (light lost, `deficit` and
+// `threshold` negative) or, with `lightGained`, above it (light gained,
+// both positive); row/col of its first dot, -1 when no group is in view;
+// its side. The group is evidence where deficit / threshold exceeds 1.
 struct WeakFrame {
     cv::Point2f motion{0.0F, 0.0F};
     float deficit = 0.0F;
@@ -47,8 +49,9 @@ struct WeakFrame {
     int row = -1;
     int col = -1;
     int side = 0;
+    bool gained = false;
 };
-WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model);
+WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model, bool lightGained = true);
 
 // Per-dot height noise (plane residuals of the calibration frames, in the
 // model's height unit) written into model.dots[].noise.

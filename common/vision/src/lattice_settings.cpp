@@ -66,6 +66,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         flag("lattice.references_from_rig", L, "Check references against the rig", true, "With a rig calibration, reference dots off the smooth field of the projected beams by a row spacing or so (blocks of columns indexed a row off) take the fitted projection as candidate for the next reference pass (next calibration)"),
         flag("lattice.vote_identities", L, "Vote identities over the calibration frames", false, "With a rig calibration: the links between neighbouring spots of the indexed frame are also voted over every calibration frame's own indexing (a link changes where the frames and the rig's geometry agree), and that lattice is kept where clearly more of its references end on the rig's beams (next calibration)"),
         flag("lattice.fit_plane", L, "Fit ground plane", true, "Judge heights against a robust ground plane (slopes and rig pitch do not alarm)"),
+        flag("lattice.weak_light_gained", L, "Weak pattern: light gained", true, "On a weak pattern (dots seen only in the mean of the calibration frames) blocks of 3x3 and 6x6 dots are also judged on light gained against the calibration mean (each dot's deviation capped at 3 spreads; thresholds from the calibration frames held out), not only on light lost: a face turned to the laser brightens its spots"),
         flag("lattice.confirm_weak", L, "Confirm weak evidence", true, "Evidence just above threshold must persist for two frames; strong evidence alarms at once"),
         choice("lattice.height_sign", L, "Raised dots move", {"toward_near", "toward_far"}, "toward_near", "Without a rig calibration: image direction of a rising surface (laser below camera: toward_near)"),
         choice("vibration.method", V, "Coarse motion", {"meanshift", "phase", "previous", "none"}, "meanshift", "Coarse common shift of the pattern before matching"),
@@ -88,6 +89,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.window = i("lattice.window");
     s.raisedTowardNear = asString(v.at("lattice.height_sign")) == "toward_near";
     s.confirmWeak = asBool(v.at("lattice.confirm_weak"));
+    s.weakLightGained = asBool(v.at("lattice.weak_light_gained"));
     s.refine = asBool(v.at("vibration.refine"));
     s.previousCheck = asBool(v.at("vibration.previous_check"));
     s.referencesFromRig = asBool(v.at("lattice.references_from_rig"));

@@ -17,6 +17,9 @@ struct LatticeSettings {
     int window = 0;
     bool raisedTowardNear = true;
     bool confirmWeak = true;
+    // A weak pattern's blocks of dots are judged on light gained as well as
+    // on light lost (judgeWeakFrame).
+    bool weakLightGained = true;
     bool refine = true;
     // A placement with clearly less laser under the dots than the previous
     // frame's motion is matched again from that motion.

@@ -17,6 +17,7 @@ QString obstacleRuleText(const std::string& rule)
         {"missing_near", "near dots missing"}, {"missing_cluster", "dots missing"},
         {"height", "dots off the ground"},     {"step", "height step"},
         {"range", "height spread"},            {"light_lost", "pattern light lost"},
+        {"light_gained", "pattern light gained"},
     };
     for (const auto& [name, words] : kWords) {
         if (rule == name) {

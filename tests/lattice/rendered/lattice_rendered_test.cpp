@@ -14,9 +14,10 @@ namespace {
 
 using rendered::Outcome;
 
-Outcome runScenario(const std::string& name, int calibrationFrames, int frames)
+Outcome runScenario(const std::string& name, int calibrationFrames, int frames, const ParamValues& params = {})
 {
     rendered::RunOptions options;
+    options.params = params;
     options.calibrationFrames = calibrationFrames;
     options.frames = frames;
     options.throughJpeg = true;
@@ -252,6 +253,27 @@ TEST(LatticeRendered, FlagsTheBoxOnARoadInDaylightByTheLightItsDotsLose)
 TEST(LatticeRendered, FlagsATrenchOnGrassInDaylightByTheLightOfLargerGroups)
 {
     expectFlaggedRun("trench_grass_daylight", 13, 0);
+}
+
+// A cylinder on grass in daylight (a development run of the varied
+// mountings, 5 km/h): the dots stand out only in the mean of the
+// calibration frames. The beams on the cylinder's face move 10-75 px
+// nearer along their columns, onto other dots' places, and come back
+// brighter than the ground's (the face takes them at near-normal
+// incidence): over the beams on it the deviation from the calibration mean
+// averages +0.5 and +1.1 spreads in frames 20 and 21, and light lost alone
+// was at most 1.27 times its threshold, in one frame (a miss). Blocks of 6x6 dots judged on light gained flag it
+// from frame 19, its third frame.
+TEST(LatticeRendered, FlagsACylinderOnGrassInDaylightByTheLightItsDotsGain)
+{
+    const Outcome run = runScenario("cylinder_grass_daylight", 10, 15);
+    ASSERT_TRUE(run.calibrated);
+    EXPECT_EQ(run.earlyAlarms, 0) << " over " << run.clearFrames << " clear frames";
+    EXPECT_TRUE(run.hit);
+    // Judged on light lost alone the cylinder is not seen.
+    const Outcome lostOnly = runScenario("cylinder_grass_daylight", 10, 15, {{"lattice.weak_light_gained", false}});
+    ASSERT_TRUE(lostOnly.calibrated);
+    EXPECT_FALSE(lostOnly.hit);
 }
 
 }  // namespace

@@ -24,6 +24,8 @@ struct RunOptions {
     bool throughJpeg = false;
     // Give the detector the simulator's rig calibration before calibrating.
     bool rigCalibration = false;
+    // Detector settings applied before calibrating (none: the defaults).
+    ParamValues params;
 };
 
 struct Outcome {
@@ -53,6 +55,9 @@ inline Outcome run(const std::string& detectorName, const std::string& scenarioP
         return result;
     }
     auto& detector = *created;
+    if (!options.params.empty()) {
+        EXPECT_TRUE(detector->setParams(options.params).empty()) << scenarioPath;
+    }
     if (options.rigCalibration) {
         EXPECT_TRUE(detector->setRigCalibration((*sim)->rig()).isOk());
     }

@@ -56,8 +56,8 @@ struct Detection {
     // does not say. Lattice: the hazard rule that fired first - "missing_near"
     // (near-row dots missing), "missing_cluster" (a cluster of dots missing),
     // "height" (dots off the ground plane), "step" (a height step between
-    // neighbours), "range" (max-min height); "light_lost" (a weak pattern's
-    // group of dots lost its light).
+    // neighbours), "range" (max-min height); "light_lost" / "light_gained" (a
+    // weak pattern's group of dots lost light / gained it).
     std::string rule;
     PatternPose pose;
     DotGrid dots;                 // empty unless the detector measures dots

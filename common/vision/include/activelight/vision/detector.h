@@ -30,7 +30,8 @@ enum class CalibrationMode {
     // judged by the light of its 8x8 cell.
     BlockCoded,
     // Dots visible only in the mean of the calibration frames (daylight):
-    // only light lost from blocks of dots is seen; no heights, distance or kind.
+    // only light lost or gained by blocks of dots is seen; no heights,
+    // distance or kind.
     WeakPattern,
 };
 
