@@ -17,7 +17,8 @@ add_executable(lattice_tests
   lattice_simd_test.cpp
   lattice_deformation_test.cpp
   lattice_vote_test.cpp
-  lattice_distance_test.cpp)
+  lattice_distance_test.cpp
+  lattice_coarse_test.cpp)
 activelight_target_defaults(lattice_tests)
 # The score plane, reference and SIMD tests read the detector's internal headers.
 target_include_directories(lattice_tests PRIVATE ${PROJECT_SOURCE_DIR}/common/vision/src)

@@ -1182,6 +1182,8 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
     // spots (rig-grown beams start at their projections): an end row
     // matched off them is no sign of an alias here, only a missing one.
     flat.displacedEndRows = false;
+    // Every calibration frame's first match is made at its coarse motion.
+    flat.coarseColumns = 0;
     // On flat ground every smooth displacement of the pattern is rig
     // motion: the deformation (pitch stretching the rows' spacing, roll
     // turning them) is fitted in every calibration frame, and what it moves
@@ -1338,13 +1340,15 @@ Expected<CalibrationResult> calibrateOnce(const CalibrationInput& input, Lattice
     const size_t n = model.dots.size();
     FrameMatch match;
     ScorePlane plane;
+    LatticeSettings reference = input.settings;
+    reference.coarseColumns = 0;
     std::vector<double> cellSum(n, 0.0);
     std::vector<double> cellSq(n, 0.0);
     std::vector<int> cellCount(n, 0);
     for (const cv::Mat& frame : input.frames) {
         plane.reset(frame, model.scorer);
         motion = meanShiftMotion(plane, model, motion);
-        motion = matchWithMotion(plane, model, input.settings, motion, match);
+        motion = matchWithMotion(plane, model, reference, motion, match);
         std::vector<float> shifts(n, std::numeric_limits<float>::quiet_NaN());
         const HazardGrid grid = heightGrid(model, match, motion, input.settings.besideLineNoEvidence);
         for (size_t i = 0; i < n; ++i) {

@@ -597,7 +597,7 @@ void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f 
 }
 
 void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
-                const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform)
+                const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform, int coarseColumns)
 {
     const size_t n = model.dots.size();
     out.measured.resize(n);
@@ -624,7 +624,7 @@ void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion
         const ColumnPath& path = model.columns[static_cast<size_t>(c)];
         const size_t first = out.peakCenter.size();
         out.columnPeaks[static_cast<size_t>(c)] = static_cast<int>(first);
-        if (path.rows.empty()) {
+        if (path.rows.empty() || !coarseColumn(c, model.cols, coarseColumns)) {
             continue;
         }
         findPathPeaks(plane, model, path, c, motion, deform, params, covered, peaks);

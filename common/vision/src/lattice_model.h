@@ -315,11 +315,33 @@ inline float motionFitWeight(const LatticeModel& model, size_t dot)
 // placed by the common motion (translation `motion`, deformation `deform`).
 // The ScorePlane overloads share one frame's scores between calls (the
 // plane must hold that frame, scored with model.scorer); the cv::Mat ones
-// score what they read for the call alone.
+// score what they read for the call alone. With `coarseColumns` n between
+// 1 and the model's columns less one, only n columns spread evenly over the
+// pattern are matched (coarseColumn), the other columns' dots left unfound
+// and without peaks: a cheaper match for a first estimate of the motion.
 void matchFrame(ScorePlane& plane, const LatticeModel& model, cv::Point2f motion,
-                const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform = cv::Matx22f::zeros());
+                const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform = cv::Matx22f::zeros(),
+                int coarseColumns = 0);
 void matchFrame(const cv::Mat& frameBgr, const LatticeModel& model, cv::Point2f motion,
                 const MatchParams& params, FrameMatch& out, const cv::Matx22f& deform = cv::Matx22f::zeros());
+
+// Whether a match of `coarseColumns` n of `cols` columns takes column c:
+// columns floor((2i + 1) cols / 2n) for i < n, each in the middle of its
+// n-th of the pattern (every column where n is 0 or at least cols).
+inline bool coarseColumn(int c, int cols, int coarseColumns)
+{
+    const int n = coarseColumns;
+    if (n <= 0 || n >= cols) {
+        return true;
+    }
+    const int near = c * n / cols;
+    for (int i = std::max(0, near - 1); i <= std::min(n - 1, near + 1); ++i) {
+        if ((2 * i + 1) * cols / (2 * n) == c) {
+            return true;
+        }
+    }
+    return false;
+}
 
 // Metric mode, after the frame's final match (`motion` the one the heights
 // are taken with; the peaks are the match's): the beams that strike a

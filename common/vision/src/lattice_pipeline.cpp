@@ -16,6 +16,15 @@ namespace {
 // absence to count as evidence.
 constexpr float kReliableRate = 0.9F;
 
+// How far `refined` moves the dots from the motion (translation `motion`,
+// deformation `deform`): the larger of its translation's change and its
+// deformation's (deformationChange), in pixels.
+float motionChange(const LatticeModel& model, const RigMotion& refined, cv::Point2f motion, const cv::Matx22f& deform)
+{
+    return std::max(std::hypot(refined.shift.x - motion.x, refined.shift.y - motion.y),
+                    deformationChange(model, refined.linear, deform));
+}
+
 std::optional<RigMotion> refineMotion(const LatticeModel& model, const FrameMatch& match, const LatticeSettings& settings)
 {
     thread_local std::vector<cv::Point2f> reference;
@@ -324,13 +333,36 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
     return matchWithMotion(plane, model, settings, motion, match);
 }
 
+std::optional<RigMotion> coarseColumnMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                                            cv::Point2f motion, FrameMatch& match)
+{
+    matchFrame(plane, model, motion, settings.match, match, cv::Matx22f::zeros(), settings.coarseColumns);
+    return refineMotion(model, match, settings);
+}
+
 cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                             cv::Point2f motion, FrameMatch& match, bool recheckAlias)
 {
-    matchFrame(plane, model, motion, settings.match, match);
     if (!settings.refine) {
+        matchFrame(plane, model, motion, settings.match, match);
         return motion;
     }
+    // The coarse motion is often a few pixels off (MeanShift weighs every
+    // laser pixel by its brightness), so a match there mostly serves to
+    // refine it, and the frame is matched again where the refinement moved
+    // it. A few columns refine it about as well: the first match of every
+    // column is then made there. Where they move it by no more than a
+    // re-match would need, every column is matched at the coarse motion,
+    // as without them.
+    cv::Matx22f deform = cv::Matx22f::zeros();
+    if (settings.coarseColumns > 0 && settings.coarseColumns < model.cols) {
+        if (const auto coarse = coarseColumnMotion(plane, model, settings, motion, match);
+            coarse && motionChange(model, *coarse, motion, deform) > kRematchPx) {
+            motion = coarse->shift;
+            deform = coarse->linear;
+        }
+    }
+    matchFrame(plane, model, motion, settings.match, match, deform);
     refineWithMatch(plane, model, settings, motion, match);
     // A common motion off by a whole lattice step matches every dot to its
     // neighbour and fits as well inside the pattern; only the edges, where
@@ -371,10 +403,9 @@ void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const Lattice
         if (!refined) {
             return;
         }
-        const float moved = std::max(std::hypot(refined->shift.x - motion.x, refined->shift.y - motion.y),
-                                     deformationChange(model, refined->linear, match.deform));
+        const float moved = motionChange(model, *refined, motion, match.deform);
         motion = refined->shift;
-        if (moved <= 0.75F) {
+        if (moved <= kRematchPx) {
             match.deform = refined->linear;
             break;
         }

@@ -11,6 +11,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -58,10 +59,19 @@ WeakFrame judgeWeakFrame(const cv::Mat& frameBgr, const LatticeModel& model, boo
 void assignCalibrationNoise(LatticeModel& model, const std::vector<std::vector<float>>& shifts,
                             const HazardParams& params);
 
+// The common motion refined (as refineWithMatch) from a match at `motion`
+// of LatticeSettings::coarseColumns columns only (matchFrame's
+// coarseColumns; that match left in `match`), nullopt where their dots do
+// not determine it.
+std::optional<RigMotion> coarseColumnMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                                            cv::Point2f motion, FrameMatch& match);
+
 // Matches the frame starting from `motion`, refines the common motion with a
 // robust fit when enabled (re-matching once if it moved), resolves lattice
 // aliases (whole-step errors of the motion, including a row lost to a large
-// pitch jump), returns the motion. `plane` holds the frame (see ScorePlane).
+// pitch jump), returns the motion. With LatticeSettings::coarseColumns and
+// the refinement, the first match of every column is made at the motion
+// coarseColumnMotion gives where that moves it by more than kRematchPx. `plane` holds the frame (see ScorePlane).
 // With `recheckAlias` (live frames) a move to an alias is compared once more,
 // refined, with the placement it replaced.
 cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
@@ -69,7 +79,10 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
                             cv::Point2f motion, FrameMatch& match);
 
-// Robust refinement of `motion` from the matched dots, re-matching once if it moved.
+// Robust refinement of `motion` from the matched dots, re-matching once if it
+// moved by more than kRematchPx (translation or deformation, see
+// deformationChange).
+inline constexpr float kRematchPx = 0.75F;
 void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                      cv::Point2f& motion, FrameMatch& match);
 

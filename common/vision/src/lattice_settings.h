@@ -55,6 +55,13 @@ struct LatticeSettings {
     // found on the ground set the distance only where no other hazard dot
     // does (describeHazard).
     bool distanceBeyondGround = true;
+    // With the refinement: columns (spread evenly, see coarseColumn) matched
+    // at the coarse motion whose refined motion places the first match of
+    // every column (matchWithMotion); 0 = every column matched at the coarse
+    // motion. Off in the calibration passes. Off by default: 4 saves a fifth
+    // of the instructions but moves marginal frames' answers
+    // (docs/lattice.md "Speed: ninth round").
+    int coarseColumns = 0;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     // Prior size of a deformation the calibration fits in its frames and
