@@ -1,6 +1,7 @@
 // Per-frame work of the lattice detector: coarse rig motion (MeanShift or
 // phase correlation) and the ordered matching of spots to dots along each
 // column's search path.
+#include "lattice_assign.h"
 #include "lattice_model.h"
 #include "lattice_simd.h"
 
@@ -323,59 +324,6 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     }
 }
 
-// std::lower_bound(v.begin(), v.end(), key) of sorted `v` (its one index
-// where the values reach `key`), walked to from index `at`.
-inline size_t lowerBoundFrom(const std::vector<float>& v, size_t at, float key)
-{
-    while (at > 0 && !(v[at - 1] < key)) {
-        --at;
-    }
-    while (at < v.size() && v[at] < key) {
-        ++at;
-    }
-    return at;
-}
-
-// The cost of matching a row at `rowT` (row spacing `rowGap`, 3 sigma of
-// position noise `noise3`) to each of `count` peaks at t[p], reached from
-// the cells up[p] of the row above: up[p] + shiftCost * shift +
-// displacedCost * min(1, z^2) with shift = |t - rowT| / rowGap and z = (t -
-// rowT) / noise3, evaluated as that scalar expression for each peak; and
-// whether shift <= maxShiftRows (reach[p] 1, else 0: the peak cannot match).
-void matchRun(const float* t, const float* up, size_t count, float rowT, float rowGap, float noise3,
-              const MatchParams& params, float* out, float* reach)
-{
-    size_t p = 0;
-#if CV_SIMD128
-    const cv::v_float32x4 vRowT = cv::v_setall_f32(rowT);
-    const cv::v_float32x4 vGap = cv::v_setall_f32(rowGap);
-    const cv::v_float32x4 vNoise = cv::v_setall_f32(noise3);
-    const cv::v_float32x4 vReach = cv::v_setall_f32(params.maxShiftRows);
-    const cv::v_float32x4 vShiftCost = cv::v_setall_f32(params.shiftCost);
-    const cv::v_float32x4 vDisplaced = cv::v_setall_f32(params.displacedCost);
-    const cv::v_float32x4 vOne = cv::v_setall_f32(1.0F);
-    const cv::v_float32x4 vZero = cv::v_setzero_f32();
-    for (; p + 4 <= count; p += 4) {
-        const cv::v_float32x4 shiftPx = cv::v_load(t + p) - vRowT;
-        const cv::v_float32x4 shift = cv::v_abs(shiftPx) / vGap;
-        const cv::v_float32x4 z = shiftPx / vNoise;
-        const cv::v_float32x4 zz = z * z;
-        // std::min(1, zz): zz where zz < 1, else 1 (also for a NaN).
-        const cv::v_float32x4 displaced = cv::v_select(zz < vOne, zz, vOne);
-        const cv::v_float32x4 cost = (cv::v_load(up + p) + vShiftCost * shift) + vDisplaced * displaced;
-        cv::v_store(out + p, cost);
-        cv::v_store(reach + p, cv::v_select(shift <= vReach, vOne, vZero));
-    }
-#endif
-    for (; p < count; ++p) {
-        const float shiftPx = t[p] - rowT;
-        const float shift = std::abs(shiftPx) / rowGap;
-        const float z = shiftPx / noise3;
-        out[p] = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
-        reach[p] = shift <= params.maxShiftRows ? 1.0F : 0.0F;
-    }
-}
-
 // Ordered assignment of peaks to the path's rows: every row may be skipped
 // (missing dot), every peak left over (stray light), and a match costs a
 // little per row spacing of shift. The small shift cost lets a whole run of
@@ -388,11 +336,6 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
     if (m == 0) {
         return;
     }
-    const size_t w = k + 1;
-    thread_local std::vector<float> cost;
-    thread_local std::vector<std::uint8_t> move;  // 0 skip row, 1 skip peak, 2 match
-    cost.resize((m + 1) * w);
-    move.resize((m + 1) * w);
     float refPeak = 0.0F;
     for (int r : path.rows) {
         refPeak += model.dots[static_cast<size_t>(r * model.cols + column)].peak;
@@ -412,28 +355,36 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
     }
     skipPeak.resize(k);
     peakT.resize(k);
-    thread_local std::vector<float> runCost;
-    thread_local std::vector<float> runReach;
-    runCost.resize(k);
-    runReach.resize(k);
     for (size_t j = 0; j < k; ++j) {
         skipPeak[j] = params.skipCost * std::min(1.0F, peaks[j].strength / refPeak);
         peakT[j] = peaks[j].t;
     }
-    // Each cell takes the cheapest of: row i-1 matched to peak j-1, row i-1
-    // skipped, peak j-1 left over; on a tie the first in that order. Peaks
-    // come in path order, so the peaks a row may match are one run of them,
-    // found from the row's position.
+    auto take = [&](size_t i, size_t j) {
+        const auto d = static_cast<size_t>(path.rows[i] * model.cols + column);
+        out.measured[d] = peaks[j].center;
+        out.found[d] = 1;
+        out.peak[d] = peaks[j].strength;
+        out.peakTaken[firstPeak + j] = 1;
+    };
+    if (!params.followRuns) {
+        assignOrdered(path.rowT, path.rowGap, skipRow, noise3, peakT, skipPeak, params, AssignRows::kClosedForm,
+                      take);
+        return;
+    }
+    // Following runs, a match's cost depends on the move of the cell it
+    // comes from: the cells one after the other.
+    const size_t w = k + 1;
+    thread_local std::vector<float> cost;
+    thread_local std::vector<std::uint8_t> move;  // 0 skip row, 1 skip peak, 2 match
+    cost.resize((m + 1) * w);
+    move.resize((m + 1) * w);
     const bool sortedPeaks = std::is_sorted(peakT.begin(), peakT.end());
     cost[0] = 0.0F;
     for (size_t j = 1; j <= k; ++j) {
         cost[j] = cost[j - 1] + skipPeak[j - 1];
         move[j] = 1;
     }
-    size_t runBegin = 0;
-    size_t runMiddle = 0;
-    size_t runFirst = 0;
-    size_t runLast = 0;
+    PeakRun run;
     for (size_t i = 1; i <= m; ++i) {
         const size_t r = i - 1;
         const float* up = cost.data() + r * w;
@@ -445,50 +396,15 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
         size_t first = 0;
         size_t last = k;
         if (sortedPeaks) {
-            // From below the run by a margin: its first peak is the first
-            // allowed one before the row's position (or the first at or after
-            // it), its end the first one after that not allowed. Sorted
-            // positions make that rise then fall (rounding is monotone), so
-            // each bound is the one index where its test changes: found by
-            // walking from the previous row's (the rows come in path order,
-            // so it moves by about one peak), the index a binary search gives.
-            const float reach = 2.0F * params.maxShiftRows * rowGap + 1.0F;
-            runBegin = lowerBoundFrom(peakT, runBegin, rowT - reach);
-            runMiddle = lowerBoundFrom(peakT, std::max(runMiddle, runBegin), rowT);
-            // A match of the row to a peak at t is allowed within maxShiftRows.
-            const auto reachable = [&](size_t p) { return std::abs(peakT[p] - rowT) / rowGap <= params.maxShiftRows; };
-            // First reachable in [runBegin, runMiddle), else runMiddle.
-            runFirst = std::clamp(runFirst, runBegin, runMiddle);
-            while (runFirst > runBegin && reachable(runFirst - 1)) {
-                --runFirst;
-            }
-            while (runFirst < runMiddle && !reachable(runFirst)) {
-                ++runFirst;
-            }
-            // First not reachable in [runMiddle, k), else k.
-            runLast = std::clamp(runLast, runMiddle, k);
-            while (runLast > runMiddle && !reachable(runLast - 1)) {
-                --runLast;
-            }
-            while (runLast < k && reachable(runLast)) {
-                ++runLast;
-            }
-            first = runFirst;
-            last = runLast;
+            run.advance(peakT, rowT, rowGap, params.maxShiftRows);
+            first = run.first;
+            last = run.last;
         }
         row[0] = up[0] + skip;
         moveRow[0] = 0;
-        // Then the cell takes the cheaper of that and leaving peak j-1 over.
-        // (`left` carries row[j - 1] from cell to cell.)
         float left = row[0];
-        // The per-peak terms through local pointers: the byte stores of the
-        // moves may alias anything, and would make every vector's data
-        // pointer be read again per cell.
-        const float* skipP = skipPeak.data();
-        const float* matchCost = runCost.data();
-        const float* matchReach = runReach.data();
         auto settle = [&](size_t j, float best, std::uint8_t how) {
-            const float c = left + skipP[j - 1];
+            const float c = left + skipPeak[j - 1];
             if (c < best) {
                 best = c;
                 how = 1;
@@ -497,41 +413,28 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
             moveRow[j] = how;
             left = best;
         };
-        // Peaks outside the run cannot match row r: the cell starts from
-        // skipping the row (finite costs, so it beats the unset maximum).
         const size_t runStart = std::min(first, k);
         const size_t runEnd = std::max(runStart, std::min(last, k));
         for (size_t j = 1; j <= runStart; ++j) {
             settle(j, up[j] + skip, 0);
         }
-        // The match costs of the run depend on the row above only, not on
-        // the cells to their left: computed first, several at a time (the
-        // same expression per peak), so their two divisions each stay out of
-        // the chain of cells.
         const float noise = noise3[r];
-        matchRun(peakT.data() + runStart, up + runStart, runEnd - runStart, rowT, rowGap, noise, params,
-                 runCost.data() + runStart, runReach.data() + runStart);
         for (size_t j = runStart + 1; j <= runEnd; ++j) {
             float best = std::numeric_limits<float>::max();
             std::uint8_t how = 0;
             const size_t p = j - 1;
-            if (params.followRuns) {
-                const float shiftPx = peakT[p] - rowT;
-                const float shift = std::abs(shiftPx) / rowGap;
-                if (shift <= params.maxShiftRows) {
-                    float z = shiftPx / noise;
-                    if (r > 0 && p > 0 && move[r * w + p] == 2) {
-                        const DotModel& dot = model.dots[static_cast<size_t>(path.rows[r] * model.cols + column)];
-                        const DotModel& prev = model.dots[static_cast<size_t>(path.rows[r - 1] * model.cols + column)];
-                        const float change = shiftPx - (peaks[p - 1].t - path.rowT[r - 1]);
-                        const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
-                        z = std::abs(zChange) < std::abs(z) ? zChange : z;
-                    }
-                    best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
-                    how = 2;
+            const float shiftPx = peakT[p] - rowT;
+            const float shift = std::abs(shiftPx) / rowGap;
+            if (shift <= params.maxShiftRows) {
+                float z = shiftPx / noise;
+                if (r > 0 && p > 0 && move[r * w + p] == 2) {
+                    const DotModel& dot = model.dots[static_cast<size_t>(path.rows[r] * model.cols + column)];
+                    const DotModel& prev = model.dots[static_cast<size_t>(path.rows[r - 1] * model.cols + column)];
+                    const float change = shiftPx - (peaks[p - 1].t - path.rowT[r - 1]);
+                    const float zChange = change / (3.0F * std::hypot(dot.positionNoise, prev.positionNoise));
+                    z = std::abs(zChange) < std::abs(z) ? zChange : z;
                 }
-            } else if (matchReach[p] != 0.0F) {
-                best = matchCost[p];
+                best = up[p] + params.shiftCost * shift + params.displacedCost * std::min(1.0F, z * z);
                 how = 2;
             }
             const float c = up[j] + skip;
@@ -550,11 +453,7 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
     while (i > 0 || j > 0) {
         const std::uint8_t mv = move[i * w + j];
         if (mv == 2) {
-            const auto d = static_cast<size_t>(path.rows[i - 1] * model.cols + column);
-            out.measured[d] = peaks[j - 1].center;
-            out.found[d] = 1;
-            out.peak[d] = peaks[j - 1].strength;
-            out.peakTaken[firstPeak + j - 1] = 1;
+            take(i - 1, j - 1);
             --i;
             --j;
         } else if (mv == 1) {
