@@ -3,6 +3,7 @@
 // column's search path.
 #include "lattice_assign.h"
 #include "lattice_model.h"
+#include "lattice_peak_fit.h"
 #include "lattice_simd.h"
 
 #include <opencv2/core/hal/intrin.hpp>
@@ -39,13 +40,24 @@ std::vector<float>& pathPositions()
 }
 
 // Offset of a Gaussian's peak from the middle of three samples (a0 highest);
-// a two-sample plateau (saturated core) gives its middle.
+// a two-sample plateau (saturated core) gives its middle. The three
+// logarithms at once (fastLog, within a few 1e-7 of ln).
 float peakOffset(float am, float a0, float ap)
 {
     constexpr float kTiny = 1e-3F;
-    const float lm = std::log(std::max(am, kTiny));
-    const float l0 = std::log(std::max(a0, kTiny));
-    const float lp = std::log(std::max(ap, kTiny));
+#if CV_SIMD128
+    const cv::v_float32x4 logs = fastLog(cv::v_float32x4(std::max(am, kTiny), std::max(a0, kTiny),
+                                                         std::max(ap, kTiny), 1.0F));
+    float l[4];
+    cv::v_store(l, logs);
+    const float lm = l[0];
+    const float l0 = l[1];
+    const float lp = l[2];
+#else
+    const float lm = fastLog(std::max(am, kTiny));
+    const float l0 = fastLog(std::max(a0, kTiny));
+    const float lp = fastLog(std::max(ap, kTiny));
+#endif
     const float denominator = lm - 2.0F * l0 + lp;
     if (denominator >= -1e-6F) {
         return 0.0F;
@@ -299,17 +311,7 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
         const int xLo = std::max(0, xPeak - 2);
         const int xHi = std::min(plane.cols() - 1, xPeak + 2);
         const float* scores = direct ? plane.scoredRow(y) : plane.row(y, xLo, xHi + 1);
-        double sw = 0.0;
-        double sx = 0.0;
-        for (int x = xLo; x <= xHi; ++x) {
-            // A pixel at or below the cut adds +0 (x >= 0): the sums keep
-            // their bits, without a branch per pixel.
-            const float w = scores[x] - level - 0.3F * strength;
-            const float used = w > 0.0F ? w : 0.0F;
-            sw += used;
-            sx += used * static_cast<float>(x);
-        }
-        const float xSub = sw > 0.0 ? static_cast<float>(sx / sw) : static_cast<float>(xPeak);
+        const float xSub = spanCentroidX(scores, xLo, xHi, level, 0.3F * strength, static_cast<float>(xPeak));
         const float ySub = static_cast<float>(y) + offset;
         // One spot whose top is split by noise gives two maxima closer than
         // any two dots of the column: keep the stronger.
