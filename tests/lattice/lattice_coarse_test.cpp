@@ -4,7 +4,10 @@
 // finds the same dots in its own columns as a match of every column, and the
 // motion refined from those columns' dots lies as near the frame's shift as
 // the motion refined from every column does, from coarse motions a few pixels
-// off; the frame's final motion and found dots do not depend on it.
+// off; the frame's final motion and found dots do not depend on it. The
+// distances beyond which a refined motion is matched again
+// (vibration.rematch_px, vibration.coarse_rematch_px) are settings.
+#include "activelight/vision/detector.h"
 #include "activelight/vision/params.h"
 #include "lattice_pipeline.h"
 #include "lattice_settings.h"
@@ -15,6 +18,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace activelight::vision {
@@ -187,6 +191,85 @@ TEST(LatticeCoarse, FewColumnsRecoverTheShiftFromACoarseMotionOff)
             EXPECT_NEAR(foundFew, foundAll, 4) << "shift " << shifts[s] << " from " << start;
         }
     }
+}
+
+TEST(LatticeCoarse, RematchDistancesAreSettings)
+{
+    const LatticeSettings defaults = settingsWith(0);
+    EXPECT_FLOAT_EQ(defaults.rematchPx, kRematchPx);
+    EXPECT_FLOAT_EQ(defaults.coarseRematchPx, kRematchPx);
+    ParamValues values = defaultValues(latticeDescriptors());
+    values["vibration.rematch_px"] = 0.35;
+    values["vibration.coarse_rematch_px"] = 0.0;
+    const LatticeSettings lower = parseLatticeSettings(values);
+    EXPECT_FLOAT_EQ(lower.rematchPx, 0.35F);
+    EXPECT_FLOAT_EQ(lower.coarseRematchPx, 0.0F);
+
+    auto detector = createDetector("lattice").value();
+    EXPECT_TRUE(detector->setParams({{"vibration.rematch_px", 0.5}, {"vibration.coarse_rematch_px", 0.0}}).empty());
+    EXPECT_DOUBLE_EQ(asDouble(detector->params().at("vibration.rematch_px")), 0.5);
+    // A re-match at every refinement would never settle; beyond a few
+    // pixels a refined motion is no longer near the match it came from.
+    for (const double bad : {0.0, -0.5, 6.0}) {
+        const auto errors = detector->setParams({{"vibration.rematch_px", bad}});
+        ASSERT_EQ(errors.size(), 1U) << bad;
+        EXPECT_EQ(errors[0].name, "vibration.rematch_px");
+    }
+    for (const double bad : {-0.1, 6.0}) {
+        const auto errors = detector->setParams({{"vibration.coarse_rematch_px", bad}});
+        ASSERT_EQ(errors.size(), 1U) << bad;
+        EXPECT_EQ(errors[0].name, "vibration.coarse_rematch_px");
+    }
+    EXPECT_DOUBLE_EQ(asDouble(detector->params().at("vibration.rematch_px")), 0.5);
+}
+
+bool sameMatch(const FrameMatch& a, const FrameMatch& b)
+{
+    return a.found == b.found && a.measured == b.measured;
+}
+
+TEST(LatticeCoarse, ALowerRematchDistanceMatchesAgainNearerTheRefinedMotion)
+{
+    const Scene& scene = calibratedScene();
+    const LatticeModel& model = scene.model;
+    const LatticeSettings usual = settingsWith(0);
+    ParamValues values = defaultValues(latticeDescriptors());
+    values["vibration.rematch_px"] = 0.3;
+    const LatticeSettings close = parseLatticeSettings(values);
+    const cv::Point2f shift(1.3F, -0.8F);
+    const cv::Mat frame = shakenFrame(scene, shift, 52);
+    ScorePlane plane(frame, model.scorer);
+    // Starts a third to two thirds of a pixel off the shift: the refinement
+    // moves them by less than the usual 0.75 px and more than 0.3 px.
+    int between = 0;
+    for (const cv::Point2f offset : {cv::Point2f(0.45F, 0.2F), cv::Point2f(-0.5F, 0.3F), cv::Point2f(0.3F, -0.55F),
+                                     cv::Point2f(-0.4F, -0.4F), cv::Point2f(0.6F, 0.1F), cv::Point2f(-0.2F, 0.6F)}) {
+        const cv::Point2f start = shift + offset;
+        FrameMatch atStart;
+        matchFrame(plane, model, start, usual.match, atStart);
+        FrameMatch once = atStart;
+        cv::Point2f refined = start;
+        refineWithMatch(plane, model, usual, refined, once);
+        const float moved = std::hypot(refined.x - start.x, refined.y - start.y);
+        if (moved <= 0.35F || moved >= 0.7F) {
+            continue;
+        }
+        FrameMatch atRefined;
+        matchFrame(plane, model, refined, usual.match, atRefined);
+        if (sameMatch(atRefined, atStart)) {
+            continue;  // the two motions read the same peaks
+        }
+        ++between;
+        // The usual distance keeps the match made at the start.
+        EXPECT_TRUE(sameMatch(once, atStart)) << "from " << start;
+        // The lower one matches again at the refined motion.
+        FrameMatch again = atStart;
+        cv::Point2f last = start;
+        refineWithMatch(plane, model, close, last, again);
+        EXPECT_FALSE(sameMatch(again, atStart)) << "from " << start;
+        EXPECT_LT(std::hypot(last.x - shift.x, last.y - shift.y), 0.2F) << "from " << start;
+    }
+    EXPECT_GE(between, 2);
 }
 
 }  // namespace

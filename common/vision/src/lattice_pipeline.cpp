@@ -357,7 +357,7 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
     cv::Matx22f deform = cv::Matx22f::zeros();
     if (settings.coarseColumns > 0 && settings.coarseColumns < model.cols) {
         if (const auto coarse = coarseColumnMotion(plane, model, settings, motion, match);
-            coarse && motionChange(model, *coarse, motion, deform) > kRematchPx) {
+            coarse && motionChange(model, *coarse, motion, deform) > settings.coarseRematchPx) {
             motion = coarse->shift;
             deform = coarse->linear;
         }
@@ -405,7 +405,7 @@ void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const Lattice
         }
         const float moved = motionChange(model, *refined, motion, match.deform);
         motion = refined->shift;
-        if (moved <= kRematchPx) {
+        if (moved <= settings.rematchPx) {
             match.deform = refined->linear;
             break;
         }

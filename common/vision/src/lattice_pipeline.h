@@ -71,7 +71,8 @@ std::optional<RigMotion> coarseColumnMotion(ScorePlane& plane, const LatticeMode
 // aliases (whole-step errors of the motion, including a row lost to a large
 // pitch jump), returns the motion. With LatticeSettings::coarseColumns and
 // the refinement, the first match of every column is made at the motion
-// coarseColumnMotion gives where that moves it by more than kRematchPx. `plane` holds the frame (see ScorePlane).
+// coarseColumnMotion gives where that moves it by more than
+// LatticeSettings::coarseRematchPx. `plane` holds the frame (see ScorePlane).
 // With `recheckAlias` (live frames) a move to an alias is compared once more,
 // refined, with the placement it replaced.
 cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
@@ -80,8 +81,9 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
                             cv::Point2f motion, FrameMatch& match);
 
 // Robust refinement of `motion` from the matched dots, re-matching once if it
-// moved by more than kRematchPx (translation or deformation, see
-// deformationChange).
+// moved by more than LatticeSettings::rematchPx (translation or
+// deformation, see deformationChange). The calibration passes re-match
+// beyond kRematchPx (the setting's default).
 inline constexpr float kRematchPx = 0.75F;
 void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                      cv::Point2f& motion, FrameMatch& match);

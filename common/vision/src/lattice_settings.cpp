@@ -72,7 +72,9 @@ std::vector<ParamDescriptor> latticeDescriptors()
         choice("vibration.method", V, "Coarse motion", {"meanshift", "phase", "previous", "none"}, "meanshift", "Coarse common shift of the pattern before matching"),
         flag("vibration.refine", V, "Robust refinement", true, "Refine the common shift by a robust fit over the matched dots"),
         flag("vibration.previous_check", V, "Check against the previous motion", true, "A frame whose placement puts clearly less laser under the dots than the previous frame's motion is matched again from that motion (a coarse motion about half a column off finds most dots at the edges of the path bands)"),
-        integer("vibration.coarse_columns", V, "Columns of the first estimate", 0, 40, 0, "With the robust refinement: this many columns, spread evenly over the pattern, are matched at the coarse motion, and the motion refined from their dots places the first match of every column where it moves the coarse motion by more than the 0.75 px at which a refined motion is matched again (4 of 20: about a fifth fewer instructions per frame, marginal frames answered differently); 0 = every column matched at the coarse motion"),
+        integer("vibration.coarse_columns", V, "Columns of the first estimate", 0, 40, 0, "With the robust refinement: this many columns, spread evenly over the pattern, are matched at the coarse motion, and the motion refined from their dots places the first match of every column where it moves the coarse motion by more than coarse_rematch_px (0.75 px) (4 of 20: about a fifth fewer instructions per frame, marginal frames answered differently); 0 = every column matched at the coarse motion"),
+        number("vibration.rematch_px", V, "Re-match distance", 0.05, 5.0, 0.05, "px", 0.75, "Live frames: a refined common motion that moves the matched one by more than this (translation, or the deformation at the pattern's RMS radius) is matched again, once more at most (lower: the last match nearer the final motion, more re-matches and instructions; the calibration passes use 0.75)"),
+        number("vibration.coarse_rematch_px", V, "First estimate's distance", 0.0, 5.0, 0.05, "px", 0.75, "With coarse_columns: the first match of every column is made at the few columns' refined motion where that moves the coarse motion by more than this, else at the coarse motion (0 = always at the refined motion; the number of matches does not change)"),
         number("vibration.robust_scale_px", V, "Robust scale", 0.2, 10.0, 0.1, "px", 1.0, "Residual at which a dot's pull on the common shift is halved"),
         number("vibration.deform_px", V, "Deformation prior", 0.0, 10.0, 0.1, "px", 0.0, "Prior size of the pitch/roll deformation of the pattern (displacement at the pattern's RMS radius) in the robust fit; 0 = translation only"),
         number("vibration.deform_trial_px", V, "Deformation trial", 0.0, 10.0, 0.1, "px", 0.0, "With a translation-only fit (deform_px 0): prior size of a pitch/roll deformation that the calibration fits in its frames and keeps when that finds at least half a row more dots per frame; live frames of such a calibration then try it where the translation leaves reliable dots off their spots, kept only where it puts at least half a row more of them on their spots and loses none; 0 = translation only (next calibration)"),
@@ -93,6 +95,8 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.weakLightGained = asBool(v.at("lattice.weak_light_gained"));
     s.refine = asBool(v.at("vibration.refine"));
     s.coarseColumns = i("vibration.coarse_columns");
+    s.rematchPx = d("vibration.rematch_px");
+    s.coarseRematchPx = d("vibration.coarse_rematch_px");
     s.previousCheck = asBool(v.at("vibration.previous_check"));
     s.referencesFromRig = asBool(v.at("lattice.references_from_rig"));
     s.voteIdentities = asBool(v.at("lattice.vote_identities"));

@@ -62,6 +62,16 @@ struct LatticeSettings {
     // of the instructions but moves marginal frames' answers
     // (docs/lattice.md "Speed: ninth round").
     int coarseColumns = 0;
+    // A refined motion that moves the match's motion by more than this
+    // (translation or deformation, motionChange) is matched again
+    // (refineWithMatch, live frames); the calibration passes keep
+    // kRematchPx. Lower puts the last match nearer the final motion at the
+    // cost of more re-matches (docs/lattice.md "Speed: ninth round").
+    float rematchPx = 0.75F;
+    // With coarseColumns: the first match of every column is made at the
+    // few columns' refined motion where that moves the coarse motion by
+    // more than this (0 = always).
+    float coarseRematchPx = 0.75F;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     // Prior size of a deformation the calibration fits in its frames and
