@@ -197,6 +197,29 @@ inline void leaveOverScan(const float* option, const std::uint8_t* optionMove, c
 #endif
 }
 
+// Walks an assignment's moves (one per cell, rows of `stride`; 0 the row
+// skipped, 1 the peak left over, 2 the row matched to the peak) back from
+// the cell of m rows and k peaks, calling take(r, p) for every row r matched
+// to peak p (from the last row back).
+template <typename Moves, typename Take>
+void traceAssignment(const Moves& move, size_t stride, size_t m, size_t k, Take&& take)
+{
+    size_t i = m;
+    size_t j = k;
+    while (i > 0 || j > 0) {
+        const std::uint8_t mv = move[i * stride + j];
+        if (mv == 2) {
+            take(i - 1, j - 1);
+            --i;
+            --j;
+        } else if (mv == 1) {
+            --j;
+        } else {
+            --i;
+        }
+    }
+}
+
 // How each row of assignOrdered is filled (the same programme either way).
 enum class AssignRows : std::uint8_t {
     kClosedForm,  // leaveOverScan
@@ -265,20 +288,7 @@ void assignOrdered(std::span<const float> rowT, std::span<const float> rowGap, s
             std::fill(row + w, row + stride, std::numeric_limits<float>::max());
         }
     }
-    size_t i = m;
-    size_t j = k;
-    while (i > 0 || j > 0) {
-        const std::uint8_t mv = move[i * stride + j];
-        if (mv == 2) {
-            take(i - 1, j - 1);
-            --i;
-            --j;
-        } else if (mv == 1) {
-            --j;
-        } else {
-            --i;
-        }
-    }
+    traceAssignment(move, stride, m, k, take);
 }
 
 // match[r] = the peak row r takes, or -1.

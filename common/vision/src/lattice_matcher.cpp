@@ -450,20 +450,7 @@ void assignPeaks(const LatticeModel& model, const ColumnPath& path, int column,
             settle(j, up[j] + skip, 0);
         }
     }
-    size_t i = m;
-    size_t j = k;
-    while (i > 0 || j > 0) {
-        const std::uint8_t mv = move[i * w + j];
-        if (mv == 2) {
-            take(i - 1, j - 1);
-            --i;
-            --j;
-        } else if (mv == 1) {
-            --j;
-        } else {
-            --i;
-        }
-    }
+    traceAssignment(move, w, m, k, take);
 }
 
 // Unmatched dots: is the profile around the expected position still bright?
