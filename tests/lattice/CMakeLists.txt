@@ -20,9 +20,10 @@ add_executable(lattice_tests
   lattice_distance_test.cpp
   lattice_coarse_test.cpp
   lattice_assign_test.cpp
-  lattice_peak_fit_test.cpp)
+  lattice_peak_fit_test.cpp
+  lattice_path_sample_test.cpp)
 activelight_target_defaults(lattice_tests)
-# The score plane, reference, SIMD, assignment and peak-fit tests read the detector's internal headers.
+# The score plane, reference, SIMD, assignment, peak-fit and path-sample tests read the detector's internal headers.
 target_include_directories(lattice_tests PRIVATE ${PROJECT_SOURCE_DIR}/common/vision/src)
 target_link_libraries(lattice_tests PRIVATE activelight_vision opencv_imgcodecs opencv_imgproc GTest::gtest_main)
 include(GoogleTest)

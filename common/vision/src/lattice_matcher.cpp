@@ -3,6 +3,7 @@
 // column's search path.
 #include "lattice_assign.h"
 #include "lattice_model.h"
+#include "lattice_path_sample.h"
 #include "lattice_peak_fit.h"
 #include "lattice_simd.h"
 
@@ -79,8 +80,8 @@ float pathXAt(const ColumnPath& path, float t)
 
 // Profile samples without a band (beyond the frame), and those whose
 // band maximum has not been located yet.
-constexpr int kOutside = -1;
-constexpr int kUnsearched = -2;
+constexpr int kOutside = kPathOutside;
+constexpr int kUnsearched = kPathUnsearched;
 
 // The first pixel of row[x0, x1) (x1 - x0 >= 4) whose score equals `best`,
 // the band's largest.
@@ -143,21 +144,11 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
     const float d10 = deform(1, 0);
     const float d11 = deform(1, 1);
     const bool sheared = d10 != 0.0F;
+    // (The path's index through int: the same whole number, without the
+    // conversions to and from a 64-bit unsigned.)
     const float* pathX = path.x.data();
-    const size_t pathSize = path.x.size();
-    const float pathLast = static_cast<float>(pathSize - 1);
-    // (The index through int: u lies in [0, pathLast], so it is the same
-    // whole number, without the conversions to and from a 64-bit unsigned.)
-    const int lastIndex = static_cast<int>(pathSize) - 1;
-    auto xAt = [&](float at) {  // pathXAt
-        const float u = std::clamp(at - tFirst, 0.0F, pathLast);
-        const int k = static_cast<int>(u);
-        if (k >= lastIndex) {
-            return pathX[pathSize - 1];
-        }
-        const float f = u - static_cast<float>(k);
-        return pathX[k] + f * (pathX[k + 1] - pathX[k]);
-    };
+    const auto pathSize = static_cast<int>(path.x.size());
+    auto xAt = [&](float at) { return pathXAtPosition(pathX, pathSize, tFirst, at); };  // pathXAt
     const float mx = motion.x;
     const float my = motion.y;
     const float ox = o.x;
@@ -267,26 +258,75 @@ void findPathPeaks(ScorePlane& plane, const LatticeModel& model, const ColumnPat
             floorOut[s] = worst;
         }
     };
+#if CV_SIMD128
+    // Read directly with a band of at most eight pixels (band <= 3, as
+    // bandHalf's clamp keeps it): four samples (image rows) at a time, in
+    // the bits of the row-by-row reading (lattice_path_sample.h); rows
+    // whose band maximum is zero get their first maximal pixel as there.
+    if (overwritten && 2 * band + 1 <= 8) {
+        const int width = 2 * band + 1;
+        const cv::v_int32x4 steps(0, 1, 2, 3);
+        const cv::v_float32x4 shiftX = cv::v_setall_f32(mx);
+        const cv::v_float32x4 shiftY = cv::v_setall_f32(my);
+        int s = 0;
+        for (; s + 4 <= n; s += 4) {
+            const cv::v_float32x4 at = cv::v_cvt_f32(cv::v_setall_s32(yFirst + s) + steps) - shiftY;
+            cv::v_store(positionOut + s, at);
+            int starts[4];
+            cv::v_store(starts, cv::v_round(pathXAtPositions(pathX, pathSize, tFirst, at) + shiftX) -
+                                    cv::v_setall_s32(band));
+            const float* rows[4];
+#pragma GCC unroll 4
+            for (int k = 0; k < 4; ++k) {
+                rows[k] = plane.scoredRow(yFirst + s + k);
+            }
+            cv::v_float32x4 best;
+            cv::v_float32x4 least;
+            bandExtremesOfFour(rows, starts, width, best, least);
+            cv::v_store(profileOut + s, best);
+            cv::v_store(floorOut + s, least);
+            cv::v_store(bandOut + s, cv::v_load(starts));
+            cv::v_store(whereOut + s, cv::v_setall_s32(kUnsearched));
+            const int zeros = cv::v_signmask(best == cv::v_setzero_f32());
+            for (int k = 0; zeros != 0 && k < 4; ++k) {
+                if (((zeros >> k) & 1) != 0) {
+                    whereOut[s + k] = firstMaxAt(rows[k], starts[k], starts[k] + width, 0.0F);
+                    profileOut[s + k] = rows[k][whereOut[s + k]];
+                }
+            }
+        }
+        // The last rows one by one.
+        for (; s < n; ++s) {
+            const int y = yFirst + s;
+            const float at = static_cast<float>(y) - my;
+            positionOut[s] = at;
+            const int x0 = cvRound(xAt(at) + mx) - band;
+            const float* row = plane.scoredRow(y);
+            const cv::v_float32x4 a = cv::v_load(row + x0);
+            const cv::v_float32x4 b = cv::v_load(row + x0 + width - 4);
+            const float best = cv::v_reduce_max(cv::v_max(a, b));
+            floorOut[s] = cv::v_reduce_min(cv::v_min(a, b));
+            bandOut[s] = x0;
+            if (best != 0.0F) {
+                profileOut[s] = best;
+                whereOut[s] = kUnsearched;
+            } else {
+                whereOut[s] = firstMaxAt(row, x0, x0 + width, best);
+                profileOut[s] = row[whereOut[s]];
+            }
+        }
+    } else
+#endif
     if (direct) {
         sampleAll(std::true_type{});
     } else {
         sampleAll(std::false_type{});
     }
     peaks.clear();
-    // The local maxima first, listed without a branch per sample (whether a
-    // sample is one is as good as random to a branch predictor), then
-    // visited in path order.
+    // The local maxima first, then visited in path order.
     thread_local std::vector<int> maxima;
     maxima.resize(static_cast<size_t>(std::max(0, n - 2)));
-    size_t count = 0;
-    for (int s = 1; s + 1 < n; ++s) {
-        const auto us = static_cast<size_t>(s);
-        maxima[count] = s;
-        const bool inside = where[us] != kOutside;
-        const bool rises = !(profile[us] < profile[us - 1]);
-        const bool falls = !(profile[us] <= profile[us + 1]);
-        count += (inside & rises & falls) ? 1U : 0U;
-    }
+    const size_t count = listPathMaxima(profile.data(), where.data(), n, maxima.data());
     size_t row = 0;
     for (size_t m = 0; m < count; ++m) {
         const int s = maxima[m];
