@@ -1,11 +1,12 @@
 # Speed of the lattice detector against a plain OpenCV CamShift pipeline on
 # the same frames (one core, JPEG decode excluded), and of its vibration
-# estimators. Frames come from the lattice tests' ray-cast scene renderer.
+# estimators. Frames come from the lattice tests' ray-cast scene renderer, and
+# with LATTICE_BENCH_CLIP=DIR also from a recorded clip.
 add_executable(lattice_bench lattice_bench.cpp ${PROJECT_SOURCE_DIR}/tests/lattice/synthetic_scene.cpp)
 activelight_target_defaults(lattice_bench)
 target_include_directories(lattice_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/lattice)
-target_link_libraries(lattice_bench PRIVATE activelight_vision opencv_imgproc opencv_imgcodecs opencv_video
-  benchmark::benchmark)
+target_link_libraries(lattice_bench PRIVATE activelight_vision activelight_media opencv_imgproc opencv_imgcodecs
+  opencv_video benchmark::benchmark)
 
 # Diagnostic replay of a clip through the lattice detector (per-frame dot
 # counts, hazard dots, annotated frames; with LATTICE_PROBE_TRUTH=1 the found

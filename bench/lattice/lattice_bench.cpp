@@ -1,7 +1,10 @@
 // lattice_bench: per-frame time of the lattice detector and of a plain OpenCV
 // CamShift pipeline (HSV conversion, inRange, back-projection, CamShift) on
 // the same decoded frames, at 320x240 and 640x480; and the accuracy and cost
-// of each vibration estimator on frames with known shifts.
+// of each vibration estimator on frames with known shifts. With
+// LATTICE_BENCH_CLIP=DIR (a clip folder as activelight-eval reads it) both
+// again on that clip's decoded frames.
+#include "activelight/media/clip.h"
 #include "activelight/vision/detector.h"
 #include "synthetic_scene.h"
 
@@ -11,6 +14,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <vector>
@@ -76,10 +82,17 @@ void BM_Lattice(benchmark::State& state)
     }
 }
 
-// The thesis' CamShift chain, as a plain OpenCV user would write it.
-void BM_CamShiftPipeline(benchmark::State& state)
+// The fastest of a run's repetitions: on a shared machine other work only
+// ever adds time, so the minimum of many short repetitions is the steadier
+// figure (the median of five long ones moves with the load).
+double fastest(const std::vector<double>& v)
 {
-    const Fixture& f = fixture(static_cast<int>(state.range(0)));
+    return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end());
+}
+
+// The thesis' CamShift chain, as a plain OpenCV user would write it.
+void camShiftPipeline(benchmark::State& state, const Fixture& f)
+{
     cv::Mat hsv;
     cv::Mat mask;
     cv::cvtColor(f.calibration.front(), hsv, cv::COLOR_BGR2HSV);
@@ -105,6 +118,114 @@ void BM_CamShiftPipeline(benchmark::State& state)
     }
 }
 
+void BM_CamShiftPipeline(benchmark::State& state)
+{
+    camShiftPipeline(state, fixture(static_cast<int>(state.range(0))));
+}
+
+// A recorded clip's frames, decoded: its calibration frames, and every frame
+// (the calibration frames first, as activelight-eval replays them after
+// calibrating), with the rig calibration the clip folder holds.
+struct ClipFixture {
+    Fixture frames;
+    bool rig = false;
+};
+
+activelight::Expected<ClipFixture> loadClip(const std::string& dir)
+{
+    auto opened = activelight::media::ClipReader::open(dir);
+    if (!opened) {
+        return opened.status();
+    }
+    activelight::media::ClipReader& reader = **opened;
+    ClipFixture clip;
+    cv::Mat frame;
+    while (true) {
+        auto more = reader.next(frame);
+        if (!more) {
+            return more.status();
+        }
+        if (!*more) {
+            break;
+        }
+        clip.frames.frames.push_back(frame.clone());
+    }
+    const auto calibration = static_cast<size_t>(std::max(reader.meta().calibrationFrames, 1));
+    if (clip.frames.frames.size() <= calibration) {
+        return activelight::Status::error(dir + ": no frames after the calibration frames");
+    }
+    clip.frames.calibration.assign(clip.frames.frames.begin(),
+                                   clip.frames.frames.begin() + static_cast<std::ptrdiff_t>(calibration));
+    for (const char* name : {"rig.json", "rig.yaml"}) {
+        const std::string path = (std::filesystem::path(dir) / name).string();
+        if (std::filesystem::is_regular_file(path)) {
+            auto rig = loadRigCalibration(path);
+            if (!rig) {
+                return rig.status();
+            }
+            clip.frames.rig = *rig;
+            clip.rig = true;
+            break;
+        }
+    }
+    return clip;
+}
+
+// The detector on the clip's frames in turn (from the last back to the
+// first), calibrated as activelight-eval calibrates it.
+void latticeOnClip(benchmark::State& state, const ClipFixture& clip)
+{
+    auto detector = createDetector("lattice").value();
+    if (clip.rig) {
+        (void)detector->setRigCalibration(clip.frames.rig);
+    }
+    if (!detector->calibrate(clip.frames.calibration)) {
+        state.SkipWithError("the clip's calibration failed");
+        return;
+    }
+    const std::vector<cv::Mat>& frames = clip.frames.frames;
+    size_t k = 0;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(detector->detect(frames[k++ % frames.size()]));
+    }
+}
+
+void registerClipBenchmarks(const std::string& dir)
+{
+    auto loaded = loadClip(dir);
+    if (!loaded) {
+        std::fprintf(stderr, "LATTICE_BENCH_CLIP: %s\n", loaded.error().c_str());
+        std::exit(2);
+    }
+    static const ClipFixture clip = std::move(*loaded);
+    const auto lattice = [](benchmark::State& state) { latticeOnClip(state, clip); };
+    const auto camShift = [](benchmark::State& state) { camShiftPipeline(state, clip.frames); };
+    benchmark::RegisterBenchmark("BM_LatticeClip", lattice)
+        ->Unit(benchmark::kMillisecond)
+        ->Repetitions(5)
+        ->ReportAggregatesOnly(true);
+    benchmark::RegisterBenchmark("BM_CamShiftPipelineClip", camShift)
+        ->Unit(benchmark::kMillisecond)
+        ->Repetitions(5)
+        ->ReportAggregatesOnly(true);
+    // Every frame of the clip once, for instruction counts (valgrind as for BM_LatticeCount).
+    benchmark::RegisterBenchmark("BM_LatticeClipCount", lattice)
+        ->Iterations(static_cast<benchmark::IterationCount>(clip.frames.frames.size()))
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark("BM_LatticeClipMin", lattice)
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(0.004)
+        ->Repetitions(100)
+        ->ComputeStatistics("min", fastest)
+        ->ReportAggregatesOnly(true);
+    benchmark::RegisterBenchmark("BM_CamShiftPipelineClipMin", camShift)
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(0.004)
+        ->Repetitions(100)
+        ->ComputeStatistics("min", fastest)
+        ->ReportAggregatesOnly(true);
+}
+
 // Cost and accuracy of each coarse vibration estimator (robust refinement on).
 void BM_Vibration(benchmark::State& state, const char* method)
 {
@@ -127,14 +248,6 @@ void BM_Vibration(benchmark::State& state, const char* method)
     state.counters["clear_alarms"] = alarms;
 }
 
-// The fastest of a run's repetitions: on a shared machine other work only
-// ever adds time, so the minimum of many short repetitions is the steadier
-// figure (the median of five long ones moves with the load).
-double fastest(const std::vector<double>& v)
-{
-    return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end());
-}
-
 }  // namespace
 
 BENCHMARK(BM_Lattice)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
@@ -154,4 +267,16 @@ BENCHMARK_CAPTURE(BM_Vibration, phase, "phase")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Vibration, previous, "previous")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Vibration, none, "none")->Unit(benchmark::kMillisecond);
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv)
+{
+    if (const char* clip = std::getenv("LATTICE_BENCH_CLIP"); clip != nullptr && *clip != '\0') {
+        registerClipBenchmarks(clip);
+    }
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
+        return 1;
+    }
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
