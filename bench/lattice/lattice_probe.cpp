@@ -46,8 +46,9 @@ void annotate(const cv::Mat& frame, const vision::Detection& d, const std::strin
         const cv::Point p(cvRound(3 * d.dots.measured[i].x + 1), cvRound(3 * d.dots.measured[i].y + 1));
         const cv::Point r(cvRound(3 * (d.dots.reference[i].x + d.pose.shift.x) + 1),
                           cvRound(3 * (d.dots.reference[i].y + d.pose.shift.y) + 1));
-        cv::Scalar colour = d.dots.state[i] == vision::DotState::Found ? cv::Scalar(0, 255, 0)
+        cv::Scalar colour = d.dots.state[i] == vision::DotState::Found     ? cv::Scalar(0, 255, 0)
                             : d.dots.state[i] == vision::DotState::Missing ? cv::Scalar(255, 0, 255)
+                            : d.dots.state[i] == vision::DotState::Weak    ? cv::Scalar(0, 128, 255)
                                                                            : cv::Scalar(255, 255, 0);
         if (!d.dots.hazard.empty() && d.dots.hazard[i]) {
             colour = cv::Scalar(0, 255, 255);
@@ -58,7 +59,8 @@ void annotate(const cv::Mat& frame, const vision::Detection& d, const std::strin
     cv::imwrite(path, big);
 }
 
-// Found dots of the clear frames against the simulator's beams.
+// Matched dots (found or weak) of the clear frames against the
+// simulator's beams.
 class TruthCheck {
 public:
     static std::optional<TruthCheck> open(const std::string& clip)
@@ -86,8 +88,12 @@ public:
         // The frame's alias: the most common row/column offset from each
         // found dot to the nearest visible beam within 3 px.
         std::map<std::pair<int, int>, int> offsets;
+        const auto matched = [&](int i) {
+            const vision::DotState s = d.dots.state[static_cast<size_t>(i)];
+            return s == vision::DotState::Found || s == vision::DotState::Weak;
+        };
         for (int i = 0; i < rows * cols; ++i) {
-            if (d.dots.state[static_cast<size_t>(i)] != vision::DotState::Found) {
+            if (!matched(i)) {
                 continue;
             }
             const cv::Point2f m = d.dots.measured[static_cast<size_t>(i)];
@@ -119,15 +125,16 @@ public:
         ++frames_;
         aliased_ += aliased ? 1 : 0;
         for (int i = 0; i < rows * cols; ++i) {
-            if (d.dots.state[static_cast<size_t>(i)] != vision::DotState::Found) {
+            if (!matched(i)) {
                 continue;
             }
+            const bool weak = d.dots.state[static_cast<size_t>(i)] == vision::DotState::Weak;
             const int r = i / cols;
             const int c = i % cols;
             Band& band = bands_[static_cast<size_t>(std::min(3, 4 * r / rows))];
             const double h = d.dots.height[static_cast<size_t>(i)];
             if (aliased) {
-                band.aliased.add(h);
+                (weak ? band.weakAliased : band.aliased).add(h);
                 continue;
             }
             const sim::BeamSample& own = beam(r, c);
@@ -138,7 +145,11 @@ public:
             const cv::Point2f m = d.dots.measured[static_cast<size_t>(i)];
             const bool onSpot = own.visible && other.visible &&
                                 std::hypot(m.x - own.pixel.x, m.y - own.pixel.y) <= std::max(1.0, 0.35 * gap);
-            (onSpot ? band.onSpot : band.offSpot).add(h);
+            if (weak) {
+                (onSpot ? band.weakOnSpot : band.weakOffSpot).add(h);
+            } else {
+                (onSpot ? band.onSpot : band.offSpot).add(h);
+            }
         }
         rows_ = rows;
     }
@@ -156,6 +167,17 @@ public:
                         other > 0 ? 100.0 * static_cast<double>(band.onSpot.n) / static_cast<double>(other) : 0.0,
                         band.onSpot.rms(), band.offSpot.rms(), Sum::merged(band.onSpot, band.offSpot).rms(),
                         band.aliased.rms(), band.aliased.n, unit);
+        }
+        // Weak matches (matched, no height): how many lay on their own spot.
+        for (size_t b = 0; b < bands_.size(); ++b) {
+            const Band& band = bands_[b];
+            const long weak = band.weakOnSpot.n + band.weakOffSpot.n;
+            const long all = weak + band.onSpot.n + band.offSpot.n;
+            std::printf("truth rows %2d-%2d weak: %5ld of %5ld matched (%5.1f %%), %5ld on their own beam's spot, %5ld off "
+                        "it (height RMS %.4f on, %.4f off); in alias frames %ld\n",
+                        static_cast<int>(b) * rows_ / 4, (static_cast<int>(b) + 1) * rows_ / 4 - 1, weak, all,
+                        all > 0 ? 100.0 * static_cast<double>(weak) / static_cast<double>(all) : 0.0, band.weakOnSpot.n,
+                        band.weakOffSpot.n, band.weakOnSpot.rms(), band.weakOffSpot.rms(), band.weakAliased.n);
         }
     }
 
@@ -177,6 +199,9 @@ private:
         Sum onSpot;
         Sum offSpot;
         Sum aliased;
+        Sum weakOnSpot;
+        Sum weakOffSpot;
+        Sum weakAliased;
     };
 
     sim::FrameSequence sequence_;
@@ -441,17 +466,21 @@ int main(int argc, char** argv)
                 }
             }
         }
-        int found = 0, missing = 0, interp = 0, hazard = 0;
+        int found = 0, missing = 0, interp = 0, weak = 0, hazard = 0;
         std::string hz;
         for (size_t i = 0; i < d.dots.state.size(); ++i) {
             found += d.dots.state[i] == vision::DotState::Found;
             missing += d.dots.state[i] == vision::DotState::Missing;
             interp += d.dots.state[i] == vision::DotState::Interpolated;
+            weak += d.dots.state[i] == vision::DotState::Weak;
             if (!d.dots.hazard.empty() && d.dots.hazard[i]) {
                 ++hazard;
                 char buf[64];
                 std::snprintf(buf, sizeof buf, " r%zuc%zu%c%.3f", i / 20, i % 20,
-                              d.dots.state[i] == vision::DotState::Missing ? 'M' : '=', d.dots.height[i]);
+                              d.dots.state[i] == vision::DotState::Missing ? 'M'
+                              : d.dots.state[i] == vision::DotState::Weak  ? 'w'
+                                                                           : '=',
+                              d.dots.height[i]);
                 hz += buf;
             }
         }
@@ -459,8 +488,8 @@ int main(int argc, char** argv)
         if (k == 0) {
             std::printf("grid %dx%d\n", d.dots.rows, d.dots.cols);
         }
-        std::printf("%3zu L%d D%d %-8s found %3d miss %3d int %2d shift %6.2f %6.2f dist %5.2f %6.3fms %s |%s\n", k,
-                    truth ? 1 : 0, d.obstacle ? 1 : 0, vision::toString(d.kind), found, missing, interp,
+        std::printf("%3zu L%d D%d %-8s found %3d miss %3d int %2d weak %3d shift %6.2f %6.2f dist %5.2f %6.3fms %s |%s\n",
+                    k, truth ? 1 : 0, d.obstacle ? 1 : 0, vision::toString(d.kind), found, missing, interp, weak,
                     d.pose.shift.x, d.pose.shift.y, d.distanceM.value_or(-1.0F), d.detectMs,
                     d.rule.empty() ? "-" : d.rule.c_str(), hz.c_str());
         if (const char* dump = std::getenv("LATTICE_PROBE_DOTS")) {

@@ -25,7 +25,7 @@ TEST(DetectionProto, EveryFieldTheConsoleReadsArrives)
     d.dots.metric = true;
     d.dots.height = {0.0F, 0.1F, 0.2F, 0.3F};
     d.dots.state = {vision::DotState::Found, vision::DotState::Missing, vision::DotState::Interpolated,
-                    vision::DotState::Found};
+                    vision::DotState::Weak};
     d.dots.reference = {{1.0F, 1.0F}, {2.0F, 1.0F}, {1.0F, 2.0F}, {2.0F, 2.0F}};
     d.dots.measured = d.dots.reference;
     d.dots.hazard = {0, 1, 1, 0};
@@ -48,6 +48,7 @@ TEST(DetectionProto, EveryFieldTheConsoleReadsArrives)
     EXPECT_EQ(out.dots().rows(), 2U);
     ASSERT_EQ(out.dots().state_size(), 4);
     EXPECT_EQ(out.dots().state(1), proto::DOT_STATE_MISSING);
+    EXPECT_EQ(out.dots().state(3), proto::DOT_STATE_WEAK);
     ASSERT_EQ(out.dots().hazard_size(), 4);
     EXPECT_TRUE(out.dots().hazard(2));
     ASSERT_EQ(out.stages_size(), 1);

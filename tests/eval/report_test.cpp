@@ -421,7 +421,7 @@ TEST(Report, DotHeightsOnClearFramesBySurfaceAndLightingWithReliefApart)
     EXPECT_NE(text.find("Height error of the found dots 2-3 m ahead on clear frames"), std::string::npos) << text;
     EXPECT_NE(text.find("mud_rock dark *"), std::string::npos) << text;
     EXPECT_NE(text.find("* includes real relief"), std::string::npos) << text;
-    EXPECT_NE(text.find("10.0 / 10.0 / 10.0 / +10.0 (8)"), std::string::npos) << text;
+    EXPECT_NE(text.find("10.0 / 10.0 / 10.0 / +10.0 (8, 100.0 %)"), std::string::npos) << text;
     EXPECT_NE(text.find("not metric"), std::string::npos) << text;
     EXPECT_NE(text.find("no dot heights"), std::string::npos) << text;
     EXPECT_NE(text.find("height mm rms/p95, flat"), std::string::npos) << text;
@@ -432,6 +432,8 @@ TEST(Report, DotHeightsOnClearFramesBySurfaceAndLightingWithReliefApart)
     EXPECT_DOUBLE_EQ(heights["band_m"]["far"].get<double>(), 3.0);
     EXPECT_EQ(heights["relief_surfaces"], nlohmann::json({"grass", "mud_rock", "sand"}));
     EXPECT_EQ(heights["overall"]["a"]["samples"], 27);
+    EXPECT_EQ(heights["overall"]["a"]["band_dots"], 27);
+    EXPECT_DOUBLE_EQ(heights["overall"]["a"]["coverage"].get<double>(), 1.0);
     EXPECT_EQ(heights["overall"]["a"]["heights"], "metric");
     EXPECT_EQ(heights["overall"]["b"]["heights"], "normalised");
     EXPECT_TRUE(heights["overall"]["b"]["rms_m"].is_null());

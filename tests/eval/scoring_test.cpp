@@ -280,6 +280,41 @@ TEST(Scoring, HeightErrorsOnClearFramesBeforeTheObstacleWithinTheBand)
     EXPECT_FALSE(heightErrors(truth, 2, flags("..."), HeightBand{}).hasValue());
 }
 
+TEST(Scoring, DotsWithoutAHeightCountOnlyInTheCoverage)
+{
+    // Frames 2, 3, 4 count; in each, the dot 2.5 m ahead carries no height
+    // (missing, or matched without being vouched for) and one dot lies
+    // beyond the band.
+    const std::vector<media::LabelRow> truth = labels("......ppp.");
+    std::vector<FrameOutcome> frames = flags("xx.x..xxxx");
+    addDots(frames, 10.0);
+    for (FrameOutcome& frame : frames) {
+        for (DotHeight& dot : frame.foundDots) {
+            if (std::abs(dot.aheadM - 2.5F) < 1e-3F) {
+                dot.measured = false;
+                dot.heightM = 5.0F;  // not read
+            }
+        }
+        frame.foundDots.push_back({0.0F, 4.0F, false});
+    }
+    const auto samples = heightErrors(truth, 2, frames, HeightBand{2.0, 3.0});
+    ASSERT_TRUE(samples.hasValue()) << samples.error();
+    EXPECT_EQ(samples->errorsM.size(), 6U);
+    EXPECT_EQ(samples->bandDots, 9);
+    for (const double e : samples->errorsM) {
+        EXPECT_LT(e, 1.0);
+    }
+    const HeightStats stats = summarizeHeights({&*samples});
+    EXPECT_EQ(stats.samples, 6);
+    EXPECT_EQ(stats.bandDots, 9);
+    EXPECT_NEAR(stats.coverage, 6.0 / 9.0, 1e-12);
+    // No measured dot: no figures, coverage 0.
+    HeightSamples none;
+    none.heights = DotHeights::Metric;
+    none.bandDots = 4;
+    EXPECT_DOUBLE_EQ(summarizeHeights({&none}).coverage, 0.0);
+}
+
 TEST(Scoring, KeepScoredDotsKeepsExactlyWhatTheHeightErrorsRead)
 {
     const std::vector<media::LabelRow> truth = labels("......ppp.");

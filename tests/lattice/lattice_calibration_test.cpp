@@ -114,7 +114,9 @@ TEST(LatticeCalibration, FaintSpotsOnTexturedGroundCalibrateFromTheRig)
         for (size_t i = 0; i < d.dots.reference.size(); ++i) {
             const cv::Point2f b = beamPixel(rig, i);
             onBeam += std::hypot(b.x - d.dots.reference[i].x, b.y - d.dots.reference[i].y) <= 1.5F ? 1 : 0;
-            found += d.dots.state[i] == DotState::Found ? 1 : 0;
+            // Matched (found or weak: the first frame after calibration,
+            // whose faint spots are no stronger than the texture's peaks).
+            found += d.dots.state[i] == DotState::Found || d.dots.state[i] == DotState::Weak ? 1 : 0;
         }
         EXPECT_GE(onBeam, 380);
         EXPECT_GE(found, 340);

@@ -309,6 +309,160 @@ TEST(LatticeDetector, CalibratedFlatHeightsAreAccurate)
     EXPECT_LE(std::sqrt(sum / count), 0.02);
 }
 
+// The beams' flat-ground image positions of test::makeRig (row-major).
+std::vector<cv::Point2f> flatBeamPixels(const RigCalibration& rig)
+{
+    std::vector<cv::Point2f> out;
+    for (int r = 0; r < rig.rows; ++r) {
+        for (int c = 0; c < rig.cols; ++c) {
+            cv::Point2d px;
+            EXPECT_TRUE(projectToImage(rig, cv::Vec3d(2.0 + r / 19.0, 0.5 - c / 19.0, 0.0), px));
+            out.emplace_back(static_cast<float>(px.x), static_cast<float>(px.y));
+        }
+    }
+    return out;
+}
+
+// A ground showing laser-coloured glints between rows 8-15 in every frame
+// (calibration frames included), at `gain` of a spot, about one beam in
+// three.
+std::vector<std::pair<cv::Point2f, double>> glints(const RigCalibration& rig, unsigned seed, double gain)
+{
+    const std::vector<cv::Point2f> beams = flatBeamPixels(rig);
+    cv::RNG rng(seed);
+    std::vector<std::pair<cv::Point2f, double>> out;
+    for (int r = 8; r < 15; ++r) {
+        for (int c = 0; c < rig.cols; ++c) {
+            const cv::Point2f a = beams[static_cast<size_t>(r * rig.cols + c)];
+            const cv::Point2f b = beams[static_cast<size_t>((r + 1) * rig.cols + c)];
+            if (rng.uniform(0.0, 1.0) < 0.35) {
+                out.emplace_back(a + (b - a) * static_cast<float>(rng.uniform(0.4, 0.6)), gain);
+            }
+        }
+    }
+    return out;
+}
+
+Rig calibratedOnGlints(float weakMatchRate)
+{
+    Rig out{test::makeRig(640, 480), createDetector("lattice").value()};
+    EXPECT_TRUE(out.detector->setParams({{"lattice.weak_match_rate", static_cast<double>(weakMatchRate)}}).empty());
+    EXPECT_TRUE(out.detector->setRigCalibration(out.rig).isOk());
+    std::vector<cv::Mat> frames;
+    for (int i = 0; i < 8; ++i) {
+        RenderOptions o{.spotSigmaPx = 0.5};
+        o.seed = 100U + static_cast<unsigned>(i);
+        o.shift = cv::Point2f(0.6F * std::sin(1.3F * static_cast<float>(i)), 0.6F * std::cos(0.7F * static_cast<float>(i)));
+        o.strays = glints(out.rig, 500U + static_cast<unsigned>(i), 0.7);
+        frames.push_back(test::renderScene(out.rig, test::flatGround(), o));
+    }
+    const Status status = out.detector->calibrate(frames);
+    EXPECT_TRUE(status.isOk()) << status.message();
+    return out;
+}
+
+TEST(LatticeDetector, AMatchNoClearerThanTheGroundsGlintsCarriesNoHeight)
+{
+    // A far dot's spot is gone (absorbed by a dark patch); a fainter glint
+    // of the ground lies a third of a row gap beyond its place, where the
+    // dot's match takes it. The calibration frames showed such glints near
+    // the far rows, so the match is kept (the neighbours keep their spots)
+    // but its height is no measurement.
+    const int hidden = 11 * 20 + 10;
+    for (const float rate : {0.01F, 0.0F}) {
+        Rig rig = calibratedOnGlints(rate);
+        const std::vector<cv::Point2f> beams = flatBeamPixels(rig.rig);
+        const cv::Point2f own = beams[static_cast<size_t>(hidden)];
+        const cv::Point2f next = beams[static_cast<size_t>(hidden + 20)];
+        RenderOptions o{.spotSigmaPx = 0.5, .seed = 77};
+        o.hiddenBeams = {hidden};
+        o.strays = {{own + (next - own) * 0.3F, 0.45}};
+        const Detection d = detectScene(rig, test::flatGround(), o);
+        ASSERT_TRUE(d.ready);
+        ASSERT_EQ(d.dots.state.size(), 400U);
+        EXPECT_FALSE(d.obstacle);
+        int weak = 0;
+        int found = 0;
+        for (const DotState s : d.dots.state) {
+            weak += s == DotState::Weak ? 1 : 0;
+            found += s == DotState::Found ? 1 : 0;
+        }
+        if (rate > 0.0F) {
+            EXPECT_EQ(d.dots.state[static_cast<size_t>(hidden)], DotState::Weak);
+            // Dots on their own spots keep their heights.
+            EXPECT_LE(weak, 4);
+            EXPECT_GE(found, 390);
+            EXPECT_EQ(d.dots.state[static_cast<size_t>(hidden - 1)], DotState::Found);
+            EXPECT_EQ(d.dots.state[static_cast<size_t>(hidden + 1)], DotState::Found);
+            // The same glint at the same place in the next frame stays with
+            // the pattern as a spot does (texture moves with the ground):
+            // with lattice.weak_match_persistence it is taken for one.
+            const Detection again = detectScene(rig, test::flatGround(), o);
+            EXPECT_EQ(again.dots.state[static_cast<size_t>(hidden)], DotState::Found);
+            EXPECT_TRUE(rig.detector->setParams({{"lattice.weak_match_persistence", false}}).empty());
+            const Detection third = detectScene(rig, test::flatGround(), o);
+            EXPECT_EQ(third.dots.state[static_cast<size_t>(hidden)], DotState::Weak);
+        } else {
+            // Off: every match is a measurement, the glint's included.
+            EXPECT_EQ(weak, 0);
+            EXPECT_EQ(d.dots.state[static_cast<size_t>(hidden)], DotState::Found);
+        }
+    }
+}
+
+TEST(LatticeDetector, WeakMatchesAreNoEvidenceWhenAsked)
+{
+    // Nine neighbouring far dots lose their spots; half a row gap nearer
+    // than each lies a faint glint, where the matches take them: read as
+    // heights the block is raised ground. The glints are no clearer than
+    // the ground's (the calibration frames showed as strong ones there), so
+    // with lattice.weak_no_evidence the rules leave them out.
+    for (const bool noEvidence : {false, true}) {
+        Rig rig = calibratedOnGlints(0.01F);
+        // Thresholds this scene's 3.5 cm reach (flat dots read 2 mm).
+        EXPECT_TRUE(rig.detector
+                        ->setParams({{"lattice.weak_no_evidence", noEvidence},
+                                     {"lattice.height_threshold", 0.02},
+                                     {"lattice.step_threshold", 0.02},
+                                     {"lattice.range_threshold", 0.03}})
+                        .empty());
+        const std::vector<cv::Point2f> beams = flatBeamPixels(rig.rig);
+        RenderOptions o{.spotSigmaPx = 0.5, .seed = 78};
+        for (int r = 10; r <= 12; ++r) {
+            for (int c = 8; c <= 10; ++c) {
+                const int b = r * 20 + c;
+                o.hiddenBeams.push_back(b);
+                const cv::Point2f own = beams[static_cast<size_t>(b)];
+                const cv::Point2f nearer = beams[static_cast<size_t>(b - 20)];
+                o.strays.emplace_back(own + (nearer - own) * 0.5F, 0.45);
+            }
+        }
+        const Detection d = detectScene(rig, test::flatGround(), o);
+        ASSERT_TRUE(d.ready);
+        // Off (the default), the rules judge the weak matches as found dots,
+        // exactly as without weak matches: the block alarms.
+        EXPECT_EQ(d.obstacle, !noEvidence) << d.rule;
+        int weak = 0;
+        for (int r = 10; r <= 12; ++r) {
+            for (int c = 8; c <= 10; ++c) {
+                weak += d.dots.state[static_cast<size_t>(r * 20 + c)] == DotState::Weak ? 1 : 0;
+            }
+        }
+        EXPECT_GE(weak, 7);
+    }
+}
+
+TEST(LatticeDetector, WeakMatchRateIsValidated)
+{
+    auto detector = createDetector("lattice").value();
+    EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_match_rate")), 0.01);
+    EXPECT_EQ(detector->setParams({{"lattice.weak_match_rate", -0.01}}).size(), 1U);
+    EXPECT_EQ(detector->setParams({{"lattice.weak_match_rate", 0.6}}).size(), 1U);
+    EXPECT_EQ(detector->setParams({{"lattice.weak_match_rate", std::string("high")}}).size(), 1U);
+    EXPECT_TRUE(detector->setParams({{"lattice.weak_match_rate", 0.0}}).empty());
+    EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_match_rate")), 0.0);
+}
+
 TEST(LatticeDetector, CalibratedBoxHeightMatchesTruth)
 {
     Rig rig = calibratedRig(320, true);
@@ -382,7 +536,7 @@ TEST(LatticeDetector, ReferenceLatticeIsSmoothUnderWeakJpegSpots)
     // Weak spots under JPEG blocking: in some calibration frames dots lock
     // onto a block edge or the neighbouring row. The reference lattice must
     // still be where the beams land on flat ground (up to the common pose).
-    for (const RenderOptions weak : {RenderOptions{.spotGain = 0.5, .jpegQuality = 60, .noiseSigma = 4.0},
+    for (const RenderOptions& weak : {RenderOptions{.spotGain = 0.5, .jpegQuality = 60, .noiseSigma = 4.0},
                                      RenderOptions{.spotGain = 0.7, .jpegQuality = 50, .noiseSigma = 3.0}}) {
         Rig rig = calibratedRig(320, true, weak);
         const Detection d = detectScene(rig, test::flatGround(), weak);
@@ -438,7 +592,7 @@ TEST(LatticeDetector, WeakSpotSensitivityAndQuietness)
     };
     int clearAlarms = 0;
     int boxFound = 0;
-    for (const RenderOptions weak : {RenderOptions{.spotGain = 0.5, .jpegQuality = 60, .noiseSigma = 4.0},
+    for (const RenderOptions& weak : {RenderOptions{.spotGain = 0.5, .jpegQuality = 60, .noiseSigma = 4.0},
                                      RenderOptions{.spotGain = 0.7, .jpegQuality = 50, .noiseSigma = 3.0}}) {
         Rig rig = calibratedRig(320, true, weak);
         for (unsigned k = 0; k < 10; ++k) {
@@ -482,9 +636,11 @@ TEST(LatticeDetector, DimFarRowsAreGrownFromTheRig)
         const Detection d = detectScene(rig, test::flatGround(), o);
         ASSERT_EQ(d.dots.rows, 20);
         EXPECT_FALSE(d.obstacle) << "seed " << seed;
+        // Matched: found, or weak (matched, its height not vouched for:
+        // the dim spots are no stronger than the texture's peaks).
         int farFound = 0;
         for (size_t i = 16 * 20; i < d.dots.state.size(); ++i) {
-            farFound += d.dots.state[i] == DotState::Found ? 1 : 0;
+            farFound += d.dots.state[i] == DotState::Found || d.dots.state[i] == DotState::Weak ? 1 : 0;
         }
         EXPECT_GE(farFound, 40) << "seed " << seed;
     }
@@ -501,7 +657,7 @@ TEST(LatticeDetector, WorksAt640x480)
 
 TEST(LatticeDetector, ToleratesJpegAndLowColourLevel)
 {
-    for (const RenderOptions harsh : {RenderOptions{.jpegQuality = 70}, RenderOptions{.colourLevel = 10}}) {
+    for (const RenderOptions& harsh : {RenderOptions{.jpegQuality = 70}, RenderOptions{.colourLevel = 10}}) {
         Rig rig = calibratedRig(320, true, harsh);
         RenderOptions o = harsh;
         o.seed = 77;

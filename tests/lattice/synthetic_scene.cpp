@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -188,7 +189,24 @@ cv::Mat renderScene(const RigCalibration& rig, const HeightField& field, const R
     if (truthHeight != nullptr) {
         truthHeight->assign(rig.beamDirections.size(), std::numeric_limits<double>::quiet_NaN());
     }
+    const auto draw = [&](cv::Point2d px, double gain) {
+        for (int y = static_cast<int>(px.y) - reach; y <= static_cast<int>(px.y) + reach; ++y) {
+            for (int x = static_cast<int>(px.x) - reach; x <= static_cast<int>(px.x) + reach; ++x) {
+                if (x >= 0 && y >= 0 && x < rig.width && y < rig.height) {
+                    const double d2 = (x - px.x) * (x - px.x) + (y - px.y) * (y - px.y);
+                    laser.at<float>(y, x) += static_cast<float>(gain * std::exp(-d2 / (2 * sigma * sigma)));
+                }
+            }
+        }
+    };
+    for (const auto& [at, gain] : options.strays) {
+        draw(cv::Point2d(at.x + options.shift.x, at.y + options.shift.y), gain);
+    }
     for (size_t b = 0; b < rig.beamDirections.size(); ++b) {
+        if (std::find(options.hiddenBeams.begin(), options.hiddenBeams.end(), static_cast<int>(b)) !=
+            options.hiddenBeams.end()) {
+            continue;
+        }
         const auto hit = castBeam(rig.laserOrigin, rig.beamDirections[b], field);
         if (!hit || !visible(*hit, rig.cameraPosition, field)) {
             continue;
@@ -203,15 +221,7 @@ cv::Mat renderScene(const RigCalibration& rig, const HeightField& field, const R
             (*truthHeight)[b] = (*hit)[2];
         }
         const bool dim = options.dimFromRow >= 0 && static_cast<int>(b) / rig.cols >= options.dimFromRow;
-        const double gain = dim ? options.dimGain : 1.0;
-        for (int y = static_cast<int>(px.y) - reach; y <= static_cast<int>(px.y) + reach; ++y) {
-            for (int x = static_cast<int>(px.x) - reach; x <= static_cast<int>(px.x) + reach; ++x) {
-                if (x >= 0 && y >= 0 && x < rig.width && y < rig.height) {
-                    const double d2 = (x - px.x) * (x - px.x) + (y - px.y) * (y - px.y);
-                    laser.at<float>(y, x) += static_cast<float>(gain * std::exp(-d2 / (2 * sigma * sigma)));
-                }
-            }
-        }
+        draw(px, dim ? options.dimGain : 1.0);
     }
     cv::Mat out(rig.height, rig.width, CV_8UC3);
     cv::RNG rng(options.seed * 7919U + 1U);

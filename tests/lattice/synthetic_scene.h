@@ -9,6 +9,8 @@
 
 #include <functional>
 #include <optional>
+#include <utility>
+#include <vector>
 
 namespace activelight::vision::test {
 
@@ -33,6 +35,10 @@ struct RenderOptions {
     unsigned seed = 1;              // noise and texture
     int dimFromRow = -1;            // beams of this row and farther: spotGain x dimGain (-1 = none)
     double dimGain = 1.0;
+    std::vector<int> hiddenBeams{};  // beams (row-major) whose spot is not drawn
+    // Spots of the laser's colour that are no beam's (glints of the ground),
+    // image position before `shift` and gain.
+    std::vector<std::pair<cv::Point2f, double>> strays{};
 };
 
 // A rig like the thesis' rover: camera 1.3 m high looking 2.5 m ahead,

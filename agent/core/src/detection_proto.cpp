@@ -30,6 +30,8 @@ proto::DotState toProto(vision::DotState state)
             return proto::DOT_STATE_MISSING;
         case vision::DotState::Interpolated:
             return proto::DOT_STATE_INTERPOLATED;
+        case vision::DotState::Weak:
+            return proto::DOT_STATE_WEAK;
     }
     return proto::DOT_STATE_UNSPECIFIED;
 }

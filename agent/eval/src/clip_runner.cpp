@@ -151,12 +151,16 @@ void keepDotHeights(const vision::Detection& detection, const vision::RigCalibra
     const std::vector<float> ahead = dotsAhead(dots, *rig, frameSize);
     // Kept until the clip ends (runClip then keeps the ones the height
     // figures count): no spare capacity.
+    // Every dot ahead counts for the coverage; only the found ones (their
+    // own spot, vouched for) carry a height.
     outcome.foundDots.reserve(static_cast<std::size_t>(
-        std::count(dots.state.begin(), dots.state.end(), vision::DotState::Found)));
+        std::count_if(ahead.begin(), ahead.end(), [](float a) { return std::isfinite(a); })));
     for (std::size_t i = 0; i < n; ++i) {
-        if (dots.state[i] == vision::DotState::Found && std::isfinite(ahead[i]) && std::isfinite(dots.height[i])) {
-            outcome.foundDots.push_back({dots.height[i], ahead[i]});
+        if (!std::isfinite(ahead[i])) {
+            continue;
         }
+        const bool measured = dots.state[i] == vision::DotState::Found && std::isfinite(dots.height[i]);
+        outcome.foundDots.push_back({measured ? dots.height[i] : 0.0F, ahead[i], measured});
     }
 }
 

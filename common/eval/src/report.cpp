@@ -334,7 +334,7 @@ std::string headerLine(const std::string& first, const std::vector<std::string>&
     return line + "\n";
 }
 
-constexpr int kHeightCellWidth = 38;
+constexpr int kHeightCellWidth = 46;
 
 // Why a method has no height figures, or "" when it has some.
 std::string heightGap(const HeightStats& stats)
@@ -348,26 +348,28 @@ std::string heightGap(const HeightStats& stats)
     return stats.samples == 0 ? "no dot in the band" : "";
 }
 
-// "rms / median|e| / p95|e| / bias (dots)", millimetres.
+// "rms / median|e| / p95|e| / bias (dots, coverage %)", millimetres.
 std::string heightCell(const HeightStats& stats)
 {
     if (std::string gap = heightGap(stats); !gap.empty()) {
         return gap;
     }
-    char text[96];
-    std::snprintf(text, sizeof text, "%.1f / %.1f / %.1f / %+.1f (%d)", 1000.0 * stats.rmsM, 1000.0 * stats.medianAbsM,
-                  1000.0 * stats.p95AbsM, 1000.0 * stats.biasM, stats.samples);
+    char text[128];
+    std::snprintf(text, sizeof text, "%.1f / %.1f / %.1f / %+.1f (%d, %.1f %%)", 1000.0 * stats.rmsM,
+                  1000.0 * stats.medianAbsM, 1000.0 * stats.p95AbsM, 1000.0 * stats.biasM, stats.samples,
+                  100.0 * stats.coverage);
     return text;
 }
 
-// "rms / p95|e|", millimetres (the overall table's line).
+// "rms / p95|e| (coverage %)", millimetres (the overall table's line).
 std::string heightSummaryCell(const HeightStats& stats)
 {
     if (std::string gap = heightGap(stats); !gap.empty()) {
         return gap;
     }
     char text[64];
-    std::snprintf(text, sizeof text, "%.1f / %.1f", 1000.0 * stats.rmsM, 1000.0 * stats.p95AbsM);
+    std::snprintf(text, sizeof text, "%.1f / %.1f (%.0f %%)", 1000.0 * stats.rmsM, 1000.0 * stats.p95AbsM,
+                  100.0 * stats.coverage);
     return text;
 }
 
@@ -381,7 +383,8 @@ std::string bandText(const HeightBand& band)
 std::string formatHeights(const Report& report)
 {
     std::string out = "\nHeight error of the found dots " + bandText(report.options.heightBand) +
-                      " ahead on clear frames before any obstacle, mm, rms / median|e| / p95|e| / bias (dots); "
+                      " ahead on clear frames before any obstacle, mm, rms / median|e| / p95|e| / bias (dots, coverage: their "
+                      "share of the grid's dots in the band); "
                       "truth: the ground plane (0 m)\n" +
                       headerLine("surface lighting", report.methods, kHeightCellWidth);
     bool anyRelief = false;
@@ -535,6 +538,8 @@ json heightJson(const HeightStats& stats)
     object["p95_abs_m"] = any ? json(stats.p95AbsM) : json(nullptr);
     object["bias_m"] = any ? json(stats.biasM) : json(nullptr);
     object["max_abs_m"] = any ? json(stats.maxAbsM) : json(nullptr);
+    object["band_dots"] = stats.bandDots;
+    object["coverage"] = any ? json(stats.coverage) : json(nullptr);
     return object;
 }
 

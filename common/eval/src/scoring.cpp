@@ -220,7 +220,11 @@ Expected<HeightSamples> heightErrors(const std::vector<media::LabelRow>& labels,
         }
         ++samples.frames;
         for (const DotHeight& dot : frame.foundDots) {
-            if (inBand(dot, band)) {
+            if (!inBand(dot, band)) {
+                continue;
+            }
+            ++samples.bandDots;
+            if (dot.measured) {
                 samples.errorsM.push_back(dot.heightM);  // truth: the ground plane, 0 m
             }
         }
@@ -256,6 +260,7 @@ HeightStats summarizeHeights(const std::vector<const HeightSamples*>& clips)
     for (const HeightSamples* clip : clips) {
         stats.heights = std::max(stats.heights, clip->heights);
         stats.frames += clip->frames;
+        stats.bandDots += clip->bandDots;
         for (const double error : clip->errorsM) {
             sum += error;
             squares += error * error;
@@ -265,6 +270,8 @@ HeightStats summarizeHeights(const std::vector<const HeightSamples*>& clips)
     if (magnitudes.empty()) {
         return stats;
     }
+    stats.coverage = stats.bandDots > 0 ? static_cast<double>(magnitudes.size()) / static_cast<double>(stats.bandDots)
+                                        : 0.0;
     // Millions of dots per group: order statistics by selection, not a sort.
     const std::size_t count = magnitudes.size();
     const auto at = [&](std::size_t rank) {

@@ -1159,6 +1159,85 @@ void regulariseReferences(LatticeModel& model)
     }
 }
 
+// The ground's stray peaks on the column paths of the calibration frames,
+// per row of the pattern: every peak of a path that is not the match of the
+// dot nearest it within a third of a row spacing of that dot's place (peaks
+// left over, and peaks a dot took a row or so from its own spot where that
+// spot made none), its strength relative to that dot's calibration peak.
+// Calibration frames show flat ground, so these are what the ground offers
+// a dot whose own spot does not stand out.
+class StrayPeaks {
+public:
+    explicit StrayPeaks(int rows) : strength_(static_cast<size_t>(std::max(rows, 0))), slots_(strength_.size(), 0) {}
+
+    void add(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion)
+    {
+        for (int c = 0; c < model.cols && static_cast<size_t>(c + 1) < match.columnPeaks.size(); ++c) {
+            const ColumnPath& path = model.columns[static_cast<size_t>(c)];
+            for (const int r : path.rows) {
+                ++slots_[static_cast<size_t>(r)];
+            }
+            for (int p = match.columnPeaks[static_cast<size_t>(c)]; p < match.columnPeaks[static_cast<size_t>(c) + 1]; ++p) {
+                const cv::Point2f at = match.peakCenter[static_cast<size_t>(p)];
+                size_t nearest = 0;
+                float best = std::numeric_limits<float>::max();
+                for (const int r : path.rows) {
+                    const auto d = static_cast<size_t>(r * model.cols + c);
+                    const cv::Point2f e = expectedPosition(model, d, motion, match.deform);
+                    const float dist = std::hypot(at.x - e.x, at.y - e.y);
+                    if (dist < best) {
+                        best = dist;
+                        nearest = d;
+                    }
+                }
+                if (best == std::numeric_limits<float>::max()) {
+                    continue;
+                }
+                const DotModel& dot = model.dots[nearest];
+                const bool own = match.found[nearest] && match.measured[nearest] == at &&
+                                 best <= dot.rowSpacing / 3.0F;
+                if (!own) {
+                    strength_[nearest / static_cast<size_t>(model.cols)].push_back(
+                        match.peakStrength[static_cast<size_t>(p)] / dot.peak);
+                }
+            }
+        }
+    }
+
+    // DotModel::strayLevel of every dot: the relative strength that stray
+    // peaks reach or exceed at `rate` per dot and frame in its row and the
+    // rows either side (one row's paths hold too few peaks in ten frames),
+    // times the dot's calibration peak; 0 where fewer are that strong.
+    void assign(LatticeModel& model, float rate) const
+    {
+        const auto rows = static_cast<int>(strength_.size());
+        std::vector<float> band;
+        for (int r = 0; r < rows; ++r) {
+            band.clear();
+            long slots = 0;
+            for (int q = std::max(0, r - 1); q <= std::min(rows - 1, r + 1); ++q) {
+                band.insert(band.end(), strength_[static_cast<size_t>(q)].begin(), strength_[static_cast<size_t>(q)].end());
+                slots += slots_[static_cast<size_t>(q)];
+            }
+            float level = 0.0F;
+            const double reach = std::ceil(static_cast<double>(rate) * static_cast<double>(slots));
+            const auto k = static_cast<size_t>(std::max(0.0, reach - 1.0));
+            if (rate > 0.0F && slots > 0 && k < band.size()) {
+                std::nth_element(band.begin(), band.begin() + static_cast<long>(k), band.end(), std::greater<>());
+                level = band[k];
+            }
+            for (int c = 0; c < model.cols; ++c) {
+                DotModel& dot = model.dots[static_cast<size_t>(r * model.cols + c)];
+                dot.strayLevel = level * dot.peak;
+            }
+        }
+    }
+
+private:
+    std::vector<std::vector<float>> strength_;
+    std::vector<long> slots_;
+};
+
 // One pass over the calibration frames: each dot's reference becomes the
 // robust mean of its motion-compensated positions (zero motion = the frames'
 // mean pose), its reliability the fraction of frames it was found in.
@@ -1341,6 +1420,7 @@ Expected<CalibrationResult> calibrateOnce(const CalibrationInput& input, Lattice
     const size_t n = model.dots.size();
     FrameMatch match;
     ScorePlane plane;
+    StrayPeaks strays(model.rows);
     LatticeSettings reference = input.settings;
     reference.coarseColumns = 0;
     reference.rematchPx = kRematchPx;
@@ -1365,7 +1445,9 @@ Expected<CalibrationResult> calibrateOnce(const CalibrationInput& input, Lattice
             }
         }
         result.shifts.push_back(std::move(shifts));
+        strays.add(model, match, motion);
     }
+    strays.assign(model, input.settings.weakMatchRate);
     for (size_t i = 0; i < n; ++i) {
         DotModel& dot = model.dots[i];
         if (cellCount[i] < 2) {

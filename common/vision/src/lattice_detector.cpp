@@ -69,6 +69,9 @@ public:
         calibrated_ = true;
         lastMotion_ = cv::Point2f(0.0F, 0.0F);
         previousEvidence_ = false;
+        previous_ = PreviousMatch{};
+        strayLevels_ = std::any_of(model_.dots.begin(), model_.dots.end(),
+                                   [](const DotModel& dot) { return dot.strayLevel > 0.0F; });
         return Status::ok();
     }
 
@@ -143,6 +146,15 @@ private:
 
     void fillDetection(const HazardGrid& grid, const HazardResult& result, Detection& out) const;
 
+    // Per dot, 1 where a found dot's matched peak is no stronger than the
+    // ground's stray peaks near it on the calibration frames
+    // (DotModel::strayLevel), unless (with
+    // LatticeSettings::weakMatchPersistence) the previous frame matched the
+    // dot at the same place to within 3x its calibration scatter: a spot
+    // stays with the pattern while the ground's texture moves under it.
+    // Such dots are reported as DotState::Weak. Empty where no dot can be.
+    const std::vector<std::uint8_t>& weakMatches(cv::Point2f motion, const HazardGrid& grid);
+
     // A frame of a weak pattern (dots visible only in the mean of the
     // calibration frames): a group of dots whose light has gone is evidence.
     Detection detectWeak(const cv::Mat& frameBgr, Clock::time_point start);
@@ -184,6 +196,16 @@ private:
     ScorePlane plane_;  // the current frame's scores, shared by the stages
     cv::Point2f lastMotion_{0.0F, 0.0F};
     bool previousEvidence_ = false;
+    // The previous frame's matched positions, which dots were found, and
+    // its motion, for weakMatches (empty after calibration).
+    struct PreviousMatch {
+        std::vector<cv::Point2f> measured;
+        std::vector<std::uint8_t> found;
+        cv::Point2f motion{0.0F, 0.0F};
+        cv::Matx22f deform = cv::Matx22f::zeros();
+    } previous_;
+    std::vector<std::uint8_t> weak_;  // weakMatches' answer (empty: none weak)
+    bool strayLevels_ = false;        // some dot has a DotModel::strayLevel
     cv::Mat lastPatch_;  // copy of the last frame's pattern region, for lastSegmented()
     cv::Rect lastPatchRect_;
 };
@@ -258,6 +280,12 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     if (blockCoded) {
         changed = applyCellEvidence(plane_, model_, match_, motion, grid);
     }
+    const std::vector<std::uint8_t>& weak = weakMatches(motion, grid);
+    if (settings_.weakNoEvidence) {
+        for (size_t i = 0; i < weak.size(); ++i) {
+            grid.valid[i] = weak[i] != 0 ? 0 : grid.valid[i];
+        }
+    }
     interpolateMissing(grid, hazardParams().stepThreshold);
     out.stages.push_back({"heights", msSince(stageStart)});
 
@@ -275,6 +303,11 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     previousEvidence_ = evidence;
     out.pose.shift = motion;
     fillDetection(grid, result, out);
+    for (size_t i = 0; i < weak.size(); ++i) {
+        if (weak[i] != 0 && out.dots.state[i] == DotState::Found) {
+            out.dots.state[i] = DotState::Weak;
+        }
+    }
     out.stages.push_back({"rules", msSince(stageStart)});
 
     lastPatchRect_ = (model_.patternBox + cv::Point(cvRound(motion.x), cvRound(motion.y))) &
@@ -409,6 +442,38 @@ void LatticeDetector::fillDetection(const HazardGrid& grid, const HazardResult& 
     out.rule = result.rule;
     out.confidence = std::clamp(0.4F + 0.3F * result.score, 0.0F, 1.0F);
     describeHazard(model_, grid, result, match_, hazardParams().heightThreshold, settings_.distanceBeyondGround, out);
+}
+
+const std::vector<std::uint8_t>& LatticeDetector::weakMatches(cv::Point2f motion, const HazardGrid& grid)
+{
+    const size_t n = model_.dots.size();
+    // No dot with a stray level (dark and most dusk calibrations): no weak
+    // match is possible, nothing to remember.
+    if (!strayLevels_) {
+        weak_.clear();
+        return weak_;
+    }
+    weak_.resize(n);
+    const bool previous = settings_.weakMatchPersistence && previous_.found.size() == n;
+    previous_.found.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        const DotModel& dot = model_.dots[i];
+        const bool found = grid.state[i] == DotState::Found;
+        const bool faint = found && match_.peak[i] <= dot.strayLevel;
+        bool stayed = false;
+        if (faint && previous && previous_.found[i] != 0) {
+            const cv::Point2f now = match_.measured[i] - expectedPosition(model_, i, motion, match_.deform);
+            const cv::Point2f before =
+                previous_.measured[i] - expectedPosition(model_, i, previous_.motion, previous_.deform);
+            stayed = std::hypot(now.x - before.x, now.y - before.y) <= 3.0F * dot.positionNoise;
+        }
+        weak_[i] = faint && !stayed ? 1 : 0;
+        previous_.found[i] = found ? 1 : 0;
+    }
+    previous_.measured = match_.measured;
+    previous_.motion = motion;
+    previous_.deform = match_.deform;
+    return weak_;
 }
 
 cv::Mat LatticeDetector::lastSegmented(int maxWidth) const

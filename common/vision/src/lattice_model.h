@@ -81,6 +81,12 @@ struct DotModel {
     // over the calibration frames: mean and standard deviation.
     float cellMean = 0.0F;
     float cellSpread = 0.0F;
+    // Peak strength (as FrameMatch::peak) below which a live match is no
+    // measurement of the dot's height: stray peaks of the ground at least
+    // this strong lay near the dot on the calibration frames at
+    // LatticeSettings::weakMatchRate per frame (strayPeakLevels); 0 = every
+    // match is a measurement.
+    float strayLevel = 0.0F;
     // Metric mode: shift along `raised` (pixels, ascending) -> height (m) and
     // rover-frame forward distance (m) of the beam point.
     std::vector<float> shiftTable;

@@ -44,6 +44,9 @@ std::vector<ParamDescriptor> latticeDescriptors()
         number("lattice.spot_threshold", L, "Spot threshold", 0.05, 1.0, 0.05, "", 0.3, "A spot must score this fraction of its calibration peak"),
         integer("lattice.window", L, "Centroid window", 0, 5, 0, "Half size of the centroid window in pixels; 0 = from the dot spacing"),
         number("lattice.alias_spot_strength", L, "Row alias: spot strength", 0.0, 1.0, 0.05, "", 0.5, "The check for a motion a whole row off counts a dot on its own spot only where its matched peak reaches this fraction of its calibration peak (ground texture matched where an aliased end row lies is weaker than the laser; 0 = any matched peak)"),
+        number("lattice.weak_match_rate", L, "Weak match: stray rate", 0.0, 0.5, 0.005, "", 0.01, "A found dot whose matched peak is no stronger than the stray peaks of the ground the calibration frames showed within a row of it at this rate per dot and frame carries no height (state weak: matched, its place kept, its height no measurement; the hazard rules see it as before); 0 = every found dot carries its height (next calibration)"),
+        flag("lattice.weak_match_persistence", L, "Weak match: kept where it stays", true, "A match no stronger than the ground's stray peaks still carries its height where the previous frame matched the dot at the same place (within three times its calibration scatter): a spot stays with the pattern while the ground's texture moves under it"),
+        flag("lattice.weak_no_evidence", L, "Weak matches are no evidence", false, "The hazard rules also leave weak matches out (neither a height nor a missing dot); off: they judge them as found dots, as without weak matches, and only the reported state and height change"),
         number("lattice.max_shift_rows", L, "Largest shift", 0.5, 10.0, 0.5, "rows", 4.0, "Largest shift of a dot along its epipolar line, in row spacings"),
         number("lattice.height_threshold", L, "Height threshold", 0.01, 0.5, 0.005, "m", 0.065, "Height above the fitted ground plane that makes a dot a hazard (calibrated rig)"),
         number("lattice.step_threshold", L, "Step threshold", 0.01, 0.5, 0.005, "m", 0.065, "Height step between neighbouring dots that is a hazard (calibrated rig)"),
@@ -102,6 +105,9 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.voteIdentities = asBool(v.at("lattice.vote_identities"));
     s.besideLineNoEvidence = asBool(v.at("lattice.beside_line"));
     s.aliasSpotStrength = d("lattice.alias_spot_strength");
+    s.weakMatchRate = d("lattice.weak_match_rate");
+    s.weakMatchPersistence = asBool(v.at("lattice.weak_match_persistence"));
+    s.weakNoEvidence = asBool(v.at("lattice.weak_no_evidence"));
     s.faceMatch = asBool(v.at("lattice.face_match"));
     s.distanceBeyondGround = asBool(v.at("lattice.distance_beyond_ground"));
     s.robustScalePx = d("vibration.robust_scale_px");

@@ -33,6 +33,17 @@ struct LatticeSettings {
     // peak (ground texture at an aliased end row is matched at its
     // place, weaker than the laser; 0 = any matched peak).
     float aliasSpotStrength = 0.5F;
+    // A found dot whose matched peak is no stronger than the stray peaks the
+    // calibration frames showed near it at this rate per frame
+    // (DotModel::strayLevel) is reported as DotState::Weak: matched, its
+    // height no measurement; the hazard rules see it as found. 0 = off.
+    float weakMatchRate = 0.01F;
+    // Such a match is still a measurement where the previous frame matched
+    // the dot at the same place (LatticeDetector::markWeakMatches).
+    bool weakMatchPersistence = true;
+    // Weak matches are no evidence for the hazard rules either (neither a
+    // height nor a missing dot); off: the rules see them as found.
+    bool weakNoEvidence = false;
     // With a rig calibration, references off the field of the rig's
     // projected beams by about a row spacing (blocks of columns indexed a
     // row off) are moved onto it between the reference passes.

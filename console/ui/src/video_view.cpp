@@ -164,6 +164,11 @@ void VideoView::paintDots(QPainter& painter, const QTransform& toWidget)
             painter.setPen(QPen(hazard ? kHazardColor : kMissingColor, 1.5));
             painter.drawLine(p + QPointF(-radius, -radius), p + QPointF(radius, radius));
             painter.drawLine(p + QPointF(-radius, radius), p + QPointF(radius, -radius));
+        } else if (state == proto::DOT_STATE_WEAK) {
+            // Matched, but its height is no measurement: a ring, not a dot.
+            painter.setPen(QPen(hazard ? kHazardColor : kDetectedColor, 1.0));
+            painter.setBrush(Qt::NoBrush);
+            painter.drawEllipse(p, radius, radius);
         } else {
             const QColor c = hazard ? kHazardColor : kDetectedColor;
             painter.setPen(Qt::NoPen);

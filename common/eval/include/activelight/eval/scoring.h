@@ -25,10 +25,14 @@ enum class DotHeights : std::uint8_t {
 // "none", "normalised", "metric" (the JSON spelling).
 const char* toString(DotHeights heights);
 
-// One dot the detector found, as the height scoring reads it.
+// One dot of the detector's grid, as the height scoring reads it.
 struct DotHeight {
     float heightM = 0.0F;  // the detector's height of the struck ground over the ground plane, metres
     float aheadM = 0.0F;   // the dot's beam on flat ground: distance ahead of the rover front, metres
+    // The detector measured the dot's height (found on its spot); false for
+    // a dot it did not measure (missing, interpolated, or matched without
+    // vouching for it), which counts only in the coverage.
+    bool measured = true;
 };
 
 // A detector's answer for one frame.
@@ -43,7 +47,8 @@ struct FrameOutcome {
     // when it flagged one and measured it (detectors with a rig calibration).
     std::optional<double> distanceM;
     DotHeights dotHeights = DotHeights::None;
-    // Metric only: every dot the detector found whose distance ahead is known.
+    // Metric only: every dot of the grid whose distance ahead is known,
+    // measured or not.
     std::vector<DotHeight> foundDots;
 };
 
@@ -133,7 +138,8 @@ Expected<HeightBand> parseHeightBand(const std::string& text);
 struct HeightSamples {
     DotHeights heights = DotHeights::None;  // the most any of those frames gave (metric > normalised > none)
     int frames = 0;                         // those frames with metric heights
-    std::vector<double> errorsM;            // metric frames only
+    std::vector<double> errorsM;            // metric frames only, the measured dots
+    long bandDots = 0;                      // the grid's dots in the band on those frames, measured or not
 };
 // Error when the outcome and label counts differ.
 Expected<HeightSamples> heightErrors(const std::vector<media::LabelRow>& labels, int calibrationFrames,
@@ -156,6 +162,8 @@ struct HeightStats {
     double p95AbsM = 0.0;     // nearest-rank 95th percentile of |error|
     double biasM = 0.0;       // mean error (negative: read low)
     double maxAbsM = 0.0;
+    long bandDots = 0;      // the grid's dots in the band, measured or not
+    double coverage = 0.0;  // samples / bandDots: the share of them that carry a height (0 without any)
 };
 
 // The samples of one or several clips merged (heights: the most any gave);

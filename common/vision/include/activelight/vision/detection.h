@@ -25,14 +25,21 @@ struct PatternPose {
     cv::Point2f shift{0.0F, 0.0F};   // vibration shift against the reference, pixels
 };
 
-enum class DotState : std::uint8_t { Found, Missing, Interpolated };
+// Found: matched to a spot, its height a measurement. Missing: no spot.
+// Interpolated: missing, its height estimated from consistent neighbours.
+// Weak: matched to a peak that stands no clearer of the ground than the
+// stray peaks the calibration frames showed near it, so it may be the
+// ground's and not the dot's spot: its place is kept and its height is the
+// value the hazard rules judged, but it is no measurement (lattice
+// detector, `lattice.weak_match_rate`).
+enum class DotState : std::uint8_t { Found, Missing, Interpolated, Weak };
 
 // Per-dot data (lattice detector), row-major, rows * cols entries each.
 struct DotGrid {
     int rows = 0;
     int cols = 0;
     bool metric = false;               // heights in metres, else normalised units
-    std::vector<float> height;         // metres or normalised
+    std::vector<float> height;         // metres or normalised (a measurement where Found)
     std::vector<DotState> state;
     std::vector<cv::Point2f> reference;  // flat-ground position, pixels
     std::vector<cv::Point2f> measured;   // this frame's position, pixels (reference if missing)
