@@ -452,7 +452,7 @@ TEST(LatticeDetector, WeakMatchesAreNoEvidenceWhenAsked)
     }
 }
 
-TEST(LatticeDetector, WeakMatchRateIsValidated)
+TEST(LatticeDetector, WeakMatchSettingsAreValidated)
 {
     auto detector = createDetector("lattice").value();
     EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_match_rate")), 0.01);
@@ -461,6 +461,10 @@ TEST(LatticeDetector, WeakMatchRateIsValidated)
     EXPECT_EQ(detector->setParams({{"lattice.weak_match_rate", std::string("high")}}).size(), 1U);
     EXPECT_TRUE(detector->setParams({{"lattice.weak_match_rate", 0.0}}).empty());
     EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_match_rate")), 0.0);
+    EXPECT_TRUE(asBool(detector->params().at("lattice.weak_match_persistence")));
+    EXPECT_FALSE(asBool(detector->params().at("lattice.weak_no_evidence")));
+    EXPECT_EQ(detector->setParams({{"lattice.weak_match_persistence", std::string("often")}}).size(), 1U);
+    EXPECT_EQ(detector->setParams({{"lattice.weak_no_evidence", std::string("yes")}}).size(), 1U);
 }
 
 TEST(LatticeDetector, CalibratedBoxHeightMatchesTruth)
