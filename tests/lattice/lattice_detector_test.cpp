@@ -410,7 +410,7 @@ TEST(LatticeDetector, AMatchNoClearerThanTheGroundsGlintsCarriesNoHeight)
     }
 }
 
-TEST(LatticeDetector, WeakMatchesAreNoEvidenceWhenAsked)
+TEST(LatticeDetector, WeakMatchesAreNoEvidenceWhenSet)
 {
     // Nine neighbouring far dots lose their spots; half a row gap nearer
     // than each lies a faint glint, where the matches take them: read as
