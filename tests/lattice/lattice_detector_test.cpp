@@ -452,6 +452,50 @@ TEST(LatticeDetector, WeakMatchesAreNoEvidenceWhenSet)
     }
 }
 
+TEST(LatticeDetector, WeakMatchesBesideAFoundDeviationAreEvidenceWhenSet)
+{
+    // The block of the test above, widened by a column whose glints are as
+    // bright as a spot: those three matches are found dots, raised like the
+    // block, but one column alone is no relief. With
+    // lattice.weak_no_evidence the weak block is left out and nothing
+    // alarms; with lattice.weak_support the weak dots beside the bright
+    // column read the same side of the ground and are evidence again.
+    for (const double support : {0.0, 0.5}) {
+        Rig rig = calibratedOnGlints(0.01F);
+        EXPECT_TRUE(rig.detector
+                        ->setParams({{"lattice.weak_no_evidence", true},
+                                     {"lattice.weak_support", support},
+                                     {"lattice.height_threshold", 0.02},
+                                     {"lattice.step_threshold", 0.02},
+                                     {"lattice.range_threshold", 0.03}})
+                        .empty());
+        const std::vector<cv::Point2f> beams = flatBeamPixels(rig.rig);
+        RenderOptions o{.spotSigmaPx = 0.5, .seed = 78};
+        for (int r = 10; r <= 12; ++r) {
+            for (int c = 8; c <= 11; ++c) {
+                const int b = r * 20 + c;
+                o.hiddenBeams.push_back(b);
+                const cv::Point2f own = beams[static_cast<size_t>(b)];
+                const cv::Point2f nearer = beams[static_cast<size_t>(b - 20)];
+                o.strays.emplace_back(own + (nearer - own) * 0.5F, c == 11 ? 1.0 : 0.45);
+            }
+        }
+        const Detection d = detectScene(rig, test::flatGround(), o);
+        ASSERT_TRUE(d.ready);
+        int weak = 0;
+        int brightFound = 0;
+        for (int r = 10; r <= 12; ++r) {
+            for (int c = 8; c <= 10; ++c) {
+                weak += d.dots.state[static_cast<size_t>(r * 20 + c)] == DotState::Weak ? 1 : 0;
+            }
+            brightFound += d.dots.state[static_cast<size_t>(r * 20 + 11)] == DotState::Found ? 1 : 0;
+        }
+        EXPECT_GE(weak, 7);
+        EXPECT_EQ(brightFound, 3);
+        EXPECT_EQ(d.obstacle, support > 0.0) << d.rule;
+    }
+}
+
 TEST(LatticeDetector, WeakMatchSettingsAreValidated)
 {
     auto detector = createDetector("lattice").value();
@@ -465,6 +509,9 @@ TEST(LatticeDetector, WeakMatchSettingsAreValidated)
     EXPECT_FALSE(asBool(detector->params().at("lattice.weak_no_evidence")));
     EXPECT_EQ(detector->setParams({{"lattice.weak_match_persistence", std::string("often")}}).size(), 1U);
     EXPECT_EQ(detector->setParams({{"lattice.weak_no_evidence", std::string("yes")}}).size(), 1U);
+    EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_support")), 0.0);
+    EXPECT_EQ(detector->setParams({{"lattice.weak_support", -0.1}}).size(), 1U);
+    EXPECT_EQ(detector->setParams({{"lattice.weak_support", 2.5}}).size(), 1U);
 }
 
 TEST(LatticeDetector, CalibratedBoxHeightMatchesTruth)

@@ -155,6 +155,12 @@ private:
     // Such dots are reported as DotState::Weak. Empty where no dot can be.
     const std::vector<std::uint8_t>& weakMatches(cv::Point2f motion, const HazardGrid& grid);
 
+    // Weak matches are no evidence (their `valid` cleared), except, with
+    // LatticeSettings::weakSupport, where a found dot that is not weak
+    // beside them reads a height on the same side of the ground beyond
+    // that fraction of its threshold.
+    void leaveOutWeakMatches(const std::vector<std::uint8_t>& weak, HazardGrid& grid) const;
+
     // A frame of a weak pattern (dots visible only in the mean of the
     // calibration frames): a group of dots whose light has gone is evidence.
     Detection detectWeak(const cv::Mat& frameBgr, Clock::time_point start);
@@ -282,9 +288,7 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     }
     const std::vector<std::uint8_t>& weak = weakMatches(motion, grid);
     if (settings_.weakNoEvidence) {
-        for (size_t i = 0; i < weak.size(); ++i) {
-            grid.valid[i] = weak[i] != 0 ? 0 : grid.valid[i];
-        }
+        leaveOutWeakMatches(weak, grid);
     }
     interpolateMissing(grid, hazardParams().stepThreshold);
     out.stages.push_back({"heights", msSince(stageStart)});
@@ -315,6 +319,54 @@ Detection LatticeDetector::detect(const cv::Mat& frameBgr)
     frameBgr(lastPatchRect_).copyTo(lastPatch_);
     out.detectMs = msSince(start);
     return out;
+}
+
+void LatticeDetector::leaveOutWeakMatches(const std::vector<std::uint8_t>& weak, HazardGrid& grid) const
+{
+    const size_t n = std::min(weak.size(), grid.valid.size());
+    if (settings_.weakSupport <= 0.0F) {
+        for (size_t i = 0; i < n; ++i) {
+            grid.valid[i] = weak[i] != 0 ? 0 : grid.valid[i];
+        }
+        return;
+    }
+    const HazardParams& p = hazardParams();
+    // A found dot's deviation beyond the support fraction of its threshold:
+    // +1 above the ground, -1 below, 0 within (or no measurement).
+    thread_local std::vector<std::int8_t> side;
+    side.assign(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+        if (weak[i] != 0 || grid.valid[i] == 0 || grid.state[i] != DotState::Found) {
+            continue;
+        }
+        const float noise = grid.noise.size() > i ? p.noiseFactor * grid.noise[i] : 0.0F;
+        const float bar = settings_.weakSupport * std::max(p.heightThreshold, noise);
+        const float h = grid.height[i];
+        side[i] = static_cast<std::int8_t>(h > bar ? 1 : (h < -bar ? -1 : 0));
+    }
+    for (size_t i = 0; i < n; ++i) {
+        if (weak[i] == 0 || grid.valid[i] == 0) {
+            continue;
+        }
+        const int r = static_cast<int>(i) / grid.cols;
+        const int c = static_cast<int>(i) % grid.cols;
+        const float h = grid.height[i];
+        bool supported = false;
+        for (int dr = -1; dr <= 1 && !supported; ++dr) {
+            for (int dc = -1; dc <= 1 && !supported; ++dc) {
+                const int rr = r + dr;
+                const int cc = c + dc;
+                if ((dr == 0 && dc == 0) || rr < 0 || rr >= grid.rows || cc < 0 || cc >= grid.cols) {
+                    continue;
+                }
+                const std::int8_t s = side[static_cast<size_t>(rr * grid.cols + cc)];
+                supported = (s > 0 && h > 0.0F) || (s < 0 && h < 0.0F);
+            }
+        }
+        if (!supported) {
+            grid.valid[i] = 0;
+        }
+    }
 }
 
 Detection LatticeDetector::detectWeak(const cv::Mat& frameBgr, Clock::time_point start)

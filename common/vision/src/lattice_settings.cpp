@@ -47,6 +47,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         number("lattice.weak_match_rate", L, "Weak match: stray rate", 0.0, 0.5, 0.005, "", 0.01, "A found dot whose matched peak is no stronger than the stray peaks of the ground the calibration frames showed within a row of it at this rate per dot and frame carries no height (state weak: matched, its place kept, its height no measurement; the hazard rules see it as before); 0 = every found dot carries its height (next calibration)"),
         flag("lattice.weak_match_persistence", L, "Weak match: kept where it stays", true, "A match no stronger than the ground's stray peaks still carries its height where the previous frame matched the dot at the same place (within three times its calibration scatter): a spot stays with the pattern while the ground's texture moves under it"),
         flag("lattice.weak_no_evidence", L, "Weak matches are no evidence", false, "The hazard rules also leave weak matches out (neither a height nor a missing dot); off: they judge them as found dots, as without weak matches, and only the reported state and height change"),
+        number("lattice.weak_support", L, "Weak match: evidence beside a found deviation", 0.0, 2.0, 0.05, "", 0.0, "With weak_no_evidence, a weak match is still evidence where a found (not weak) dot among its 8 neighbours reads a height on the same side of the ground beyond this fraction of its height threshold; 0 = weak matches are never evidence"),
         number("lattice.max_shift_rows", L, "Largest shift", 0.5, 10.0, 0.5, "rows", 4.0, "Largest shift of a dot along its epipolar line, in row spacings"),
         number("lattice.height_threshold", L, "Height threshold", 0.01, 0.5, 0.005, "m", 0.065, "Height above the fitted ground plane that makes a dot a hazard (calibrated rig)"),
         number("lattice.step_threshold", L, "Step threshold", 0.01, 0.5, 0.005, "m", 0.065, "Height step between neighbouring dots that is a hazard (calibrated rig)"),
@@ -108,6 +109,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.weakMatchRate = d("lattice.weak_match_rate");
     s.weakMatchPersistence = asBool(v.at("lattice.weak_match_persistence"));
     s.weakNoEvidence = asBool(v.at("lattice.weak_no_evidence"));
+    s.weakSupport = d("lattice.weak_support");
     s.faceMatch = asBool(v.at("lattice.face_match"));
     s.distanceBeyondGround = asBool(v.at("lattice.distance_beyond_ground"));
     s.robustScalePx = d("vibration.robust_scale_px");
