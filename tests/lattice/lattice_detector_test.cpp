@@ -506,10 +506,10 @@ TEST(LatticeDetector, WeakMatchSettingsAreValidated)
     EXPECT_TRUE(detector->setParams({{"lattice.weak_match_rate", 0.0}}).empty());
     EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_match_rate")), 0.0);
     EXPECT_TRUE(asBool(detector->params().at("lattice.weak_match_persistence")));
-    EXPECT_FALSE(asBool(detector->params().at("lattice.weak_no_evidence")));
+    EXPECT_TRUE(asBool(detector->params().at("lattice.weak_no_evidence")));
     EXPECT_EQ(detector->setParams({{"lattice.weak_match_persistence", std::string("often")}}).size(), 1U);
     EXPECT_EQ(detector->setParams({{"lattice.weak_no_evidence", std::string("yes")}}).size(), 1U);
-    EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_support")), 0.0);
+    EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_support")), 1.0);
     EXPECT_EQ(detector->setParams({{"lattice.weak_support", -0.1}}).size(), 1U);
     EXPECT_EQ(detector->setParams({{"lattice.weak_support", 2.5}}).size(), 1U);
 }

@@ -43,13 +43,13 @@ struct LatticeSettings {
     bool weakMatchPersistence = true;
     // Weak matches are no evidence for the hazard rules either (neither a
     // height nor a missing dot); off: the rules see them as found.
-    bool weakNoEvidence = false;
+    bool weakNoEvidence = true;
     // With weakNoEvidence, a weak match is still evidence where a found
     // (not weak) dot among its 8 neighbours reads a height on the same side
     // of the ground beyond this fraction of its height threshold: the face
     // of an obstacle displaces neighbouring spots together, a few of them
     // too faint to vouch for. 0 = weak matches are never evidence.
-    float weakSupport = 0.0F;
+    float weakSupport = 1.0F;
     // With a rig calibration, references off the field of the rig's
     // projected beams by about a row spacing (blocks of columns indexed a
     // row off) are moved onto it between the reference passes.
