@@ -6,7 +6,10 @@
 // the motion refined from every column does, from coarse motions a few pixels
 // off; the frame's final motion and found dots do not depend on it. The
 // distances beyond which a refined motion is matched again
-// (vibration.rematch_px, vibration.coarse_rematch_px) are settings.
+// (vibration.rematch_px, vibration.coarse_rematch_px, after an alias move
+// vibration.alias_rematch_px) are settings; with vibration.coarse_trust_px a
+// first estimate the full match's refinement moves too far is replaced by
+// the estimate without it.
 #include "activelight/vision/detector.h"
 #include "activelight/vision/params.h"
 #include "lattice_pipeline.h"
@@ -223,9 +226,96 @@ TEST(LatticeCoarse, RematchDistancesAreSettings)
     EXPECT_DOUBLE_EQ(asDouble(detector->params().at("vibration.rematch_px")), 0.5);
 }
 
+TEST(LatticeCoarse, AliasRematchAndTrustAreSettings)
+{
+    const LatticeSettings defaults = settingsWith(0);
+    EXPECT_FLOAT_EQ(defaults.aliasRematchPx, kRematchPx);
+    EXPECT_FLOAT_EQ(defaults.coarseTrustPx, 0.0F);
+    ParamValues values = defaultValues(latticeDescriptors());
+    values["vibration.alias_rematch_px"] = 0.1;
+    values["vibration.coarse_trust_px"] = 2.0;
+    const LatticeSettings set = parseLatticeSettings(values);
+    EXPECT_FLOAT_EQ(set.aliasRematchPx, 0.1F);
+    EXPECT_FLOAT_EQ(set.coarseTrustPx, 2.0F);
+    // The other re-match distances are not touched.
+    EXPECT_FLOAT_EQ(set.rematchPx, kRematchPx);
+    EXPECT_FLOAT_EQ(set.coarseRematchPx, kRematchPx);
+
+    auto detector = createDetector("lattice").value();
+    for (const double bad : {0.0, -0.5, 6.0}) {
+        const auto errors = detector->setParams({{"vibration.alias_rematch_px", bad}});
+        ASSERT_EQ(errors.size(), 1U) << bad;
+        EXPECT_EQ(errors[0].name, "vibration.alias_rematch_px");
+    }
+    for (const double bad : {-0.1, 21.0}) {
+        const auto errors = detector->setParams({{"vibration.coarse_trust_px", bad}});
+        ASSERT_EQ(errors.size(), 1U) << bad;
+        EXPECT_EQ(errors[0].name, "vibration.coarse_trust_px");
+    }
+}
+
 bool sameMatch(const FrameMatch& a, const FrameMatch& b)
 {
     return a.found == b.found && a.measured == b.measured;
+}
+
+// vibration.coarse_trust_px: where the refinement of every column's match,
+// made at the few columns' motion, moves that motion by more than the
+// trust distance, the frame is matched exactly as without the few columns
+// (every column at the coarse motion, re-matches beyond 0.75 px); within it,
+// as with them. Starts 1-7 px off the frame's shift, each checked with a
+// trust distance below and above its own refinement's move.
+TEST(LatticeCoarse, AnUntrustedFirstEstimateGivesTheFullEstimate)
+{
+    const Scene& scene = calibratedScene();
+    const LatticeModel& model = scene.model;
+    LatticeSettings few = settingsWith(7);
+    few.rematchPx = 0.35F;
+    LatticeSettings full = settingsWith(0);
+    const cv::Point2f shift(0.7F, -1.6F);
+    const cv::Mat frame = shakenFrame(scene, shift, 61);
+    ScorePlane plane(frame, model.scorer);
+    int differing = 0;
+    for (const cv::Point2f offset : {cv::Point2f(6.5F, 0.5F), cv::Point2f(-6.0F, -1.0F), cv::Point2f(4.5F, 3.0F),
+                                     cv::Point2f(-3.5F, 4.0F), cv::Point2f(2.0F, -5.5F), cv::Point2f(-1.0F, 1.2F),
+                                     cv::Point2f(5.0F, -4.0F), cv::Point2f(-7.0F, 2.5F)}) {
+        const cv::Point2f start = shift + offset;
+        FrameMatch scratch;
+        const auto coarse = coarseColumnMotion(plane, model, few, start, scratch);
+        if (!coarse || std::hypot(coarse->shift.x - start.x, coarse->shift.y - start.y) <= few.coarseRematchPx) {
+            continue;  // every column is matched at the start either way
+        }
+        // How far the refinement of every column's match at the few
+        // columns' motion moves it (one pass: no re-match within 5 px).
+        matchFrame(plane, model, coarse->shift, few.match, scratch, coarse->linear);
+        LatticeSettings once = few;
+        once.rematchPx = 5.0F;
+        cv::Point2f refined = coarse->shift;
+        refineWithMatch(plane, model, once, refined, scratch);
+        const float moved = std::hypot(refined.x - coarse->shift.x, refined.y - coarse->shift.y);
+        if (moved < 0.2F) {
+            continue;
+        }
+        FrameMatch withFew;
+        const cv::Point2f atFew = matchWithMotion(plane, model, few, start, withFew, true);
+        FrameMatch withFull;
+        const cv::Point2f atFull = matchWithMotion(plane, model, full, start, withFull, true);
+        differing += sameMatch(withFew, withFull) && atFew == atFull ? 0 : 1;
+
+        LatticeSettings distrusted = few;
+        distrusted.coarseTrustPx = 0.5F * moved;
+        FrameMatch m;
+        EXPECT_EQ(matchWithMotion(plane, model, distrusted, start, m, true), atFull) << "from " << start;
+        EXPECT_TRUE(sameMatch(m, withFull)) << "from " << start;
+
+        LatticeSettings trusted = few;
+        trusted.coarseTrustPx = 2.0F * moved;
+        EXPECT_EQ(matchWithMotion(plane, model, trusted, start, m, true), atFew) << "from " << start;
+        EXPECT_TRUE(sameMatch(m, withFew)) << "from " << start;
+    }
+    // Starts where the two estimates end in different matches: only there
+    // can the guard be told from its absence.
+    EXPECT_GE(differing, 2);
 }
 
 TEST(LatticeCoarse, ALowerRematchDistanceMatchesAgainNearerTheRefinedMotion)

@@ -1264,6 +1264,7 @@ Status referencePass(const CalibrationInput& input, LatticeModel& model, std::ve
     // Every calibration frame's first match is made at its coarse motion.
     flat.coarseColumns = 0;
     flat.rematchPx = kRematchPx;
+    flat.aliasRematchPx = kRematchPx;
     // On flat ground every smooth displacement of the pattern is rig
     // motion: the deformation (pitch stretching the rows' spacing, roll
     // turning them) is fitted in every calibration frame, and what it moves
@@ -1424,6 +1425,7 @@ Expected<CalibrationResult> calibrateOnce(const CalibrationInput& input, Lattice
     LatticeSettings reference = input.settings;
     reference.coarseColumns = 0;
     reference.rematchPx = kRematchPx;
+    reference.aliasRematchPx = kRematchPx;
     std::vector<double> cellSum(n, 0.0);
     std::vector<double> cellSq(n, 0.0);
     std::vector<int> cellCount(n, 0);

@@ -147,6 +147,13 @@ WeightedCount weightedOnSpot(const LatticeModel& model, const FrameMatch& match,
     return count;
 }
 
+// After a move by a lattice step: the re-match distance of the refinement at
+// the new motion (LatticeSettings::aliasRematchPx, at most rematchPx).
+float aliasRematchDistance(const LatticeSettings& settings)
+{
+    return std::min(settings.rematchPx, settings.aliasRematchPx);
+}
+
 // A common motion a whole row off (a pitch jump of about two row spacings
 // in one frame at speed, or MeanShift pulled by bright ground below the
 // near row) matches every row to its neighbour's spots, which the
@@ -245,7 +252,7 @@ void checkRowAlias(ScorePlane& plane, const LatticeModel& model, const LatticeSe
             cv::Point2f candidate = motion + step;
             thread_local FrameMatch again;
             matchFrame(plane, model, candidate, settings.match, again, match.deform);
-            refineWithMatch(plane, model, settings, candidate, again);
+            refineWithMatch(plane, model, settings, candidate, again, aliasRematchDistance(settings));
             const float need = 0.5F * end.reliable;
             const auto found = [&](const FrameMatch& m) {
                 return weighted ? weightedOnSpot(model, m, motion, -1, false).found
@@ -324,6 +331,37 @@ void tryDeformation(ScorePlane& plane, const LatticeModel& model, const LatticeS
     }
 }
 
+// refineWithMatch with the first pass's refinement given (`first`, the fit
+// of `match` as it stands; nullopt: fitted here).
+void refineFrom(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings, cv::Point2f& motion,
+                FrameMatch& match, float rematchPx, std::optional<RigMotion> first)
+{
+    for (int pass = 0; pass < 2; ++pass) {
+        const auto refined = pass == 0 && first ? first : refineMotion(model, match, settings);
+        if (!refined) {
+            return;
+        }
+        const float moved = motionChange(model, *refined, motion, match.deform);
+        motion = refined->shift;
+        if (moved <= rematchPx) {
+            match.deform = refined->linear;
+            break;
+        }
+        matchFrame(plane, model, motion, settings.match, match, refined->linear);
+    }
+}
+
+// The frame's estimate without the first estimate from a few columns: every
+// column matched at the coarse motion, re-matched beyond kRematchPx.
+LatticeSettings withoutFirstEstimate(const LatticeSettings& settings)
+{
+    LatticeSettings full = settings;
+    full.coarseColumns = 0;
+    full.rematchPx = kRematchPx;
+    full.aliasRematchPx = kRematchPx;
+    return full;
+}
+
 }  // namespace
 
 cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, const LatticeSettings& settings,
@@ -355,15 +393,30 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
     // re-match would need, every column is matched at the coarse motion,
     // as without them.
     cv::Matx22f deform = cv::Matx22f::zeros();
+    bool placed = false;
     if (settings.coarseColumns > 0 && settings.coarseColumns < model.cols) {
-        if (const auto coarse = coarseColumnMotion(plane, model, settings, motion, match);
-            coarse && motionChange(model, *coarse, motion, deform) > settings.coarseRematchPx) {
+        const auto coarse = coarseColumnMotion(plane, model, settings, motion, match);
+        if (coarse && motionChange(model, *coarse, motion, deform) > settings.coarseRematchPx) {
+            matchFrame(plane, model, coarse->shift, settings.match, match, coarse->linear);
+            const auto refined = refineMotion(model, match, settings);
+            // The few columns can settle a few pixels short where the
+            // coarse motion is far off (MeanShift half a column sideways):
+            // where the refinement of every column's match moves their
+            // motion by more than coarseTrustPx, the frame is estimated as
+            // without them, from the coarse motion.
+            if (settings.coarseTrustPx > 0.0F && refined &&
+                motionChange(model, *refined, coarse->shift, coarse->linear) > settings.coarseTrustPx) {
+                return matchWithMotion(plane, model, withoutFirstEstimate(settings), motion, match, recheckAlias);
+            }
             motion = coarse->shift;
-            deform = coarse->linear;
+            refineFrom(plane, model, settings, motion, match, settings.rematchPx, refined);
+            placed = true;
         }
     }
-    matchFrame(plane, model, motion, settings.match, match, deform);
-    refineWithMatch(plane, model, settings, motion, match);
+    if (!placed) {
+        matchFrame(plane, model, motion, settings.match, match, deform);
+        refineWithMatch(plane, model, settings, motion, match);
+    }
     // A common motion off by a whole lattice step matches every dot to its
     // neighbour and fits as well inside the pattern; only the edges, where
     // one alias sees laser and the other background, tell them apart.
@@ -373,7 +426,7 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
         const cv::Point2f replaced = motion;
         motion = resolved;
         matchFrame(plane, model, motion, settings.match, match, match.deform);
-        refineWithMatch(plane, model, settings, motion, match);
+        refineWithMatch(plane, model, settings, motion, match, aliasRematchDistance(settings));
         // The decision was made at a motion that can still be a few pixels
         // off (MeanShift pulled 2.4 px sideways on sand at dusk), where the
         // alias it moved to looked as good as the placement it replaced,
@@ -386,7 +439,7 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
             if (latticeEvidenceAbove(plane, model, back, match.deform, bar) > bar) {
                 motion = back;
                 matchFrame(plane, model, motion, settings.match, match, match.deform);
-                refineWithMatch(plane, model, settings, motion, match);
+                refineWithMatch(plane, model, settings, motion, match, aliasRematchDistance(settings));
             }
         }
     }
@@ -398,19 +451,13 @@ cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const 
 void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                      cv::Point2f& motion, FrameMatch& match)
 {
-    for (int pass = 0; pass < 2; ++pass) {
-        const auto refined = refineMotion(model, match, settings);
-        if (!refined) {
-            return;
-        }
-        const float moved = motionChange(model, *refined, motion, match.deform);
-        motion = refined->shift;
-        if (moved <= settings.rematchPx) {
-            match.deform = refined->linear;
-            break;
-        }
-        matchFrame(plane, model, motion, settings.match, match, refined->linear);
-    }
+    refineWithMatch(plane, model, settings, motion, match, settings.rematchPx);
+}
+
+void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                     cv::Point2f& motion, FrameMatch& match, float rematchPx)
+{
+    refineFrom(plane, model, settings, motion, match, rematchPx, std::nullopt);
 }
 
 HazardGrid heightGrid(const LatticeModel& model, const FrameMatch& match, cv::Point2f motion, bool besideLineNoEvidence)

@@ -72,7 +72,12 @@ std::optional<RigMotion> coarseColumnMotion(ScorePlane& plane, const LatticeMode
 // pitch jump), returns the motion. With LatticeSettings::coarseColumns and
 // the refinement, the first match of every column is made at the motion
 // coarseColumnMotion gives where that moves it by more than
-// LatticeSettings::coarseRematchPx. `plane` holds the frame (see ScorePlane).
+// LatticeSettings::coarseRematchPx; where the refinement of that match moves
+// it by more than LatticeSettings::coarseTrustPx (> 0), the frame is matched
+// as without the few columns (every column at `motion`, re-matches beyond
+// kRematchPx). After a move by a lattice step the refinement re-matches
+// beyond LatticeSettings::aliasRematchPx (at most rematchPx). `plane` holds
+// the frame (see ScorePlane).
 // With `recheckAlias` (live frames) a move to an alias is compared once more,
 // refined, with the placement it replaced.
 cv::Point2f matchWithMotion(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
@@ -87,6 +92,9 @@ cv::Point2f matchWithMotion(const cv::Mat& frameBgr, const LatticeModel& model, 
 inline constexpr float kRematchPx = 0.75F;
 void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
                      cv::Point2f& motion, FrameMatch& match);
+// The same with the re-match distance given.
+void refineWithMatch(ScorePlane& plane, const LatticeModel& model, const LatticeSettings& settings,
+                     cv::Point2f& motion, FrameMatch& match, float rematchPx);
 
 // Matches further off their epipolar line than this many times the
 // flat-ground scatter across it (LatticeModel::acrossNoise) are another

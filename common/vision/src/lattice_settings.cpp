@@ -79,6 +79,8 @@ std::vector<ParamDescriptor> latticeDescriptors()
         integer("vibration.coarse_columns", V, "Columns of the first estimate", 0, 40, 0, "With the robust refinement: this many columns, spread evenly over the pattern, are matched at the coarse motion, and the motion refined from their dots places the first match of every column where it moves the coarse motion by more than coarse_rematch_px (0.75 px) (4 of 20: about a fifth fewer instructions per frame, marginal frames answered differently); 0 = every column matched at the coarse motion"),
         number("vibration.rematch_px", V, "Re-match distance", 0.05, 5.0, 0.05, "px", 0.75, "Live frames: a refined common motion that moves the matched one by more than this (translation, or the deformation at the pattern's RMS radius) is matched again, once more at most (lower: the last match nearer the final motion, more re-matches and instructions; the calibration passes use 0.75)"),
         number("vibration.coarse_rematch_px", V, "First estimate's distance", 0.0, 5.0, 0.05, "px", 0.75, "With coarse_columns: the first match of every column is made at the few columns' refined motion where that moves the coarse motion by more than this, else at the coarse motion (0 = always at the refined motion; the number of matches does not change)"),
+        number("vibration.alias_rematch_px", V, "Re-match distance after an alias move", 0.05, 5.0, 0.05, "px", 0.75, "Live frames: after the alias checks move the common motion by a lattice step, the refined motion is matched again where it moves the stepped one by more than this, once more at most (the stepped motion carries the refinement's error at the alias it left)"),
+        number("vibration.coarse_trust_px", V, "First estimate's trust", 0.0, 20.0, 0.05, "px", 0.0, "With coarse_columns: where the refinement of the first match of every column, made at the few columns' motion, moves it by more than this, the frame is matched as without the few columns: every column at the coarse motion, re-matched beyond 0.75 px (0 = off)"),
         number("vibration.robust_scale_px", V, "Robust scale", 0.2, 10.0, 0.1, "px", 1.0, "Residual at which a dot's pull on the common shift is halved"),
         number("vibration.deform_px", V, "Deformation prior", 0.0, 10.0, 0.1, "px", 0.0, "Prior size of the pitch/roll deformation of the pattern (displacement at the pattern's RMS radius) in the robust fit; 0 = translation only"),
         number("vibration.deform_trial_px", V, "Deformation trial", 0.0, 10.0, 0.1, "px", 0.0, "With a translation-only fit (deform_px 0): prior size of a pitch/roll deformation that the calibration fits in its frames and keeps when that finds at least half a row more dots per frame; live frames of such a calibration then try it where the translation leaves reliable dots off their spots, kept only where it puts at least half a row more of them on their spots and loses none; 0 = translation only (next calibration)"),
@@ -101,6 +103,8 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.coarseColumns = i("vibration.coarse_columns");
     s.rematchPx = d("vibration.rematch_px");
     s.coarseRematchPx = d("vibration.coarse_rematch_px");
+    s.aliasRematchPx = d("vibration.alias_rematch_px");
+    s.coarseTrustPx = d("vibration.coarse_trust_px");
     s.previousCheck = asBool(v.at("vibration.previous_check"));
     s.referencesFromRig = asBool(v.at("lattice.references_from_rig"));
     s.voteIdentities = asBool(v.at("lattice.vote_identities"));

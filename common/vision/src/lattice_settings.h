@@ -89,6 +89,17 @@ struct LatticeSettings {
     // few columns' refined motion where that moves the coarse motion by
     // more than this (0 = always).
     float coarseRematchPx = 0.75F;
+    // After a move of the common motion by a lattice step (the alias
+    // checks): the re-match distance of the refinement at the new motion
+    // (refineWithMatch), this or rematchPx, whichever is smaller; the
+    // calibration passes keep kRematchPx.
+    float aliasRematchPx = 0.75F;
+    // With coarseColumns: where the refinement of the first match of every
+    // column (made at the few columns' motion) moves that motion by more
+    // than this, the few columns' motion is not trusted and the frame is
+    // matched as without them: every column at the coarse motion, the
+    // re-matches beyond kRematchPx (0 = always trusted).
+    float coarseTrustPx = 0.0F;
     float robustScalePx = 1.0F;
     float deformPx = 0.0F;  // prior size of the common motion's linear deformation (0 = translation)
     // Prior size of a deformation the calibration fits in its frames and

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <string>
 
 namespace activelight::vision {
@@ -97,6 +98,29 @@ TEST(LatticeRendered, QuietOnSandAtDuskWhenTheAliasCheckStartsMisaligned)
 TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpOfTwoRows)
 {
     expectQuietRun("none_mud_rock_dark_10kmh", 31, 0);
+}
+
+// The same run with the first estimate from 7 columns and re-matches beyond
+// 0.35 px (vibration.coarse_columns, vibration.rematch_px). In frame 20 the
+// pattern jumps by 0.8 row spacings; the common motion, whether refined from
+// 7 columns or from every column, settles one row off (every row matched to
+// its neighbour's spots) and the alias check moves it a row step back. That
+// step carries the refinement's error at the alias it left, and a match
+// there, 0.12 px from the refined motion, took column 17 a row off between
+// column 16 and a correctly matched column 18: a step finding. Re-matched
+// after the step wherever the refinement moves it by more than 0.1 px
+// (vibration.alias_rematch_px), the frame finds all 400 dots (with the
+// guard of vibration.coarse_trust_px on, as measured).
+TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpWithAFirstEstimateFromSevenColumns)
+{
+    const ParamValues params{{"vibration.coarse_columns", std::int64_t{7}},
+                             {"vibration.rematch_px", 0.35},
+                             {"vibration.alias_rematch_px", 0.1},
+                             {"vibration.coarse_trust_px", 3.0}};
+    const Outcome run = runScenario("none_mud_rock_dark_10kmh", 10, 31, params);
+    ASSERT_TRUE(run.calibrated);
+    EXPECT_EQ(run.clearFrames, 31);
+    EXPECT_EQ(run.earlyAlarms, 0);
 }
 
 // A cylinder on rough ground in the dark (the seed-3 matrix run, 4 km/h):
