@@ -101,7 +101,10 @@ TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpOfTwoRows)
 }
 
 // The same run with the first estimate from 7 columns and re-matches beyond
-// 0.35 px (vibration.coarse_columns, vibration.rematch_px). In frame 20 the
+// 0.35 px (vibration.coarse_columns, vibration.rematch_px), with weak
+// matches counted as evidence (lattice.weak_no_evidence off; on, the
+// default, frame 20's column 17 is read as weak matches and no finding
+// follows with or without the re-match below). In frame 20 the
 // pattern jumps by 0.8 row spacings; the common motion, whether refined from
 // 7 columns or from every column, settles one row off (every row matched to
 // its neighbour's spots) and the alias check moves it a row step back. That
@@ -113,7 +116,8 @@ TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpOfTwoRows)
 // guard of vibration.coarse_trust_px on, as measured).
 TEST(LatticeRendered, QuietOnRoughGroundThroughAPitchJumpWithAFirstEstimateFromSevenColumns)
 {
-    const ParamValues params{{"vibration.coarse_columns", std::int64_t{7}},
+    const ParamValues params{{"lattice.weak_no_evidence", false},
+                             {"vibration.coarse_columns", std::int64_t{7}},
                              {"vibration.rematch_px", 0.35},
                              {"vibration.alias_rematch_px", 0.1},
                              {"vibration.coarse_trust_px", 3.0}};
