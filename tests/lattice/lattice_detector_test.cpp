@@ -410,6 +410,58 @@ TEST(LatticeDetector, AMatchNoClearerThanTheGroundsGlintsCarriesNoHeight)
     }
 }
 
+TEST(LatticeDetector, TheFirstFrameAfterCalibrationIsJudgedAgainstTheReference)
+{
+    // The first live frame's far spots (rows 8 and beyond) are half as
+    // bright as on the calibration frames, fainter than the ground's glints
+    // there, but on their own places. The first frame has no previous frame
+    // to persist against; the calibration frames saw each spot at its
+    // reference, so a dot matched there carries its height. Off
+    // (lattice.weak_first_from_reference false), nearly every far dot of the
+    // first frame is weak; the next frame vouches for them either way. A
+    // new calibration starts again from the reference.
+    const auto countStates = [](const Detection& d, DotState state) {
+        int n = 0;
+        for (size_t i = 8 * 20; i < d.dots.state.size(); ++i) {
+            n += d.dots.state[i] == state ? 1 : 0;
+        }
+        return n;
+    };
+    for (const bool fromReference : {true, false}) {
+        Rig rig = calibratedOnGlints(0.01F);
+        EXPECT_TRUE(rig.detector->setParams({{"lattice.weak_first_from_reference", fromReference}})
+                        .empty());
+        RenderOptions o{.spotSigmaPx = 0.5, .seed = 79, .dimFromRow = 8, .dimGain = 0.5};
+        for (int run = 0; run < 2; ++run) {
+            const Detection first = detectScene(rig, test::flatGround(), o);
+            ASSERT_TRUE(first.ready);
+            ASSERT_EQ(first.dots.state.size(), 400U);
+            EXPECT_FALSE(first.obstacle);
+            const int weakFirst = countStates(first, DotState::Weak);
+            if (fromReference) {
+                EXPECT_LE(weakFirst, 5) << "run " << run;
+                EXPECT_GE(countStates(first, DotState::Found), 200) << "run " << run;
+            } else {
+                EXPECT_GE(weakFirst, 100) << "run " << run;
+            }
+            const Detection next = detectScene(rig, test::flatGround(), o);
+            EXPECT_LE(countStates(next, DotState::Weak), 5) << "run " << run;
+            EXPECT_FALSE(next.obstacle);
+            // Calibrated again: the previous frame is forgotten.
+            std::vector<cv::Mat> frames;
+            for (int i = 0; i < 8; ++i) {
+                RenderOptions c{.spotSigmaPx = 0.5};
+                c.seed = 200U + static_cast<unsigned>(i);
+                c.shift = cv::Point2f(0.6F * std::cos(1.1F * static_cast<float>(i)),
+                                      0.6F * std::sin(0.9F * static_cast<float>(i)));
+                c.strays = glints(rig.rig, 600U + static_cast<unsigned>(i), 0.7);
+                frames.push_back(test::renderScene(rig.rig, test::flatGround(), c));
+            }
+            ASSERT_TRUE(rig.detector->calibrate(frames).isOk());
+        }
+    }
+}
+
 TEST(LatticeDetector, WeakMatchesAreNoEvidenceWhenSet)
 {
     // Nine neighbouring far dots lose their spots; half a row gap nearer
@@ -506,6 +558,8 @@ TEST(LatticeDetector, WeakMatchSettingsAreValidated)
     EXPECT_TRUE(detector->setParams({{"lattice.weak_match_rate", 0.0}}).empty());
     EXPECT_DOUBLE_EQ(asDouble(detector->params().at("lattice.weak_match_rate")), 0.0);
     EXPECT_TRUE(asBool(detector->params().at("lattice.weak_match_persistence")));
+    EXPECT_TRUE(asBool(detector->params().at("lattice.weak_first_from_reference")));
+    EXPECT_EQ(detector->setParams({{"lattice.weak_first_from_reference", 2.0}}).size(), 1U);
     EXPECT_TRUE(asBool(detector->params().at("lattice.weak_no_evidence")));
     EXPECT_EQ(detector->setParams({{"lattice.weak_match_persistence", std::string("often")}}).size(), 1U);
     EXPECT_EQ(detector->setParams({{"lattice.weak_no_evidence", std::string("yes")}}).size(), 1U);

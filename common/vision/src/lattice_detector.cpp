@@ -151,7 +151,9 @@ private:
     // (DotModel::strayLevel), unless (with
     // LatticeSettings::weakMatchPersistence) the previous frame matched the
     // dot at the same place to within 3x its calibration scatter: a spot
-    // stays with the pattern while the ground's texture moves under it.
+    // stays with the pattern while the ground's texture moves under it (the
+    // first frame after calibration, with
+    // LatticeSettings::weakFirstFromReference: within 3x of its reference).
     // Such dots are reported as DotState::Weak. Empty where no dot can be.
     const std::vector<std::uint8_t>& weakMatches(cv::Point2f motion, const HazardGrid& grid);
 
@@ -507,16 +509,22 @@ const std::vector<std::uint8_t>& LatticeDetector::weakMatches(cv::Point2f motion
     }
     weak_.resize(n);
     const bool previous = settings_.weakMatchPersistence && previous_.found.size() == n;
+    // The first frame after calibration has no previous frame; the
+    // calibration frames saw each spot at its reference place, so there a
+    // dot's offset from its expected position is compared with zero.
+    const bool reference = settings_.weakMatchPersistence && settings_.weakFirstFromReference &&
+                           previous_.found.empty();
     previous_.found.resize(n);
     for (size_t i = 0; i < n; ++i) {
         const DotModel& dot = model_.dots[i];
         const bool found = grid.state[i] == DotState::Found;
         const bool faint = found && match_.peak[i] <= dot.strayLevel;
         bool stayed = false;
-        if (faint && previous && previous_.found[i] != 0) {
+        if (faint && (reference || (previous && previous_.found[i] != 0))) {
             const cv::Point2f now = match_.measured[i] - expectedPosition(model_, i, motion, match_.deform);
             const cv::Point2f before =
-                previous_.measured[i] - expectedPosition(model_, i, previous_.motion, previous_.deform);
+                reference ? cv::Point2f(0.0F, 0.0F)
+                          : previous_.measured[i] - expectedPosition(model_, i, previous_.motion, previous_.deform);
             stayed = std::hypot(now.x - before.x, now.y - before.y) <= 3.0F * dot.positionNoise;
         }
         weak_[i] = faint && !stayed ? 1 : 0;

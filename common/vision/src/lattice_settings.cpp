@@ -46,6 +46,7 @@ std::vector<ParamDescriptor> latticeDescriptors()
         number("lattice.alias_spot_strength", L, "Row alias: spot strength", 0.0, 1.0, 0.05, "", 0.5, "The check for a motion a whole row off counts a dot on its own spot only where its matched peak reaches this fraction of its calibration peak (ground texture matched where an aliased end row lies is weaker than the laser; 0 = any matched peak)"),
         number("lattice.weak_match_rate", L, "Weak match: stray rate", 0.0, 0.5, 0.005, "", 0.01, "A found dot whose matched peak is no stronger than the stray peaks of the ground the calibration frames showed within a row of it at this rate per dot and frame carries no height (state weak: matched, its place kept, its height no measurement; the hazard rules see it as before); 0 = every found dot carries its height (next calibration)"),
         flag("lattice.weak_match_persistence", L, "Weak match: kept where it stays", true, "A match no stronger than the ground's stray peaks still carries its height where the previous frame matched the dot at the same place (within three times its calibration scatter): a spot stays with the pattern while the ground's texture moves under it"),
+        flag("lattice.weak_first_from_reference", L, "Weak match: first frame against the reference", true, "With weak_match_persistence, the first frame after calibration (no previous frame) keeps a weak-strength match where it lies within three times its calibration scatter of its reference place after the frame's motion, where the calibration frames saw the spot; off: every such match of that frame is weak"),
         flag("lattice.weak_no_evidence", L, "Weak matches are no evidence", true, "The hazard rules also leave weak matches out (neither a height nor a missing dot); off: they judge them as found dots, as without weak matches, and only the reported state and height change"),
         number("lattice.weak_support", L, "Weak match: evidence beside a found deviation", 0.0, 2.0, 0.05, "", 1.0, "With weak_no_evidence, a weak match is still evidence where a found (not weak) dot among its 8 neighbours reads a height on the same side of the ground beyond this fraction of its height threshold; 0 = weak matches are never evidence"),
         number("lattice.max_shift_rows", L, "Largest shift", 0.5, 10.0, 0.5, "rows", 4.0, "Largest shift of a dot along its epipolar line, in row spacings"),
@@ -112,6 +113,7 @@ LatticeSettings parseLatticeSettings(const ParamValues& v)
     s.aliasSpotStrength = d("lattice.alias_spot_strength");
     s.weakMatchRate = d("lattice.weak_match_rate");
     s.weakMatchPersistence = asBool(v.at("lattice.weak_match_persistence"));
+    s.weakFirstFromReference = asBool(v.at("lattice.weak_first_from_reference"));
     s.weakNoEvidence = asBool(v.at("lattice.weak_no_evidence"));
     s.weakSupport = d("lattice.weak_support");
     s.faceMatch = asBool(v.at("lattice.face_match"));

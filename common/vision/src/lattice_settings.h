@@ -39,8 +39,14 @@ struct LatticeSettings {
     // height no measurement; the hazard rules see it as found. 0 = off.
     float weakMatchRate = 0.01F;
     // Such a match is still a measurement where the previous frame matched
-    // the dot at the same place (LatticeDetector::markWeakMatches).
+    // the dot at the same place (LatticeDetector::weakMatches).
     bool weakMatchPersistence = true;
+    // With weakMatchPersistence, the first frame after calibration, which
+    // has no previous frame, is judged against the reference positions (the
+    // calibration frames' mean places): a weak-strength match within 3x its
+    // calibration scatter of its reference, after the frame's motion, is
+    // kept. Off: every weak-strength match of that frame is weak.
+    bool weakFirstFromReference = true;
     // Weak matches are no evidence for the hazard rules either (neither a
     // height nor a missing dot); off: the rules see them as found.
     bool weakNoEvidence = true;
