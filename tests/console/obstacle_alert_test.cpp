@@ -4,6 +4,9 @@
 #include "activelight/console/video_view.h"
 #include "console_fixture.h"
 
+#include <QCoreApplication>
+#include <QDir>
+
 namespace activelight::console::test {
 namespace {
 
@@ -34,8 +37,10 @@ TEST_F(ObstacleAlertTest, DetectionRaisesWarningWithinTheSameFrame)
     ASSERT_TRUE(QTest::qWaitFor([&] { return window_->liveView()->lastOverlayStats().regions == 1; }, kWaitMs));
     EXPECT_EQ(window_->liveView()->lastOverlayStats().hazardDots, 3);
     EXPECT_TRUE(window_->alert()->alarmWanted());
-    // Kept in the build tree for a look at the warning layout.
-    EXPECT_TRUE(window_->saveScreenshot(QStringLiteral("console-warning-offscreen.png")));
+    // Kept beside the test binary (in the build tree, wherever the test is
+    // run from) for a look at the warning layout.
+    EXPECT_TRUE(window_->saveScreenshot(
+        QDir(QCoreApplication::applicationDirPath()).filePath(QStringLiteral("console-warning-offscreen.png"))));
 
     // Clear frames: the warning ends after the hold time.
     agent_->sendBundle(makeBundle(3, false));
