@@ -462,6 +462,25 @@ TEST(LatticeDetector, TheFirstFrameAfterCalibrationIsJudgedAgainstTheReference)
     }
 }
 
+// Rows 10-12, columns 8..lastCol lose their spots; half a row gap nearer
+// than each lies a glint, faint (0.45) except in brightCol (as bright as a
+// spot; -1 = none).
+RenderOptions glintBlock(const Rig& rig, int lastCol, int brightCol)
+{
+    const std::vector<cv::Point2f> beams = flatBeamPixels(rig.rig);
+    RenderOptions o{.spotSigmaPx = 0.5, .seed = 78};
+    for (int r = 10; r <= 12; ++r) {
+        for (int c = 8; c <= lastCol; ++c) {
+            const int b = r * 20 + c;
+            o.hiddenBeams.push_back(b);
+            const cv::Point2f own = beams[static_cast<size_t>(b)];
+            const cv::Point2f nearer = beams[static_cast<size_t>(b - 20)];
+            o.strays.emplace_back(own + (nearer - own) * 0.5F, c == brightCol ? 1.0 : 0.45);
+        }
+    }
+    return o;
+}
+
 TEST(LatticeDetector, WeakMatchesAreNoEvidenceWhenSet)
 {
     // Nine neighbouring far dots lose their spots; half a row gap nearer
@@ -478,21 +497,11 @@ TEST(LatticeDetector, WeakMatchesAreNoEvidenceWhenSet)
                                      {"lattice.step_threshold", 0.02},
                                      {"lattice.range_threshold", 0.03}})
                         .empty());
-        const std::vector<cv::Point2f> beams = flatBeamPixels(rig.rig);
-        RenderOptions o{.spotSigmaPx = 0.5, .seed = 78};
-        for (int r = 10; r <= 12; ++r) {
-            for (int c = 8; c <= 10; ++c) {
-                const int b = r * 20 + c;
-                o.hiddenBeams.push_back(b);
-                const cv::Point2f own = beams[static_cast<size_t>(b)];
-                const cv::Point2f nearer = beams[static_cast<size_t>(b - 20)];
-                o.strays.emplace_back(own + (nearer - own) * 0.5F, 0.45);
-            }
-        }
+        const RenderOptions o = glintBlock(rig, 10, -1);
         const Detection d = detectScene(rig, test::flatGround(), o);
         ASSERT_TRUE(d.ready);
-        // Off (the default), the rules judge the weak matches as found dots,
-        // exactly as without weak matches: the block alarms.
+        // Off, the rules judge the weak matches as found dots, exactly as
+        // without weak matches: the block alarms.
         EXPECT_EQ(d.obstacle, !noEvidence) << d.rule;
         int weak = 0;
         for (int r = 10; r <= 12; ++r) {
@@ -521,17 +530,7 @@ TEST(LatticeDetector, WeakMatchesBesideAFoundDeviationAreEvidenceWhenSet)
                                      {"lattice.step_threshold", 0.02},
                                      {"lattice.range_threshold", 0.03}})
                         .empty());
-        const std::vector<cv::Point2f> beams = flatBeamPixels(rig.rig);
-        RenderOptions o{.spotSigmaPx = 0.5, .seed = 78};
-        for (int r = 10; r <= 12; ++r) {
-            for (int c = 8; c <= 11; ++c) {
-                const int b = r * 20 + c;
-                o.hiddenBeams.push_back(b);
-                const cv::Point2f own = beams[static_cast<size_t>(b)];
-                const cv::Point2f nearer = beams[static_cast<size_t>(b - 20)];
-                o.strays.emplace_back(own + (nearer - own) * 0.5F, c == 11 ? 1.0 : 0.45);
-            }
-        }
+        const RenderOptions o = glintBlock(rig, 11, 11);
         const Detection d = detectScene(rig, test::flatGround(), o);
         ASSERT_TRUE(d.ready);
         int weak = 0;
